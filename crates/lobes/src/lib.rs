@@ -1,0 +1,24 @@
+//! lobes: anisotropic reflectance models, evaluated, validated and batch-evaluated on the CPU.
+//!
+//! - [`bsdf`]: the [`Bsdf`] trait and the frame contract every model follows.
+//! - [`frame`]: shading frames from a normal and a tangent; tangent rotation; orientation angle.
+//! - [`models`]: one file per model, each with its citation and parameter table.
+//! - [`params`]: parameter tables and the validating reader behind material files.
+//! - [`material`]: [`Material`], the enum over all models, and how materials are read.
+//! - [`presets`]: published fits and hand-made materials.
+//! - [`batch`]: parallel SIMD evaluation over structure-of-arrays directions.
+//! - [`math`]: vectorisable `f32` pow / exp / log2.
+
+pub mod batch;
+pub mod bsdf;
+pub mod frame;
+pub mod material;
+pub mod math;
+pub mod models;
+pub mod params;
+pub mod presets;
+
+pub use bsdf::Bsdf;
+pub use frame::{Frame, FrameError};
+pub use material::{MODELS, Material};
+pub use params::MaterialError;

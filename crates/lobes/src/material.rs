@@ -1,0 +1,209 @@
+//! Materials: a model with its parameters, read from a preset name, a `.toml` or `.json` file, or
+//! inline JSON, and validated against the model's parameter table.
+
+use crate::bsdf::Bsdf;
+use crate::models::{
+    ashikhmin_shirley::{self, AshikhminShirley},
+    banks::{self, Banks},
+    blinn_phong::{self, BlinnPhong},
+    cook_torrance::{self, CookTorrance},
+    fakefur::{self, Fakefur},
+    kajiya_kay::{self, KajiyaKay},
+    lafortune::{self, Lafortune},
+    lambert::{self, Lambert},
+    phong::{self, Phong},
+    ward::{self, Ward},
+};
+use crate::params::{Fields, MaterialError, ModelInfo, describe, toml_to_json};
+use crate::presets;
+use glam::Vec3;
+use serde_json::Value;
+use std::path::Path;
+
+/// Every model, in the order `lobes list` prints them.
+pub const MODELS: &[&ModelInfo] = &[
+    &lambert::INFO,
+    &phong::INFO,
+    &blinn_phong::INFO,
+    &lafortune::INFO,
+    &banks::INFO,
+    &ward::INFO,
+    &cook_torrance::INFO,
+    &ashikhmin_shirley::INFO,
+    &kajiya_kay::INFO,
+    &fakefur::INFO,
+];
+
+/// The model's info by name.
+pub fn model_info(name: &str) -> Option<&'static ModelInfo> {
+    MODELS.iter().copied().find(|m| m.name == name)
+}
+
+/// A material: one model with its parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Material {
+    Lambert(Lambert),
+    Phong(Phong),
+    BlinnPhong(BlinnPhong),
+    Lafortune(Lafortune),
+    Banks(Banks),
+    Ward(Ward),
+    CookTorrance(CookTorrance),
+    AshikhminShirley(AshikhminShirley),
+    KajiyaKay(KajiyaKay),
+    Fakefur(Fakefur),
+}
+
+impl Material {
+    /// A material from a JSON value (a table with a `model` key); `origin` names where it came from.
+    pub fn from_value(v: &Value, origin: &str) -> Result<Material, MaterialError> {
+        Material::from_value_at(v, origin, "")
+    }
+
+    /// As [`Material::from_value`] for a material nested at field path `at` (fakefur's skin). A
+    /// string there names a preset.
+    pub fn from_value_at(v: &Value, origin: &str, at: &str) -> Result<Material, MaterialError> {
+        let err = |field: &str, message: String| MaterialError { origin: origin.into(), field: field.into(), message };
+        let prefix = if at.is_empty() { String::new() } else { format!("{at}.") };
+        let model_field = format!("{prefix}model");
+        let map = match v {
+            Value::String(name) if !at.is_empty() => {
+                return Material::preset(name).ok_or_else(|| {
+                    err(at, format!("unknown preset {name:?}; presets: {}", presets::names().join(", ")))
+                });
+            }
+            Value::Object(m) => m,
+            other => return Err(err(at, format!("expected a material table, found {}", describe(other)))),
+        };
+        let names: Vec<&str> = MODELS.iter().map(|m| m.name).collect();
+        let name = match map.get("model") {
+            Some(Value::String(s)) => s.as_str(),
+            Some(other) => return Err(err(&model_field, format!("expected a model name, found {}; models: {}", describe(other), names.join(", ")))),
+            None => return Err(err(&model_field, format!("missing required key; models: {}", names.join(", ")))),
+        };
+        let info = model_info(name).ok_or_else(|| err(&model_field, format!("unknown model {name:?}; models: {}", names.join(", "))))?;
+        let f = Fields::new(origin, &prefix, v, info.params, &["model"])?;
+        Ok(match name {
+            "lambert" => Material::Lambert(Lambert::from_fields(&f)?),
+            "phong" => Material::Phong(Phong::from_fields(&f)?),
+            "blinn_phong" => Material::BlinnPhong(BlinnPhong::from_fields(&f)?),
+            "lafortune" => Material::Lafortune(Lafortune::from_fields(&f)?),
+            "banks" => Material::Banks(Banks::from_fields(&f)?),
+            "ward" => Material::Ward(Ward::from_fields(&f)?),
+            "cook_torrance" => Material::CookTorrance(CookTorrance::from_fields(&f)?),
+            "ashikhmin_shirley" => Material::AshikhminShirley(AshikhminShirley::from_fields(&f)?),
+            "kajiya_kay" => Material::KajiyaKay(KajiyaKay::from_fields(&f)?),
+            "fakefur" => Material::Fakefur(Fakefur::from_fields(&f)?),
+            _ => unreachable!("every name in MODELS has a constructor"),
+        })
+    }
+
+    /// A material from JSON text.
+    pub fn from_json_str(text: &str, origin: &str) -> Result<Material, MaterialError> {
+        let v: Value = serde_json::from_str(text).map_err(|e| MaterialError {
+            origin: origin.into(),
+            field: String::new(),
+            message: format!("invalid JSON: {e}"),
+        })?;
+        Material::from_value(&v, origin)
+    }
+
+    /// A material from TOML text (line and column of syntax errors included).
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Material, MaterialError> {
+        let v: toml::Table = text.parse().map_err(|e: toml::de::Error| MaterialError {
+            origin: origin.into(),
+            field: String::new(),
+            message: format!("invalid TOML: {}", e.to_string().trim_end()),
+        })?;
+        Material::from_value(&toml_to_json(toml::Value::Table(v)), origin)
+    }
+
+    /// A material from a `.toml` or `.json` file.
+    pub fn from_file(path: &Path) -> Result<Material, MaterialError> {
+        let origin = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| MaterialError {
+            origin: origin.clone(),
+            field: String::new(),
+            message: format!("cannot read the material file: {e}"),
+        })?;
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("json") => Material::from_json_str(&text, &origin),
+            Some("toml") => Material::from_toml_str(&text, &origin),
+            _ => Err(MaterialError {
+                origin,
+                field: String::new(),
+                message: "material files end in .toml or .json".into(),
+            }),
+        }
+    }
+
+    /// A preset by name.
+    pub fn preset(name: &str) -> Option<Material> {
+        presets::find(name).map(|p| p.material())
+    }
+
+    /// A material from what a user typed: inline JSON (starts with `{`), a file path (ends in
+    /// `.toml` or `.json`, or exists), or a preset name.
+    pub fn from_source(source: &str) -> Result<Material, MaterialError> {
+        let s = source.trim();
+        if s.starts_with('{') {
+            return Material::from_json_str(s, "inline JSON");
+        }
+        let path = Path::new(s);
+        if s.ends_with(".toml") || s.ends_with(".json") || path.exists() {
+            return Material::from_file(path);
+        }
+        Material::preset(s).ok_or_else(|| MaterialError {
+            origin: format!("material {s:?}"),
+            field: String::new(),
+            message: format!(
+                "not a preset, a .toml/.json file or inline JSON; presets: {}",
+                presets::names().join(", ")
+            ),
+        })
+    }
+
+    /// The model's info.
+    pub fn info(&self) -> &'static ModelInfo {
+        match self {
+            Material::Lambert(_) => &lambert::INFO,
+            Material::Phong(_) => &phong::INFO,
+            Material::BlinnPhong(_) => &blinn_phong::INFO,
+            Material::Lafortune(_) => &lafortune::INFO,
+            Material::Banks(_) => &banks::INFO,
+            Material::Ward(_) => &ward::INFO,
+            Material::CookTorrance(_) => &cook_torrance::INFO,
+            Material::AshikhminShirley(_) => &ashikhmin_shirley::INFO,
+            Material::KajiyaKay(_) => &kajiya_kay::INFO,
+            Material::Fakefur(_) => &fakefur::INFO,
+        }
+    }
+
+    /// Whether f(wi, wo) = f(wo, wi) for this material. Banks and Kajiya-Kay become reciprocal
+    /// when their diffuse term is zero.
+    pub fn is_reciprocal(&self) -> bool {
+        match self {
+            Material::Banks(b) => b.kd == Vec3::ZERO,
+            Material::KajiyaKay(k) => k.kd == Vec3::ZERO,
+            m => m.info().reciprocity == crate::params::Reciprocity::Reciprocal,
+        }
+    }
+}
+
+impl Bsdf for Material {
+    #[inline]
+    fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
+        match self {
+            Material::Lambert(m) => m.eval(wi, wo),
+            Material::Phong(m) => m.eval(wi, wo),
+            Material::BlinnPhong(m) => m.eval(wi, wo),
+            Material::Lafortune(m) => m.eval(wi, wo),
+            Material::Banks(m) => m.eval(wi, wo),
+            Material::Ward(m) => m.eval(wi, wo),
+            Material::CookTorrance(m) => m.eval(wi, wo),
+            Material::AshikhminShirley(m) => m.eval(wi, wo),
+            Material::KajiyaKay(m) => m.eval(wi, wo),
+            Material::Fakefur(m) => m.eval(wi, wo),
+        }
+    }
+}

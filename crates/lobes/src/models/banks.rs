@@ -1,0 +1,59 @@
+//! Banks' anisotropic reflection for surfaces with an embedded direction (brushed, scratched).
+//!
+//! Citation: D. C. Banks, 1994, "Illumination in diverse codimensions", SIGGRAPH 94, section 4.
+//! With T the tangent, the effective normal is `N' = normalize(L - (L.T) T)`, the projection of L
+//! onto the plane perpendicular to T, and
+//! `I = kd (L.N') + ks max(0, V.R')^n`, `R' = 2 (L.N') N' - L`, so that
+//! `L.N' = sqrt(1 - (L.T)^2)` and `V.R' = sqrt(1 - (L.T)^2) sqrt(1 - (V.T)^2) - (L.T)(V.T)`.
+//! Banks multiplies I by a self-shadowing factor max(0, N.L); that factor is exactly the cosine the
+//! renderer applies, so as a BRDF `f = I` (above both horizons). Not energy conserving, and not
+//! reciprocal when kd > 0 (the diffuse term depends on L alone).
+
+use crate::bsdf::{Bsdf, above};
+use crate::math::{pow, safe_sqrt};
+use crate::models::phong::MAX_EXPONENT;
+use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reciprocity};
+use glam::Vec3;
+
+/// Largest kd or ks accepted: the model is not normalised, so these are intensities, not
+/// reflectances; beyond this the results are meaningless for any exposure.
+pub const MAX_INTENSITY: f64 = 100.0;
+
+pub const PARAMS: &[Param] = &[
+    Param::new("kd", "diffuse coefficient (multiplies L.N')", Kind::Rgb, 0.0, MAX_INTENSITY, Default::Rgb([0.3; 3])),
+    Param::new("ks", "specular coefficient (multiplies (V.R')^n)", Kind::Rgb, 0.0, MAX_INTENSITY, Default::Rgb([0.5; 3])),
+    Param::new("exponent", "specular exponent n (the notes' 1/r)", Kind::Number, 0.0, MAX_EXPONENT, Default::Number(40.0)),
+];
+
+pub const INFO: ModelInfo = ModelInfo {
+    name: "banks",
+    title: "Banks anisotropic",
+    citation: "D. C. Banks, 1994, Illumination in diverse codimensions, SIGGRAPH 94, section 4",
+    params: PARAMS,
+    reciprocity: Reciprocity::NotReciprocal("the diffuse term kd sqrt(1 - (wi.T)^2) depends on wi alone"),
+};
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Banks {
+    pub kd: Vec3,
+    pub ks: Vec3,
+    pub exponent: f32,
+}
+
+impl Banks {
+    pub fn from_fields(f: &Fields) -> Result<Self, MaterialError> {
+        Ok(Banks { kd: f.rgb("kd")?, ks: f.rgb("ks")?, exponent: f.number("exponent")? })
+    }
+}
+
+impl Bsdf for Banks {
+    #[inline(always)]
+    fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
+        if !above(wi, wo) {
+            return Vec3::ZERO;
+        }
+        let l_n = safe_sqrt(1.0 - wi.x * wi.x);
+        let v_r = l_n * safe_sqrt(1.0 - wo.x * wo.x) - wi.x * wo.x;
+        self.kd * l_n + self.ks * pow(v_r.max(0.0), self.exponent)
+    }
+}

@@ -1,0 +1,143 @@
+//! Goldman's "fake fur": a statistical layer of hairs over any other material (the skin).
+//!
+//! Citation: D. B. Goldman, 1997, "Fake fur rendering", SIGGRAPH 97, section 3 (eqs. 1-7). With T
+//! the hair tangent and N the surface normal:
+//! - `f_diffuse = Kd sin(T, wi)`; `f_specular = Ks max(0, sin(T,wi) sin(T,wo) - (T.wi)(T.wo))^p`
+//!   (the Kajiya-Kay cone cosine for directions pointing away from the hair).
+//! - `kappa = ((T x wi).(T x wo)) / (|T x wi| |T x wo|)`,
+//!   `f_dir = (1 + kappa)/2 rho_reflect + (1 - kappa)/2 rho_transmit`.
+//! - `f_surface = 1 + rho_surface (smoothstep(cos theta_max, cos theta_min, N.wi) - 1)`.
+//! - `alpha_f(w) = 1 - exp(-D A_h g(w))`, `g(w) = sin(w, T) / (w.N)`, `A_h = l (r_base + r_top) / 2`.
+//! - `f_hair = f_dir f_surface (f_diffuse + f_specular)`,
+//!   `lambda_hair = K_L (1 - s alpha_f(wi)) f_hair`, `lambda_skin = K_L (1 - alpha_f(wi)) f_skin`,
+//!   `L = alpha_f(wo) lambda_hair + (1 - alpha_f(wo)) lambda_skin`.
+//!
+//! # How Goldman's terms become a BRDF
+//! Goldman's lambdas are reflected radiances for a light of intensity K_L. The hair terms carry no
+//! cosine (Kajiya-Kay's sin(T, wi) plays its part); the skin's shading carries its own cosine,
+//! `f_skin = f_skin_brdf cos_i`. The renderer computes `f Li cos_i`, so dividing L by `K_L cos_i`:
+//!
+//! `f = alpha_f(wo) (1 - s alpha_f(wi)) f_hair / cos_i + (1 - alpha_f(wo)) (1 - alpha_f(wi)) f_skin_brdf`.
+//!
+//! f cos_i stays bounded at grazing incidence (f itself grows like 1/cos_i, as the hair layer is lit
+//! edge-on). With `density` = 0, alpha_f = 0 and f equals the skin exactly.
+//! The hair tangent is T tilted toward N by `hair_elevation`: `(cos e, 0, sin e)` locally.
+//! Not reciprocal (the diffuse and self-shadowing terms depend on wi alone).
+
+use crate::bsdf::{Bsdf, above};
+use crate::material::Material;
+use crate::math::{exp, pow, smoothstep};
+use crate::models::banks::MAX_INTENSITY;
+use crate::models::kajiya_kay::fibre_terms;
+use crate::models::phong::MAX_EXPONENT;
+use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reciprocity};
+use glam::Vec3;
+
+/// Largest hair density, length or radius accepted (scene units): far beyond any furry surface,
+/// small enough that D A_h g stays finite in f32.
+pub const MAX_SIZE: f64 = 1e6;
+
+pub const PARAMS: &[Param] = &[
+    Param::new("skin", "the material under the hair", Kind::Material, 0.0, 0.0, Default::Preset("skin")),
+    Param::new("kd", "hair diffuse coefficient Kd", Kind::Rgb, 0.0, MAX_INTENSITY, Default::Rgb([0.35, 0.22, 0.12])),
+    Param::new("ks", "hair specular coefficient Ks", Kind::Rgb, 0.0, MAX_INTENSITY, Default::Rgb([0.25, 0.22, 0.2])),
+    Param::new("exponent", "hair specular exponent p", Kind::Number, 0.0, MAX_EXPONENT, Default::Number(20.0)),
+    Param::new("rho_reflect", "weight of light reflected back toward its side of the hair", Kind::Number, 0.0, 1.0, Default::Number(1.0)),
+    Param::new("rho_transmit", "weight of light transmitted through to the far side", Kind::Number, 0.0, 1.0, Default::Number(0.4)),
+    Param::new("rho_surface", "strength of self-shadowing toward grazing light", Kind::Number, 0.0, 1.0, Default::Number(0.7)),
+    Param::new("theta_min", "light angle from N (degrees) below which the hair is fully lit", Kind::Number, 0.0, 90.0, Default::Number(20.0)),
+    Param::new("theta_max", "light angle from N (degrees) beyond which shadowing is full (1 - rho_surface)", Kind::Number, 0.0, 90.0, Default::Number(85.0)),
+    Param::new("density", "hairs per unit area D", Kind::Number, 0.0, MAX_SIZE, Default::Number(200.0)),
+    Param::new("hair_length", "hair length l", Kind::Number, 0.0, MAX_SIZE, Default::Number(1.0)),
+    Param::new("radius_base", "hair radius at the root", Kind::Number, 0.0, MAX_SIZE, Default::Number(0.01)),
+    Param::new("radius_top", "hair radius at the tip (at most radius_base)", Kind::Number, 0.0, MAX_SIZE, Default::Number(0.005)),
+    Param::new("hair_shadow", "hair-over-hair shadowing s (the notes fix it at 1/2)", Kind::Number, 0.0, 1.0, Default::Number(0.5)),
+    Param::new("hair_elevation", "tilt of the hair from T toward N (degrees)", Kind::Number, 0.0, 90.0, Default::Number(0.0)),
+];
+
+pub const INFO: ModelInfo = ModelInfo {
+    name: "fakefur",
+    title: "Goldman fake fur over a skin material",
+    citation: "D. B. Goldman, 1997, Fake fur rendering, SIGGRAPH 97, section 3, eqs. 1-7",
+    params: PARAMS,
+    reciprocity: Reciprocity::NotReciprocal("the hair diffuse and self-shadowing terms depend on wi alone"),
+};
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fakefur {
+    pub skin: Box<Material>,
+    pub kd: Vec3,
+    pub ks: Vec3,
+    pub exponent: f32,
+    pub rho_reflect: f32,
+    pub rho_transmit: f32,
+    pub rho_surface: f32,
+    /// cos(theta_max) and cos(theta_min): the smoothstep's edges in cosine space.
+    pub cos_theta_max: f32,
+    pub cos_theta_min: f32,
+    /// D A_h: expected hair cross-section per unit area.
+    pub coverage: f32,
+    pub hair_shadow: f32,
+    /// The hair tangent in the local frame.
+    pub hair_tangent: Vec3,
+}
+
+impl Fakefur {
+    pub fn from_fields(f: &Fields) -> Result<Self, MaterialError> {
+        let skin = match f.raw("skin") {
+            Some(v) => Material::from_value_at(v, f.origin(), &format!("{}skin", f.prefix()))?,
+            None => Material::preset("skin").expect("the `skin` preset exists"),
+        };
+        let (theta_min, theta_max) = (f.number("theta_min")?, f.number("theta_max")?);
+        if theta_min >= theta_max {
+            return Err(f.err("theta_max", format!("must exceed theta_min ({theta_min}), found {theta_max}")));
+        }
+        let (rb, rt) = (f.number("radius_base")?, f.number("radius_top")?);
+        if rt > rb {
+            return Err(f.err("radius_top", format!("hairs taper: radius_top ({rt}) must not exceed radius_base ({rb})")));
+        }
+        let area = f.number("hair_length")? * (rb + rt) / 2.0;
+        let e = f.number("hair_elevation")?.to_radians();
+        Ok(Fakefur {
+            skin: Box::new(skin),
+            kd: f.rgb("kd")?,
+            ks: f.rgb("ks")?,
+            exponent: f.number("exponent")?,
+            rho_reflect: f.number("rho_reflect")?,
+            rho_transmit: f.number("rho_transmit")?,
+            rho_surface: f.number("rho_surface")?,
+            cos_theta_max: theta_max.to_radians().cos(),
+            cos_theta_min: theta_min.to_radians().cos(),
+            coverage: f.number("density")? * area,
+            hair_shadow: f.number("hair_shadow")?,
+            hair_tangent: Vec3::new(e.cos(), 0.0, e.sin()),
+        })
+    }
+
+    /// Goldman's opacity alpha_f(w) for a direction above the horizon, given sin(w, T).
+    #[inline(always)]
+    pub fn opacity(&self, w: Vec3, sin_t: f32) -> f32 {
+        1.0 - exp(-self.coverage * sin_t / w.z)
+    }
+}
+
+impl Bsdf for Fakefur {
+    fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
+        if !above(wi, wo) {
+            return Vec3::ZERO;
+        }
+        let (si, so, cone) = fibre_terms(self.hair_tangent, wi, wo);
+        let t = self.hair_tangent;
+        // (T x wi).(T x wo) = wi.wo - (T.wi)(T.wo) for unit T; undefined (0/0) when either
+        // direction runs along the hair, where kappa = 0 weighs reflection and transmission equally.
+        let denom = si * so;
+        let kappa = if denom > 0.0 { ((wi.dot(wo) - t.dot(wi) * t.dot(wo)) / denom).clamp(-1.0, 1.0) } else { 0.0 };
+        let f_dir = 0.5 * (1.0 + kappa) * self.rho_reflect + 0.5 * (1.0 - kappa) * self.rho_transmit;
+        let f_surface = 1.0 + self.rho_surface * (smoothstep(self.cos_theta_max, self.cos_theta_min, wi.z) - 1.0);
+        let f_hair = (self.kd * si + self.ks * pow(cone.max(0.0), self.exponent)) * (f_dir * f_surface);
+        let (a_i, a_o) = (self.opacity(wi, si), self.opacity(wo, so));
+        let hair = f_hair * (a_o * (1.0 - self.hair_shadow * a_i) / wi.z);
+        let skin_weight = (1.0 - a_o) * (1.0 - a_i);
+        if skin_weight > 0.0 { hair + self.skin.eval(wi, wo) * skin_weight } else { hair }
+    }
+}

@@ -1,0 +1,68 @@
+//! Presets: the six published Lafortune fits plus hand-made materials, each with its source.
+//!
+//! The fits are the numbers of `presets/lafortune-fits.json` (as published in the pbrt v1 material
+//! sources; `matte_finished_steel` is the lecture notes' material). The others are in
+//! `presets/presets.toml` and say there whether they are hand-tuned.
+
+use crate::material::Material;
+use serde_json::{Value, json};
+use std::sync::OnceLock;
+
+const FITS: &str = include_str!("../presets/lafortune-fits.json");
+const HAND_MADE: &str = include_str!("../presets/presets.toml");
+
+/// A named material with its source.
+#[derive(Debug, Clone)]
+pub struct Preset {
+    pub name: String,
+    /// Where its numbers come from: a published table, or "hand-tuned".
+    pub source: String,
+    /// The material table, as a material file would hold it.
+    pub value: Value,
+}
+
+impl Preset {
+    /// The preset's material. Every preset is validated by this crate's tests, so a failure here is
+    /// a bug in the shipped preset files.
+    pub fn material(&self) -> Material {
+        Material::from_value(&self.value, &format!("preset {:?}", self.name))
+            .unwrap_or_else(|e| panic!("shipped preset is invalid: {e}"))
+    }
+}
+
+/// Every preset, the published fits first.
+pub fn all() -> &'static [Preset] {
+    static ALL: OnceLock<Vec<Preset>> = OnceLock::new();
+    ALL.get_or_init(|| {
+        let fits: Value = serde_json::from_str(FITS).expect("presets/lafortune-fits.json is valid JSON");
+        let mut out = Vec::new();
+        for (name, m) in fits["materials"].as_object().expect("fits file has a `materials` table") {
+            let lobes: Vec<Value> =
+                m["lobes"].as_array().expect("each fit has lobes").iter().map(|l| json!({"cxy": l["cxy"], "cz": l["cz"], "n": l["n"]})).collect();
+            out.push(Preset {
+                name: name.clone(),
+                source: format!("published Lafortune et al. 1997 fit: {}", m["source"].as_str().unwrap_or("pbrt v1")),
+                value: json!({"model": "lafortune", "diffuse": m["diffuse"], "lobes": lobes}),
+            });
+        }
+        let table: toml::Table = HAND_MADE.parse().expect("presets/presets.toml is valid TOML");
+        for p in table["preset"].as_array().expect("presets.toml has [[preset]] entries") {
+            out.push(Preset {
+                name: p["name"].as_str().expect("preset name").to_string(),
+                source: p["source"].as_str().expect("preset source").to_string(),
+                value: crate::params::toml_to_json(p["material"].clone()),
+            });
+        }
+        out
+    })
+}
+
+/// A preset by name.
+pub fn find(name: &str) -> Option<&'static Preset> {
+    all().iter().find(|p| p.name == name)
+}
+
+/// Every preset's name.
+pub fn names() -> Vec<&'static str> {
+    all().iter().map(|p| p.name.as_str()).collect()
+}
