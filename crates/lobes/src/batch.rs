@@ -6,8 +6,13 @@
 //! times (AVX-512, AVX2+FMA, baseline x86-64 or the target's default) and the widest one the CPU
 //! supports is chosen at run time. Rayon splits the pairs into chunks across threads.
 
-use crate::bsdf::Bsdf;
+use crate::bsdf::{Bsdf, above};
 use crate::material::Material;
+use crate::models::cook_torrance::{CookTorrance, Distribution, Fresnel, Shadowing};
+use crate::models::fakefur::HairLayer;
+use crate::models::lafortune::{Lafortune, Lobe};
+use crate::models::lambert::Lambert;
+use crate::models::ward::{Ward, WardVariant};
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -95,24 +100,142 @@ pub fn eval_batch(m: &Material, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
         });
 }
 
+/// What the kernel computes per pair: a new value from the directions and, for layered models,
+/// the value already in the output (the layer below, evaluated by an earlier pass).
+///
+/// Operations are `Copy` and the kernel takes them by value: parameters reached through a reference
+/// would be reloaded on every pair (the compiler cannot prove the output stores leave them alone),
+/// which blocks vectorisation.
+trait PairOp: Copy {
+    /// Whether `apply` reads the previous output value (else the kernel does not load it).
+    const READS_PREV: bool;
+    fn apply(&self, wi: Vec3, wo: Vec3, prev: Vec3) -> Vec3;
+}
+
+/// A plain model: f(wi, wo).
+#[derive(Clone, Copy)]
+struct Plain<B>(B);
+
+impl<B: Bsdf + Copy> PairOp for Plain<B> {
+    const READS_PREV: bool = false;
+    #[inline(always)]
+    fn apply(&self, wi: Vec3, wo: Vec3, _prev: Vec3) -> Vec3 {
+        self.0.eval(wi, wo)
+    }
+}
+
+/// Goldman's hair layer over a skin value already in the output.
+#[derive(Clone, Copy)]
+struct HairOverSkin(HairLayer);
+
+impl PairOp for HairOverSkin {
+    const READS_PREV: bool = true;
+    #[inline(always)]
+    fn apply(&self, wi: Vec3, wo: Vec3, skin: Vec3) -> Vec3 {
+        let (hair, w) = self.0.eval(wi, wo);
+        hair + skin * w
+    }
+}
+
+/// Cook-Torrance with its three options fixed at compile time (see [`CookTorrance::eval_with`]).
+#[derive(Clone, Copy)]
+struct FixedCt<const D: u8, const S: u8, const F: u8>(CookTorrance);
+
+impl<const D: u8, const S: u8, const F: u8> Bsdf for FixedCt<D, S, F> {
+    #[inline(always)]
+    fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
+        let d = [Distribution::Ggx, Distribution::Beckmann][D as usize];
+        let s = [Shadowing::SmithSeparable, Shadowing::SmithCorrelated, Shadowing::VCavity][S as usize];
+        let f = [Fresnel::None, Fresnel::Schlick, Fresnel::Conductor][F as usize];
+        self.0.eval_with(d, s, f, wi, wo)
+    }
+}
+
+/// Ward with its variant fixed at compile time.
+#[derive(Clone, Copy)]
+struct FixedWard<const V: u8>(Ward);
+
+impl<const V: u8> Bsdf for FixedWard<V> {
+    #[inline(always)]
+    fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
+        self.0.eval_with([WardVariant::Ward, WardVariant::Duer, WardVariant::Balanced][V as usize], wi, wo)
+    }
+}
+
+fn ct_chunk(m: &CookTorrance, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
+    match m.distribution {
+        Distribution::Ggx => ct_shadowing::<0>(m, wi, wo, out, cosine),
+        Distribution::Beckmann => ct_shadowing::<1>(m, wi, wo, out, cosine),
+    }
+}
+
+fn ct_shadowing<const D: u8>(m: &CookTorrance, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
+    match m.shadowing {
+        Shadowing::SmithSeparable => ct_fresnel::<D, 0>(m, wi, wo, out, cosine),
+        Shadowing::SmithCorrelated => ct_fresnel::<D, 1>(m, wi, wo, out, cosine),
+        Shadowing::VCavity => ct_fresnel::<D, 2>(m, wi, wo, out, cosine),
+    }
+}
+
+fn ct_fresnel<const D: u8, const S: u8>(m: &CookTorrance, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
+    match m.fresnel {
+        Fresnel::None => dispatch(Plain(FixedCt::<D, S, 0>(*m)), wi, wo, out, cosine),
+        Fresnel::Schlick => dispatch(Plain(FixedCt::<D, S, 1>(*m)), wi, wo, out, cosine),
+        Fresnel::Conductor => dispatch(Plain(FixedCt::<D, S, 2>(*m)), wi, wo, out, cosine),
+    }
+}
+
+/// Lafortune, one pass per lobe over the chunk: a loop over the lobes inside the loop over pairs
+/// would not vectorise. The passes add the terms in the same order as [`Bsdf::eval`], so the
+/// results are identical.
+fn lafortune_chunk(m: &Lafortune, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
+    let SoaMut { x, y, z } = out;
+    let last = m.lobes.len() - 1;
+    dispatch(Plain(Lambert { albedo: m.diffuse }), wi, wo, SoaMut { x: &mut *x, y: &mut *y, z: &mut *z }, false);
+    for (k, lobe) in m.lobes.iter().enumerate() {
+        dispatch(AddLobe(*lobe), wi, wo, SoaMut { x: &mut *x, y: &mut *y, z: &mut *z }, cosine && k == last);
+    }
+}
+
+/// One Lafortune lobe added to the value already in the output.
+#[derive(Clone, Copy)]
+struct AddLobe(Lobe);
+
+impl PairOp for AddLobe {
+    const READS_PREV: bool = true;
+    #[inline(always)]
+    fn apply(&self, wi: Vec3, wo: Vec3, prev: Vec3) -> Vec3 {
+        if above(wi, wo) { prev + self.0.eval(wi, wo) } else { prev }
+    }
+}
+
 /// One chunk: picks the model's monomorphic loop.
 fn eval_chunk(m: &Material, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
     match m {
-        Material::Lambert(b) => dispatch(b, wi, wo, out, cosine),
-        Material::Phong(b) => dispatch(b, wi, wo, out, cosine),
-        Material::BlinnPhong(b) => dispatch(b, wi, wo, out, cosine),
-        Material::Lafortune(b) => dispatch(b, wi, wo, out, cosine),
-        Material::Banks(b) => dispatch(b, wi, wo, out, cosine),
-        Material::Ward(b) => dispatch(b, wi, wo, out, cosine),
-        Material::CookTorrance(b) => dispatch(b, wi, wo, out, cosine),
-        Material::AshikhminShirley(b) => dispatch(b, wi, wo, out, cosine),
-        Material::KajiyaKay(b) => dispatch(b, wi, wo, out, cosine),
-        Material::Fakefur(b) => dispatch(b, wi, wo, out, cosine),
+        Material::Lambert(b) => dispatch(Plain(*b), wi, wo, out, cosine),
+        Material::Phong(b) => dispatch(Plain(*b), wi, wo, out, cosine),
+        Material::BlinnPhong(b) => dispatch(Plain(*b), wi, wo, out, cosine),
+        Material::Lafortune(b) => lafortune_chunk(b, wi, wo, out, cosine),
+        Material::Banks(b) => dispatch(Plain(*b), wi, wo, out, cosine),
+        Material::Ward(b) => match b.variant {
+            WardVariant::Ward => dispatch(Plain(FixedWard::<0>(*b)), wi, wo, out, cosine),
+            WardVariant::Duer => dispatch(Plain(FixedWard::<1>(*b)), wi, wo, out, cosine),
+            WardVariant::Balanced => dispatch(Plain(FixedWard::<2>(*b)), wi, wo, out, cosine),
+        },
+        Material::CookTorrance(b) => ct_chunk(b, wi, wo, out, cosine),
+        Material::AshikhminShirley(b) => dispatch(Plain(*b), wi, wo, out, cosine),
+        Material::KajiyaKay(b) => dispatch(Plain(*b), wi, wo, out, cosine),
+        Material::Fakefur(b) => {
+            // Two passes over the chunk: the skin's own loop, then the hair layer over it.
+            let SoaMut { x, y, z } = out;
+            eval_chunk(&b.skin, wi, wo, SoaMut { x: &mut *x, y: &mut *y, z: &mut *z }, false);
+            dispatch(HairOverSkin(b.hair), wi, wo, SoaMut { x, y, z }, cosine)
+        }
     }
 }
 
 #[inline(always)]
-fn kernel<B: Bsdf>(b: &B, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
+fn kernel<P: PairOp>(p: P, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
     let n = out.x.len();
     let (wix, wiy, wiz) = (&wi.x[..n], &wi.y[..n], &wi.z[..n]);
     let (wox, woy, woz) = (&wo.x[..n], &wo.y[..n], &wo.z[..n]);
@@ -120,7 +243,8 @@ fn kernel<B: Bsdf>(b: &B, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
     for k in 0..n {
         let i = Vec3::new(wix[k], wiy[k], wiz[k]);
         let o = Vec3::new(wox[k], woy[k], woz[k]);
-        let mut f = b.eval(i, o);
+        let prev = if P::READS_PREV { Vec3::new(ox[k], oy[k], oz[k]) } else { Vec3::ZERO };
+        let mut f = p.apply(i, o, prev);
         if cosine {
             f *= i.z.max(0.0);
         }
@@ -132,13 +256,13 @@ fn kernel<B: Bsdf>(b: &B, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2,fma,bmi2")]
-fn kernel_avx512<B: Bsdf>(b: &B, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
+fn kernel_avx512<P: PairOp>(b: P, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
     kernel(b, wi, wo, out, cosine)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn kernel_avx2<B: Bsdf>(b: &B, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
+fn kernel_avx2<P: PairOp>(b: P, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
     kernel(b, wi, wo, out, cosine)
 }
 
@@ -177,7 +301,7 @@ pub fn simd_level() -> SimdLevel {
     SimdLevel::Baseline
 }
 
-fn dispatch<B: Bsdf>(b: &B, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
+fn dispatch<P: PairOp>(b: P, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
     #[cfg(target_arch = "x86_64")]
     match simd_level() {
         // SAFETY: the CPU supports the features these functions were compiled for (checked above).

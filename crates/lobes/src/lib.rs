@@ -12,11 +12,13 @@
 pub mod batch;
 pub mod bsdf;
 pub mod frame;
+pub mod io;
 pub mod material;
 pub mod math;
 pub mod models;
 pub mod params;
 pub mod presets;
+pub mod rng;
 
 pub use bsdf::Bsdf;
 pub use frame::{Frame, FrameError};

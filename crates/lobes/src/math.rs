@@ -120,11 +120,11 @@ mod tests {
 
     #[test]
     fn log2_matches_std() {
-        let mut x = 1e-44_f32;
-        while x < 1e38 {
+        // Every 9973rd positive finite f32, subnormals included.
+        for bits in (1..0x7f80_0000_u32).step_by(9973) {
+            let x = f32::from_bits(bits);
             let (got, want) = (log2(x) as f64, (x as f64).log2());
             assert!((got - want).abs() <= 4.0 * f32::EPSILON as f64 * want.abs().max(1.0), "log2({x}) = {got}, want {want}");
-            x *= 1.0137;
         }
         assert_eq!(log2(1.0), 0.0);
         assert_eq!(log2(0.0), f32::NEG_INFINITY);

@@ -321,7 +321,7 @@ impl<'a> Fields<'a> {
             }
             Value::Array(a) => Err(self.err(
                 name,
-                format!("expected an RGB triple [r, g, b] or one number, found a list of {} items", a.len()),
+                format!("expected an RGB triple [r, g, b] or one number, found a list of {} items; allowed {}", a.len(), p.allowed()),
             )),
             _ => Ok(Some(Vec3::splat(self.checked_number(p, name, v)?))),
         }
@@ -379,7 +379,7 @@ impl<'a> Fields<'a> {
 }
 
 /// The closest of `candidates` to `word` by edit distance, if it is close enough to be a typo.
-fn closest<'c>(word: &str, candidates: &[&'c str]) -> Option<&'c str> {
+pub fn closest<'c>(word: &str, candidates: &[&'c str]) -> Option<&'c str> {
     candidates
         .iter()
         .map(|c| (strsim::levenshtein(word, c), *c))

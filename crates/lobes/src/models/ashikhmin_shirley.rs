@@ -31,7 +31,7 @@ pub const INFO: ModelInfo = ModelInfo {
     reciprocity: Reciprocity::Reciprocal,
 };
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AshikhminShirley {
     pub rs: Vec3,
     pub rd: Vec3,

@@ -33,7 +33,7 @@ pub const INFO: ModelInfo = ModelInfo {
     reciprocity: Reciprocity::NotReciprocal("the diffuse term kd sqrt(1 - (wi.T)^2) depends on wi alone"),
 };
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Banks {
     pub kd: Vec3,
     pub ks: Vec3,

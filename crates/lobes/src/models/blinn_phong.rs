@@ -26,7 +26,7 @@ pub const INFO: ModelInfo = ModelInfo {
     reciprocity: Reciprocity::Reciprocal,
 };
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BlinnPhong {
     pub diffuse: Vec3,
     pub specular: Vec3,

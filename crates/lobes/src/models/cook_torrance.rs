@@ -53,9 +53,12 @@ pub enum Distribution {
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Fresnel {
+    /// F = 1.
     None,
-    Schlick { f0: Vec3 },
-    Conductor { eta: Vec3, k: Vec3 },
+    /// Schlick's approximation with `f0`.
+    Schlick,
+    /// Exact conductor Fresnel with `eta` + i `k`.
+    Conductor,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -65,22 +68,28 @@ pub enum Shadowing {
     VCavity,
 }
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CookTorrance {
     pub distribution: Distribution,
     pub alpha_x: f32,
     pub alpha_y: f32,
     pub fresnel: Fresnel,
+    /// Schlick's normal-incidence reflectance (used when `fresnel` is `Schlick`).
+    pub f0: Vec3,
+    /// Conductor index, real and imaginary parts (used when `fresnel` is `Conductor`).
+    pub eta: Vec3,
+    pub k: Vec3,
     pub shadowing: Shadowing,
-    pub diffuse: Option<Vec3>,
+    /// The Lambertian term's reflectance; zero when the material file leaves `diffuse` out.
+    pub diffuse: Vec3,
 }
 
 impl CookTorrance {
     pub fn from_fields(f: &Fields) -> Result<Self, MaterialError> {
         let distribution = if f.choice("distribution")? == "beckmann" { Distribution::Beckmann } else { Distribution::Ggx };
         let fresnel = match f.choice("fresnel")? {
-            "schlick" => Fresnel::Schlick { f0: f.rgb("f0")? },
-            "conductor" => Fresnel::Conductor { eta: f.rgb("eta")?, k: f.rgb("k")? },
+            "schlick" => Fresnel::Schlick,
+            "conductor" => Fresnel::Conductor,
             _ => Fresnel::None,
         };
         let shadowing = match f.choice("shadowing")? {
@@ -93,34 +102,39 @@ impl CookTorrance {
             alpha_x: f.number("alpha_x")?,
             alpha_y: f.number("alpha_y")?,
             fresnel,
+            f0: f.rgb("f0")?,
+            eta: f.rgb("eta")?,
+            k: f.rgb("k")?,
             shadowing,
-            diffuse: f.rgb_opt("diffuse")?,
+            diffuse: f.rgb_opt("diffuse")?.unwrap_or(Vec3::ZERO),
         })
     }
 
     /// D(h) for a unit half vector h with h.z > 0.
     #[inline(always)]
-    pub fn d(&self, h: Vec3) -> f32 {
+    pub fn d(&self, dist: Distribution, h: Vec3) -> f32 {
         let (ax, ay) = (self.alpha_x, self.alpha_y);
         let (sx, sy) = (h.x / ax, h.y / ay);
-        match self.distribution {
+        match dist {
             Distribution::Ggx => {
                 let q = sx * sx + sy * sy + h.z * h.z;
                 1.0 / (PI * ax * ay * q * q)
             }
             Distribution::Beckmann => {
                 let hz2 = h.z * h.z;
-                exp(-(sx * sx + sy * sy) / hz2) / (PI * ax * ay * hz2 * hz2)
+                // Divided by hz^2 twice: hz^4 alone underflows f32 near grazing (0/0).
+                exp(-(sx * sx + sy * sy) / hz2) / hz2 / (PI * ax * ay * hz2)
             }
         }
     }
 
     /// Smith's Lambda(w) for a direction with w.z > 0.
     #[inline(always)]
-    pub fn lambda(&self, w: Vec3) -> f32 {
+    pub fn lambda(&self, dist: Distribution, w: Vec3) -> f32 {
         // alpha^2 tan^2(theta) = (wx^2 ax^2 + wy^2 ay^2) / wz^2
-        let a2t2 = ((w.x * self.alpha_x).powi(2) + (w.y * self.alpha_y).powi(2)) / (w.z * w.z);
-        match self.distribution {
+        let (tx, ty) = (w.x * self.alpha_x, w.y * self.alpha_y);
+        let a2t2 = (tx * tx + ty * ty) / (w.z * w.z);
+        match dist {
             Distribution::Ggx => 0.5 * ((1.0 + a2t2).sqrt() - 1.0),
             Distribution::Beckmann => {
                 let a = 1.0 / a2t2.sqrt();
@@ -131,10 +145,10 @@ impl CookTorrance {
 
     /// G(wi, wo) for the unit half vector h.
     #[inline(always)]
-    pub fn g(&self, wi: Vec3, wo: Vec3, h: Vec3) -> f32 {
-        match self.shadowing {
-            Shadowing::SmithSeparable => 1.0 / ((1.0 + self.lambda(wi)) * (1.0 + self.lambda(wo))),
-            Shadowing::SmithCorrelated => 1.0 / (1.0 + self.lambda(wi) + self.lambda(wo)),
+    pub fn g(&self, dist: Distribution, shadowing: Shadowing, wi: Vec3, wo: Vec3, h: Vec3) -> f32 {
+        match shadowing {
+            Shadowing::SmithSeparable => 1.0 / ((1.0 + self.lambda(dist, wi)) * (1.0 + self.lambda(dist, wo))),
+            Shadowing::SmithCorrelated => 1.0 / (1.0 + self.lambda(dist, wi) + self.lambda(dist, wo)),
             Shadowing::VCavity => {
                 let k = 2.0 * h.z / wo.dot(h);
                 (k * wo.z).min(k * wi.z).min(1.0)
@@ -144,14 +158,29 @@ impl CookTorrance {
 
     /// F at `c` = wo.h.
     #[inline(always)]
-    pub fn f(&self, c: f32) -> Vec3 {
-        match self.fresnel {
+    pub fn f(&self, fresnel: Fresnel, c: f32) -> Vec3 {
+        match fresnel {
             Fresnel::None => Vec3::ONE,
-            Fresnel::Schlick { f0 } => f0 + (Vec3::ONE - f0) * pow5(1.0 - c),
-            Fresnel::Conductor { eta, k } => {
-                Vec3::new(fresnel_conductor(c, eta.x, k.x), fresnel_conductor(c, eta.y, k.y), fresnel_conductor(c, eta.z, k.z))
-            }
+            Fresnel::Schlick => self.f0 + (Vec3::ONE - self.f0) * pow5(1.0 - c),
+            Fresnel::Conductor => Vec3::new(
+                fresnel_conductor(c, self.eta.x, self.k.x),
+                fresnel_conductor(c, self.eta.y, self.k.y),
+                fresnel_conductor(c, self.eta.z, self.k.z),
+            ),
         }
+    }
+
+    /// f with the model's options passed in: the batch evaluator passes them as constants so each
+    /// combination compiles to its own branch-free loop.
+    #[inline(always)]
+    pub fn eval_with(&self, dist: Distribution, shadowing: Shadowing, fresnel: Fresnel, wi: Vec3, wo: Vec3) -> Vec3 {
+        if !above(wi, wo) {
+            return Vec3::ZERO;
+        }
+        // Both directions are above the horizon, so wi + wo has z > 0 and a unit half vector exists.
+        let h = (wi + wo).normalize();
+        let spec = self.d(dist, h) * self.g(dist, shadowing, wi, wo, h) / (4.0 * wi.z * wo.z);
+        self.f(fresnel, wo.dot(h)) * spec + self.diffuse * FRAC_1_PI
     }
 }
 
@@ -177,16 +206,6 @@ pub fn fresnel_conductor(c: f32, eta: f32, k: f32) -> f32 {
 impl Bsdf for CookTorrance {
     #[inline(always)]
     fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
-        if !above(wi, wo) {
-            return Vec3::ZERO;
-        }
-        // Both directions are above the horizon, so wi + wo has z > 0 and a unit half vector exists.
-        let h = (wi + wo).normalize();
-        let spec = self.d(h) * self.g(wi, wo, h) / (4.0 * wi.z * wo.z);
-        let base = self.f(wo.dot(h)) * spec;
-        match self.diffuse {
-            Some(d) => base + d * FRAC_1_PI,
-            None => base,
-        }
+        self.eval_with(self.distribution, self.shadowing, self.fresnel, wi, wo)
     }
 }

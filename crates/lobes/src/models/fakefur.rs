@@ -65,7 +65,15 @@ pub const INFO: ModelInfo = ModelInfo {
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fakefur {
+    /// The material under the hair.
     pub skin: Box<Material>,
+    /// The hair layer's parameters.
+    pub hair: HairLayer,
+}
+
+/// The hair layer: everything of the model but the skin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HairLayer {
     pub kd: Vec3,
     pub ks: Vec3,
     pub exponent: f32,
@@ -98,8 +106,7 @@ impl Fakefur {
         }
         let area = f.number("hair_length")? * (rb + rt) / 2.0;
         let e = f.number("hair_elevation")?.to_radians();
-        Ok(Fakefur {
-            skin: Box::new(skin),
+        let hair = HairLayer {
             kd: f.rgb("kd")?,
             ks: f.rgb("ks")?,
             exponent: f.number("exponent")?,
@@ -111,9 +118,12 @@ impl Fakefur {
             coverage: f.number("density")? * area,
             hair_shadow: f.number("hair_shadow")?,
             hair_tangent: Vec3::new(e.cos(), 0.0, e.sin()),
-        })
+        };
+        Ok(Fakefur { skin: Box::new(skin), hair })
     }
+}
 
+impl HairLayer {
     /// Goldman's opacity alpha_f(w) for a direction above the horizon, given sin(w, T).
     #[inline(always)]
     pub fn opacity(&self, w: Vec3, sin_t: f32) -> f32 {
@@ -121,10 +131,13 @@ impl Fakefur {
     }
 }
 
-impl Bsdf for Fakefur {
-    fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
+impl HairLayer {
+    /// The hair layer's part of f and the weight (1 - alpha_f(wo)) (1 - alpha_f(wi)) of the skin:
+    /// `f = hair + weight * f_skin`. Zero and zero below either horizon.
+    #[inline(always)]
+    pub fn eval(&self, wi: Vec3, wo: Vec3) -> (Vec3, f32) {
         if !above(wi, wo) {
-            return Vec3::ZERO;
+            return (Vec3::ZERO, 0.0);
         }
         let (si, so, cone) = fibre_terms(self.hair_tangent, wi, wo);
         let t = self.hair_tangent;
@@ -136,8 +149,14 @@ impl Bsdf for Fakefur {
         let f_surface = 1.0 + self.rho_surface * (smoothstep(self.cos_theta_max, self.cos_theta_min, wi.z) - 1.0);
         let f_hair = (self.kd * si + self.ks * pow(cone.max(0.0), self.exponent)) * (f_dir * f_surface);
         let (a_i, a_o) = (self.opacity(wi, si), self.opacity(wo, so));
-        let hair = f_hair * (a_o * (1.0 - self.hair_shadow * a_i) / wi.z);
-        let skin_weight = (1.0 - a_o) * (1.0 - a_i);
+        (f_hair * (a_o * (1.0 - self.hair_shadow * a_i) / wi.z), (1.0 - a_o) * (1.0 - a_i))
+    }
+}
+
+impl Bsdf for Fakefur {
+    fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
+        let (hair, skin_weight) = self.hair.eval(wi, wo);
+        // Skip the skin where the hair hides it completely (and below the horizons).
         if skin_weight > 0.0 { hair + self.skin.eval(wi, wo) * skin_weight } else { hair }
     }
 }

@@ -38,7 +38,7 @@ pub fn fibre_terms(t: Vec3, wi: Vec3, wo: Vec3) -> (f32, f32, f32) {
     (si, so, si * so - ti * to)
 }
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KajiyaKay {
     pub kd: Vec3,
     pub ks: Vec3,

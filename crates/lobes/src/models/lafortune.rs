@@ -26,6 +26,10 @@ pub const LOBE_PARAMS: &[Param] = &[
     Param::new("n", "lobe exponent", Kind::Rgb, 0.0, MAX_EXPONENT, Default::Required),
 ];
 
+/// Largest log2 of a lobe's peak value accepted: 2^100 leaves f32 (max 2^128) room for eight
+/// lobes and the cosine and pdf arithmetic done with f.
+pub const MAX_LOG2_PEAK: f32 = 100.0;
+
 /// Most lobes a material may have.
 pub const MAX_LOBES: usize = 8;
 
@@ -79,18 +83,46 @@ impl Lafortune {
                     (_, None) => return Err(l.err("cy", "missing: give `cxy`, or both `cx` and `cy`".into())),
                 },
             };
-            lobes.push(Lobe { cx, cy, cz: l.rgb("cz")?, n: l.rgb("n")? });
+            let (cz, n) = (l.rgb("cz")?, l.rgb("n")?);
+            // |Cx wi.x wo.x + Cy wi.y wo.y + Cz wi.z wo.z| <= max|C| for unit directions
+            // (Cauchy-Schwarz), so max|C|^n bounds the lobe; keep it well inside f32.
+            for ch in 0..3 {
+                let c = cx[ch].abs().max(cy[ch].abs()).max(cz[ch].abs());
+                let log2_peak = n[ch] * c.log2();
+                if log2_peak > MAX_LOG2_PEAK {
+                    return Err(l.err(
+                        "n",
+                        format!(
+                            "the lobe's peak max(|cx|, |cy|, |cz|)^n = {c}^{} = 2^{log2_peak:.0} overflows; \
+                             needs n log2(max |C|) <= {MAX_LOG2_PEAK} in every channel",
+                            n[ch]
+                        ),
+                    ));
+                }
+            }
+            lobes.push(Lobe { cx, cy, cz, n });
         }
         Ok(Lafortune { diffuse: f.rgb("diffuse")?, lobes })
     }
 }
 
+/// f for a diffuse term and a list of lobes.
+#[inline(always)]
+fn eval_lobes(diffuse: Vec3, lobes: &[Lobe], wi: Vec3, wo: Vec3) -> Vec3 {
+    if !above(wi, wo) {
+        return Vec3::ZERO;
+    }
+    // A plain indexed loop: iterator adaptors are not always inlined into the SIMD kernels.
+    let mut f = diffuse * FRAC_1_PI;
+    for k in 0..lobes.len() {
+        f += lobes[k].eval(wi, wo);
+    }
+    f
+}
+
 impl Bsdf for Lafortune {
     #[inline(always)]
     fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
-        if !above(wi, wo) {
-            return Vec3::ZERO;
-        }
-        self.lobes.iter().fold(self.diffuse * FRAC_1_PI, |acc, l| acc + l.eval(wi, wo))
+        eval_lobes(self.diffuse, &self.lobes, wi, wo)
     }
 }

@@ -18,7 +18,7 @@ pub const INFO: ModelInfo = ModelInfo {
     reciprocity: Reciprocity::Reciprocal,
 };
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Lambert {
     pub albedo: Vec3,
 }

@@ -29,7 +29,7 @@ pub const INFO: ModelInfo = ModelInfo {
     reciprocity: Reciprocity::Reciprocal,
 };
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Phong {
     pub diffuse: Vec3,
     pub specular: Vec3,

@@ -47,7 +47,7 @@ pub enum WardVariant {
     Balanced,
 }
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ward {
     pub diffuse: Vec3,
     pub specular: Vec3,
@@ -72,29 +72,38 @@ impl Ward {
         })
     }
 
-    /// The specular factor that multiplies rho_s.
+    /// The specular factor that multiplies rho_s, for `variant`.
     #[inline(always)]
-    pub fn lobe(&self, wi: Vec3, wo: Vec3) -> f32 {
+    pub fn lobe(&self, variant: WardVariant, wi: Vec3, wo: Vec3) -> f32 {
         let h = wi + wo;
         let (ax, ay) = (self.alpha_x, self.alpha_y);
         let e = exp(-((h.x / ax) * (h.x / ax) + (h.y / ay) * (h.y / ay)) / (h.z * h.z));
-        match self.variant {
+        match variant {
             WardVariant::Ward => e / (4.0 * PI * ax * ay * (wi.z * wo.z).sqrt()),
             WardVariant::Duer => e / (4.0 * PI * ax * ay * wi.z * wo.z),
             WardVariant::Balanced => {
+                // Divided by hz^2 twice: hz^4 alone underflows f32 near grazing.
                 let hz2 = h.z * h.z;
-                e * h.length_squared() / (PI * ax * ay * hz2 * hz2)
+                e / hz2 * (h.length_squared() / hz2) / (PI * ax * ay)
             }
         }
+    }
+}
+
+impl Ward {
+    /// f for the given variant (the batch evaluator passes it as a constant).
+    #[inline(always)]
+    pub fn eval_with(&self, variant: WardVariant, wi: Vec3, wo: Vec3) -> Vec3 {
+        if !above(wi, wo) {
+            return Vec3::ZERO;
+        }
+        self.diffuse * FRAC_1_PI + self.specular * self.lobe(variant, wi, wo)
     }
 }
 
 impl Bsdf for Ward {
     #[inline(always)]
     fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
-        if !above(wi, wo) {
-            return Vec3::ZERO;
-        }
-        self.diffuse * FRAC_1_PI + self.specular * self.lobe(wi, wo)
+        self.eval_with(self.variant, wi, wo)
     }
 }

@@ -1,0 +1,66 @@
+//! Atomic output: every file lobes writes goes to a temporary file beside its destination and is
+//! renamed into place once complete, so an interrupted run never leaves a truncated result.
+
+use std::fs;
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+
+/// The temporary name used while `path` is being written (same folder, so the rename is atomic).
+pub fn temp_path(path: &Path) -> PathBuf {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+}
+
+/// Writes through `write` into a temporary file, then renames it to `path`. On any error the
+/// temporary file is removed and the destination is untouched. Errors name the path.
+pub fn write_atomic(path: &Path, write: impl FnOnce(&mut io::BufWriter<fs::File>) -> io::Result<()>) -> io::Result<()> {
+    let tmp = temp_path(path);
+    let named = |e: io::Error, what: &str| io::Error::new(e.kind(), format!("{what} {}: {e}", path.display()));
+    let result = (|| {
+        let mut w = io::BufWriter::new(fs::File::create(&tmp).map_err(|e| named(e, "cannot create"))?);
+        write(&mut w).map_err(|e| named(e, "cannot write"))?;
+        w.flush().map_err(|e| named(e, "cannot write"))?;
+        w.into_inner().map_err(|e| named(e.into_error(), "cannot write"))?.sync_all().map_err(|e| named(e, "cannot write"))?;
+        fs::rename(&tmp, path).map_err(|e| named(e, "cannot rename the finished file onto"))
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// [`write_atomic`] for a byte buffer.
+pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    write_atomic(path, |w| w.write_all(bytes))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn writes_and_replaces_atomically() {
+        let dir = std::env::temp_dir().join(format!("lobes-io-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("out.txt");
+        write_bytes_atomic(&p, b"first").unwrap();
+        assert_eq!(fs::read(&p).unwrap(), b"first");
+        // A failing writer leaves the old file and no temporary behind.
+        let err = write_atomic(&p, |w| {
+            w.write_all(b"partial")?;
+            Err(io::Error::other("interrupted"))
+        })
+        .unwrap_err();
+        assert!(err.to_string().contains("out.txt"), "{err}");
+        assert_eq!(fs::read(&p).unwrap(), b"first");
+        assert!(!temp_path(&p).exists());
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn missing_folder_is_an_error_naming_the_path() {
+        let p = Path::new("/nonexistent-lobes-dir/x.npy");
+        let err = write_bytes_atomic(p, b"x").unwrap_err();
+        assert!(err.to_string().contains("/nonexistent-lobes-dir/x.npy"), "{err}");
+    }
+}
