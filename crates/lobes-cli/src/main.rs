@@ -1,3 +1,183 @@
+//! `lobes`: the command-line front end of the lobes toolkit.
+
+mod bench;
+mod dirs;
+mod plot;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use lobes::batch::{SoaVec, eval_batch};
+use lobes::params::Param;
+use lobes::{Bsdf, MODELS, Material};
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(name = "lobes", version, about = "Anisotropic reflectance models: evaluate, plot and benchmark them")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+/// MATERIAL everywhere is a preset name, a .toml or .json file, or inline JSON such as
+/// '{"model": "ward", "alpha_x": 0.05, "alpha_y": 0.3}'.
+#[derive(Subcommand)]
+enum Cmd {
+    /// Every model with its parameter table, and every preset with its source.
+    List,
+    /// Evaluate f (or f cos_i) for one direction pair or a file of pairs.
+    Eval {
+        /// Preset name, .toml/.json file, or inline JSON.
+        material: String,
+        /// Direction toward the light, local frame (z = normal, x = tangent): x,y,z.
+        #[arg(long, value_parser = dirs::parse_vec3, allow_hyphen_values = true, requires = "wo", conflicts_with = "dirs")]
+        wi: Option<[f64; 3]>,
+        /// Direction toward the viewer, local frame: x,y,z.
+        #[arg(long, value_parser = dirs::parse_vec3, allow_hyphen_values = true, requires = "wi")]
+        wo: Option<[f64; 3]>,
+        /// N x 6 pairs (wi xyz, wo xyz): .npy (float32/float64) or .csv.
+        #[arg(long, requires = "output")]
+        dirs: Option<PathBuf>,
+        /// Output for --dirs: .npy (float64 N x 3) or .csv.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Multiply by max(0, wi.z).
+        #[arg(long)]
+        cosine: bool,
+    },
+    /// Batch-evaluation throughput (M evals/s) on random pairs.
+    Bench {
+        /// Materials to time; by default one representative preset per model.
+        materials: Vec<String>,
+        /// Print a JSON list of {"material", "m_evals_per_s"}.
+        #[arg(long)]
+        json: bool,
+        /// Number of random pairs.
+        #[arg(long, default_value_t = 1 << 22)]
+        pairs: usize,
+        /// Timed runs (the median is reported), after one warm-up.
+        #[arg(long, default_value_t = 7)]
+        runs: usize,
+    },
+    /// Four-panel PNG of one material for one incident direction.
+    ///
+    /// Panels: (a) the plane of incidence and (b) the perpendicular plane through the normal, as
+    /// polar plots of f cos θi per channel; (c) a Rusinkiewicz θh/θd slice of log10 luminance of f;
+    /// (d) the 3D lobe.
+    Plot {
+        /// Preset name, .toml/.json file, or inline JSON.
+        material: String,
+        /// Polar angle of the incident direction from the normal, degrees, in [0, 90).
+        #[arg(long, allow_hyphen_values = true)]
+        theta_i: f64,
+        /// Azimuth of the incident direction from the tangent T toward B, degrees.
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        phi_i: f64,
+        /// Output PNG.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Image size in pixels, WIDTHxHEIGHT.
+        #[arg(long, default_value = "1600x1200")]
+        size: plot::Size,
+        /// Logarithmic radius (4 decades) in the polar panels.
+        #[arg(long)]
+        log: bool,
+    },
+    /// DIR/<preset>.png for every preset, DIR/contact-sheet.png and DIR/index.md.
+    Gallery {
+        /// Output folder (created if missing).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Polar angle of the incident direction, degrees, in [0, 90).
+        #[arg(long, default_value_t = 45.0, allow_hyphen_values = true)]
+        theta_i: f64,
+        /// Azimuth of the incident direction, degrees (off the tangent, so anisotropy shows).
+        #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
+        phi_i: f64,
+        /// Size of each preset's figure in pixels, WIDTHxHEIGHT.
+        #[arg(long, default_value = "1600x1200")]
+        size: plot::Size,
+        /// Logarithmic radius in the polar panels.
+        #[arg(long)]
+        log: bool,
+    },
+}
+
 fn main() {
-    println!("Hello, world!");
+    let cli = Cli::parse();
+    if let Err(e) = run(cli) {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.cmd {
+        Cmd::List => list(),
+        Cmd::Eval { material, wi, wo, dirs, output, cosine } => {
+            let m = Material::from_source(&material)?;
+            match (wi, wo, dirs, output) {
+                (Some(wi), Some(wo), _, _) => {
+                    let (wi, wo) = (dirs::unit("--wi", 0, "wi", &wi)?, dirs::unit("--wo", 0, "wo", &wo)?);
+                    let mut f = m.eval(wi, wo);
+                    if cosine {
+                        f *= wi.z.max(0.0);
+                    }
+                    println!("{:e} {:e} {:e}", f.x, f.y, f.z);
+                    Ok(())
+                }
+                (_, _, Some(input), Some(output)) => eval_file(&m, &input, &output, cosine),
+                _ => anyhow::bail!("give --wi and --wo, or --dirs IN -o OUT"),
+            }
+        }
+        Cmd::Bench { materials, json, pairs, runs } => bench::run(&materials, json, pairs, runs),
+        Cmd::Plot { material, theta_i, phi_i, output, size, log } => {
+            plot::plot(&material, theta_i, phi_i, &output, size, log)
+        }
+        Cmd::Gallery { output, theta_i, phi_i, size, log } => plot::gallery(&output, theta_i, phi_i, size, log),
+    }
+}
+
+fn eval_file(m: &Material, input: &std::path::Path, output: &std::path::Path, cosine: bool) -> Result<()> {
+    let table = dirs::read_table(input, 6)?;
+    let pairs = dirs::pairs_from_table(&input.display().to_string(), &table)?;
+    let mut out = SoaVec::zeros(pairs.len());
+    eval_batch(m, pairs.wi.view(), pairs.wo.view(), out.view_mut(), cosine);
+    let flat: Vec<f64> = (0..out.len())
+        .flat_map(|k| {
+            let f = out.get(k);
+            [f.x as f64, f.y as f64, f.z as f64]
+        })
+        .collect();
+    dirs::write_table(output, 3, &["r", "g", "b"], &flat).with_context(|| format!("writing {}", output.display()))
+}
+
+fn list() -> Result<()> {
+    println!("MODELS\n");
+    for m in MODELS {
+        println!("{} — {}", m.name, m.title);
+        println!("  {}", m.citation);
+        if let lobes::params::Reciprocity::NotReciprocal(why) = m.reciprocity {
+            println!("  not reciprocal: {why}");
+        }
+        print_params(m.params, "");
+        println!();
+    }
+    println!("PRESETS\n");
+    let width = lobes::presets::names().iter().map(|n| n.len()).max().unwrap_or(0);
+    for p in lobes::presets::all() {
+        let model = p.value["model"].as_str().unwrap_or("?");
+        println!("  {:width$}  {:18} {}", p.name, model, p.source);
+    }
+    Ok(())
+}
+
+fn print_params(params: &[Param], prefix: &str) {
+    for p in params {
+        let name = format!("{prefix}{}", p.name);
+        let cond = p.only_when.map(|(o, v)| format!(" [when {o} = {}]", v.join("/"))).unwrap_or_default();
+        println!("    {:22} {:38} default {:24} {}{}", name, p.allowed(), p.default_text(), p.meaning, cond);
+        if let lobes::params::Kind::List(rows) = p.kind {
+            print_params(rows, &format!("{name}[]."));
+        }
+    }
 }

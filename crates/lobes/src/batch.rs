@@ -48,7 +48,11 @@ impl SoaVec {
         SoaVec { x: vec![0.0; n], y: vec![0.0; n], z: vec![0.0; n] }
     }
     pub fn from_vecs(v: &[Vec3]) -> SoaVec {
-        SoaVec { x: v.iter().map(|v| v.x).collect(), y: v.iter().map(|v| v.y).collect(), z: v.iter().map(|v| v.z).collect() }
+        SoaVec {
+            x: v.iter().map(|v| v.x).collect(),
+            y: v.iter().map(|v| v.y).collect(),
+            z: v.iter().map(|v| v.z).collect(),
+        }
     }
     pub fn len(&self) -> usize {
         self.x.len()
@@ -87,17 +91,14 @@ pub fn eval_batch(m: &Material, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
         assert_eq!(s.len(), n, "eval_batch: output slices differ in length");
     }
     assert_eq!(out.x.len(), n, "eval_batch: output slices differ in length");
-    out.x
-        .par_chunks_mut(CHUNK)
-        .zip(out.y.par_chunks_mut(CHUNK))
-        .zip(out.z.par_chunks_mut(CHUNK))
-        .enumerate()
-        .for_each(|(c, ((ox, oy), oz))| {
+    out.x.par_chunks_mut(CHUNK).zip(out.y.par_chunks_mut(CHUNK)).zip(out.z.par_chunks_mut(CHUNK)).enumerate().for_each(
+        |(c, ((ox, oy), oz))| {
             let r = c * CHUNK..(c * CHUNK + ox.len());
             let wi = Soa { x: &wi.x[r.clone()], y: &wi.y[r.clone()], z: &wi.z[r.clone()] };
             let wo = Soa { x: &wo.x[r.clone()], y: &wo.y[r.clone()], z: &wo.z[r] };
             eval_chunk(m, wi, wo, SoaMut { x: ox, y: oy, z: oz }, cosine);
-        });
+        },
+    );
 }
 
 /// What the kernel computes per pair: a new value from the directions and, for layered models,

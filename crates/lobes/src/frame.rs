@@ -129,11 +129,7 @@ impl Frame {
         let p = v - self.n * v.dot(self.n);
         let (x, y) = (p.dot(self.t), p.dot(self.b));
         // A projection this short relative to |v| carries no usable direction (f32 rounding).
-        if x.hypot(y) <= 1e-6 * v.length() {
-            None
-        } else {
-            Some(y.atan2(x))
-        }
+        if x.hypot(y) <= 1e-6 * v.length() { None } else { Some(y.atan2(x)) }
     }
 }
 

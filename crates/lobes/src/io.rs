@@ -20,7 +20,10 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&mut io::BufWriter<fs::File>
         let mut w = io::BufWriter::new(fs::File::create(&tmp).map_err(|e| named(e, "cannot create"))?);
         write(&mut w).map_err(|e| named(e, "cannot write"))?;
         w.flush().map_err(|e| named(e, "cannot write"))?;
-        w.into_inner().map_err(|e| named(e.into_error(), "cannot write"))?.sync_all().map_err(|e| named(e, "cannot write"))?;
+        w.into_inner()
+            .map_err(|e| named(e.into_error(), "cannot write"))?
+            .sync_all()
+            .map_err(|e| named(e, "cannot write"))?;
         fs::rename(&tmp, path).map_err(|e| named(e, "cannot rename the finished file onto"))
     })();
     if result.is_err() {

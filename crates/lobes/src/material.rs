@@ -78,11 +78,17 @@ impl Material {
         let names: Vec<&str> = MODELS.iter().map(|m| m.name).collect();
         let name = match map.get("model") {
             Some(Value::String(s)) => s.as_str(),
-            Some(other) => return Err(err(&model_field, format!("expected a model name, found {}; models: {}", describe(other), names.join(", ")))),
+            Some(other) => {
+                return Err(err(
+                    &model_field,
+                    format!("expected a model name, found {}; models: {}", describe(other), names.join(", ")),
+                ));
+            }
             None => return Err(err(&model_field, format!("missing required key; models: {}", names.join(", ")))),
         };
         let info = model_info(name).ok_or_else(|| {
-            let hint = crate::params::closest(name, &names).map(|c| format!(" (did you mean {c:?}?)")).unwrap_or_default();
+            let hint =
+                crate::params::closest(name, &names).map(|c| format!(" (did you mean {c:?}?)")).unwrap_or_default();
             err(&model_field, format!("unknown model {name:?}{hint}; models: {}", names.join(", ")))
         })?;
         let f = Fields::new(origin, &prefix, v, info.params, &["model"])?;

@@ -52,8 +52,7 @@ pub fn exp2(x: f32) -> f32 {
     let p = 1.0
         + f * (1.0
             + f * (0.5
-                + f * (1.0 / 6.0
-                    + f * (1.0 / 24.0 + f * (1.0 / 120.0 + f * (1.0 / 720.0 + f * (1.0 / 5040.0)))))));
+                + f * (1.0 / 6.0 + f * (1.0 / 24.0 + f * (1.0 / 120.0 + f * (1.0 / 720.0 + f * (1.0 / 5040.0)))))));
     let ii = i as i32;
     // Split the scale in two factors so that i = 128 (p < 1 there) still yields a finite value.
     let half = ii >> 1;
@@ -124,7 +123,10 @@ mod tests {
         for bits in (1..0x7f80_0000_u32).step_by(9973) {
             let x = f32::from_bits(bits);
             let (got, want) = (log2(x) as f64, (x as f64).log2());
-            assert!((got - want).abs() <= 4.0 * f32::EPSILON as f64 * want.abs().max(1.0), "log2({x}) = {got}, want {want}");
+            assert!(
+                (got - want).abs() <= 4.0 * f32::EPSILON as f64 * want.abs().max(1.0),
+                "log2({x}) = {got}, want {want}"
+            );
         }
         assert_eq!(log2(1.0), 0.0);
         assert_eq!(log2(0.0), f32::NEG_INFINITY);
@@ -163,7 +165,10 @@ mod tests {
                     continue;
                 }
                 let got = pow(x, y) as f64;
-                assert!(((got - want) / want).abs() < 2e-6 * (1.0 + (y as f64 * (x as f64).log2()).abs() / 10.0), "pow({x}, {y}) = {got}, want {want}");
+                assert!(
+                    ((got - want) / want).abs() < 2e-6 * (1.0 + (y as f64 * (x as f64).log2()).abs() / 10.0),
+                    "pow({x}, {y}) = {got}, want {want}"
+                );
             }
         }
         assert_eq!(pow(0.0, 3.0), 0.0);

@@ -53,7 +53,14 @@ pub struct Param {
 
 impl Param {
     /// A row with no `only_when` condition.
-    pub const fn new(name: &'static str, meaning: &'static str, kind: Kind, min: f64, max: f64, default: Default) -> Param {
+    pub const fn new(
+        name: &'static str,
+        meaning: &'static str,
+        kind: Kind,
+        min: f64,
+        max: f64,
+        default: Default,
+    ) -> Param {
         Param { name, meaning, kind, min, max, default, only_when: None }
     }
 
@@ -270,7 +277,10 @@ impl<'a> Fields<'a> {
     }
 
     fn missing(&self, p: &Param) -> MaterialError {
-        self.err(p.name, format!("missing required key ({}: {}, allowed {})", kind_word(p.kind), p.meaning, p.allowed()))
+        self.err(
+            p.name,
+            format!("missing required key ({}: {}, allowed {})", kind_word(p.kind), p.meaning, p.allowed()),
+        )
     }
 
     fn checked_number(&self, p: &Param, field: &str, v: &Value) -> Result<f32, MaterialError> {
@@ -281,7 +291,9 @@ impl<'a> Fields<'a> {
                 return Err(self.err(field, format!("{s} is not a finite number; allowed {}", p.allowed())));
             }
             other => {
-                return Err(self.err(field, format!("expected a number, found {}; allowed {}", describe(other), p.allowed())));
+                return Err(
+                    self.err(field, format!("expected a number, found {}; allowed {}", describe(other), p.allowed()))
+                );
             }
         };
         if !(p.min..=p.max).contains(&x) {
@@ -321,7 +333,11 @@ impl<'a> Fields<'a> {
             }
             Value::Array(a) => Err(self.err(
                 name,
-                format!("expected an RGB triple [r, g, b] or one number, found a list of {} items; allowed {}", a.len(), p.allowed()),
+                format!(
+                    "expected an RGB triple [r, g, b] or one number, found a list of {} items; allowed {}",
+                    a.len(),
+                    p.allowed()
+                ),
             )),
             _ => Ok(Some(Vec3::splat(self.checked_number(p, name, v)?))),
         }
@@ -346,7 +362,9 @@ impl<'a> Fields<'a> {
                 .find(|w| **w == s.as_str())
                 .copied()
                 .ok_or_else(|| self.err(name, format!("{s:?} is not one of {}", p.allowed()))),
-            (Some(other), _) => Err(self.err(name, format!("expected one of {}, found {}", p.allowed(), describe(other)))),
+            (Some(other), _) => {
+                Err(self.err(name, format!("expected one of {}, found {}", p.allowed(), describe(other))))
+            }
             (None, Default::Choice(d)) => Ok(d),
             (None, _) => Err(self.missing(p)),
         }
@@ -394,7 +412,9 @@ pub fn toml_to_json(v: toml::Value) -> Value {
     match v {
         toml::Value::String(s) => Value::String(s),
         toml::Value::Integer(i) => Value::from(i),
-        toml::Value::Float(x) => serde_json::Number::from_f64(x).map_or_else(|| Value::String(format!("{x}")), Value::Number),
+        toml::Value::Float(x) => {
+            serde_json::Number::from_f64(x).map_or_else(|| Value::String(format!("{x}")), Value::Number)
+        }
         toml::Value::Boolean(b) => Value::Bool(b),
         toml::Value::Datetime(d) => Value::String(d.to_string()),
         toml::Value::Array(a) => Value::Array(a.into_iter().map(toml_to_json).collect()),

@@ -37,8 +37,12 @@ pub fn all() -> &'static [Preset] {
         let fits: Value = serde_json::from_str(FITS).expect("presets/lafortune-fits.json is valid JSON");
         let mut out = Vec::new();
         for (name, m) in fits["materials"].as_object().expect("fits file has a `materials` table") {
-            let lobes: Vec<Value> =
-                m["lobes"].as_array().expect("each fit has lobes").iter().map(|l| json!({"cxy": l["cxy"], "cz": l["cz"], "n": l["n"]})).collect();
+            let lobes: Vec<Value> = m["lobes"]
+                .as_array()
+                .expect("each fit has lobes")
+                .iter()
+                .map(|l| json!({"cxy": l["cxy"], "cz": l["cz"], "n": l["n"]}))
+                .collect();
             out.push(Preset {
                 name: name.clone(),
                 source: format!("published Lafortune et al. 1997 fit: {}", m["source"].as_str().unwrap_or("pbrt v1")),

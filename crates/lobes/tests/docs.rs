@@ -90,7 +90,8 @@ fn model_pages_hold_the_generated_parameter_tables() {
         let (head, block, tail) = match split(&text) {
             Ok(parts) => parts,
             Err(e) => {
-                problems.push(format!("{}: {e}; the page needs the two marker lines {BEGIN} and {END}", path.display()));
+                problems
+                    .push(format!("{}: {e}; the page needs the two marker lines {BEGIN} and {END}", path.display()));
                 continue;
             }
         };
@@ -126,7 +127,11 @@ fn model_pages_name_the_first_author_and_every_parameter() {
         };
         let surname = first_author_surname(info.citation);
         if !text.contains(surname) {
-            problems.push(format!("{}: does not name the first author {surname:?} of the citation {:?}", path.display(), info.citation));
+            problems.push(format!(
+                "{}: does not name the first author {surname:?} of the citation {:?}",
+                path.display(),
+                info.citation
+            ));
         }
         // Outside the generated table, so that the prose explains every parameter.
         let prose = match split(&text) {
@@ -137,7 +142,10 @@ fn model_pages_name_the_first_author_and_every_parameter() {
         param_names(info.params, &mut names);
         for name in names {
             if !prose.contains(&format!("`{name}`")) {
-                problems.push(format!("{}: the text outside the table never mentions the parameter `{name}`", path.display()));
+                problems.push(format!(
+                    "{}: the text outside the table never mentions the parameter `{name}`",
+                    path.display()
+                ));
             }
         }
     }
@@ -147,10 +155,15 @@ fn model_pages_name_the_first_author_and_every_parameter() {
 #[test]
 fn docs_index_links_every_model_page() {
     let path = docs().join("README.md");
-    let text = fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: cannot read the docs index ({e})", path.display()));
+    let text =
+        fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: cannot read the docs index ({e})", path.display()));
     let missing: Vec<&str> =
         MODELS.iter().map(|m| m.name).filter(|name| !text.contains(&format!("](models/{name}.md)"))).collect();
-    assert!(missing.is_empty(), "{}: no link to the model pages of {missing:?} (write them as `[...](models/<name>.md)`)", path.display());
+    assert!(
+        missing.is_empty(),
+        "{}: no link to the model pages of {missing:?} (write them as `[...](models/<name>.md)`)",
+        path.display()
+    );
 }
 
 #[test]

@@ -39,7 +39,12 @@ fn within(got: Vec3, want: [f64; 3], rel: f64) -> Result<(), String> {
     for c in 0..3 {
         let err = (g[c] - want[c]).abs();
         if !(err <= rel * want[c].abs() || err <= 1e-6) {
-            return Err(format!("channel {c}: got {:?}, want {:?} (rel err {:.3e}, tol {rel:e})", g, want, err / want[c].abs()));
+            return Err(format!(
+                "channel {c}: got {:?}, want {:?} (rel err {:.3e}, tol {rel:e})",
+                g,
+                want,
+                err / want[c].abs()
+            ));
         }
     }
     Ok(())
@@ -136,7 +141,13 @@ fn phong_closed_forms() {
     // n = 2, light at the normal, view at 60 degrees: r = z, r.wo = cos 60 = 1/2,
     // f = rho_d/pi + rho_s (2 + 2)/(2 pi) (1/2)^2 = rho_d/pi + rho_s/(2 pi).
     let m2 = mat(r#"{"model": "phong", "diffuse": 0.1, "specular": [0.4, 0.5, 0.6], "exponent": 2.0}"#);
-    check(&m2, Z, dir(60.0, 123.0), [0.1 / PI + 0.4 / (2.0 * PI), 0.1 / PI + 0.5 / (2.0 * PI), 0.1 / PI + 0.6 / (2.0 * PI)], HAND);
+    check(
+        &m2,
+        Z,
+        dir(60.0, 123.0),
+        [0.1 / PI + 0.4 / (2.0 * PI), 0.1 / PI + 0.5 / (2.0 * PI), 0.1 / PI + 0.6 / (2.0 * PI)],
+        HAND,
+    );
     // Exponent 0: the lobe is the constant (0 + 2)/(2 pi) = 1/pi wherever r.wo >= 0 (0^0 = 1).
     let m0 = mat(r#"{"model": "phong", "diffuse": 0.0, "specular": 1.0, "exponent": 0.0}"#);
     check(&m0, dir(40.0, 10.0), dir(70.0, 300.0), splat(1.0 / PI), HAND);
@@ -169,7 +180,8 @@ fn lafortune_closed_forms() {
     // C (r.wo) with r the mirror of wi, and the lobe is rho_s (n+2)/(2 pi) (r.wo)^n, the Phong lobe.
     let (rs, n) = (0.5f64, 10.0f64);
     let c = (rs * (n + 2.0) / (2.0 * PI)).powf(1.0 / n);
-    let lm = mat(&format!(r#"{{"model": "lafortune", "lobes": [{{"cx": {}, "cy": {}, "cz": {c}, "n": {n}}}]}}"#, -c, -c));
+    let lm =
+        mat(&format!(r#"{{"model": "lafortune", "lobes": [{{"cx": {}, "cy": {}, "cz": {c}, "n": {n}}}]}}"#, -c, -c));
     check(&lm, dir(35.0, 50.0), dir(35.0, 230.0), splat(rs * (n + 2.0) / (2.0 * PI)), HAND);
     let (wi, wo) = (dir64(30.0, 10.0), dir64(40.0, 200.0));
     let r_wo = -wi[0] * wo[0] - wi[1] * wo[1] + wi[2] * wo[2];
@@ -203,7 +215,8 @@ fn lafortune_matte_finished_steel_preset() {
     check(&m, Z, Z, at_normal, HAND);
     // Mirror pair at 30 degrees in the T-N plane: base = -Cxy sin^2 30 + Cz cos^2 30 = -Cxy/4 + 3 Cz/4.
     // (The exponents near 200 amplify f32 rounding of the base: 3e-5.)
-    let mirror: [f64; 3] = std::array::from_fn(|c| lobes.iter().map(|(cxy, cz, n)| (-cxy[c] * 0.25 + cz[c] * 0.75).powf(n[c])).sum());
+    let mirror: [f64; 3] =
+        std::array::from_fn(|c| lobes.iter().map(|(cxy, cz, n)| (-cxy[c] * 0.25 + cz[c] * 0.75).powf(n[c])).sum());
     check(&m, dir(30.0, 0.0), dir(30.0, 180.0), mirror, 3e-5);
     // The preset equals the same numbers given inline.
     let inline = mat(r#"{"model": "lafortune", "diffuse": 0.0, "lobes": [
@@ -249,7 +262,9 @@ fn ward_at_h_equals_n() {
         ("duer", 1.0 / (4.0 * PI * ax * ay * c * c)),
         ("balanced", 1.0 / (4.0 * PI * ax * ay * c * c)),
     ] {
-        let m = mat(&format!(r#"{{"model": "ward", "variant": "{variant}", "diffuse": {rd}, "specular": {rs}, "alpha_x": {ax}, "alpha_y": {ay}}}"#));
+        let m = mat(&format!(
+            r#"{{"model": "ward", "variant": "{variant}", "diffuse": {rd}, "specular": {rs}, "alpha_x": {ax}, "alpha_y": {ay}}}"#
+        ));
         check(&m, wi, wo, splat(rd / PI + rs * lobe), HAND);
         // At wi = wo = z: c = 1, and all three variants give rho_d/pi + rho_s / (4 pi ax ay).
         check(&m, Z, Z, splat(rd / PI + rs / (4.0 * PI * ax * ay)), HAND);
@@ -261,7 +276,8 @@ fn ward_off_peak_uses_ax_along_t_and_ay_along_b() {
     // Light at the normal, view at theta along T: h = (sin t, 0, 1 + cos t), h.x/h.z = tan(t/2), so
     // exp(-(tan(t/2)/ax)^2); along B the same with ay. Duer: divide by 4 pi ax ay cos_i cos_o.
     let (ax, ay) = (0.3f64, 0.1f64);
-    let m = mat(r#"{"model": "ward", "variant": "duer", "diffuse": 0.0, "specular": 1.0, "alpha_x": 0.3, "alpha_y": 0.1}"#);
+    let m =
+        mat(r#"{"model": "ward", "variant": "duer", "diffuse": 0.0, "specular": 1.0, "alpha_x": 0.3, "alpha_y": 0.1}"#);
     let t = 12f64.to_radians();
     let th = (t / 2.0).tan();
     check(&m, Z, dir(12.0, 0.0), splat((-(th / ax).powi(2)).exp() / (4.0 * PI * ax * ay * t.cos())), HAND);
@@ -282,11 +298,21 @@ fn cook_torrance_at_normal_incidence() {
         ("beckmann", r#""fresnel": "none", "shadowing": "smith_correlated""#, [1.0; 3]),
         ("ggx", r#""fresnel": "schlick", "f0": [0.35, 0.42, 0.7], "shadowing": "smith_correlated""#, [0.35, 0.42, 0.7]),
         ("beckmann", r#""fresnel": "schlick", "f0": 0.04, "shadowing": "v_cavity""#, [0.04; 3]),
-        ("ggx", r#""fresnel": "conductor", "eta": [0.2, 0.9, 1.5], "k": [3.9, 2.5, 1.8], "shadowing": "v_cavity""#, [cond(0.2, 3.9), cond(0.9, 2.5), cond(1.5, 1.8)]),
-        ("beckmann", r#""fresnel": "conductor", "eta": [0.17, 0.43, 1.46], "k": [3.6, 2.4, 1.9], "shadowing": "smith_separable""#, [cond(0.17, 3.6), cond(0.43, 2.4), cond(1.46, 1.9)]),
+        (
+            "ggx",
+            r#""fresnel": "conductor", "eta": [0.2, 0.9, 1.5], "k": [3.9, 2.5, 1.8], "shadowing": "v_cavity""#,
+            [cond(0.2, 3.9), cond(0.9, 2.5), cond(1.5, 1.8)],
+        ),
+        (
+            "beckmann",
+            r#""fresnel": "conductor", "eta": [0.17, 0.43, 1.46], "k": [3.6, 2.4, 1.9], "shadowing": "smith_separable""#,
+            [cond(0.17, 3.6), cond(0.43, 2.4), cond(1.46, 1.9)],
+        ),
     ];
     for (dist, rest, f1) in cases {
-        let m = mat(&format!(r#"{{"model": "cook_torrance", "distribution": "{dist}", "alpha_x": {ax}, "alpha_y": {ay}, {rest}}}"#));
+        let m = mat(&format!(
+            r#"{{"model": "cook_torrance", "distribution": "{dist}", "alpha_x": {ax}, "alpha_y": {ay}, {rest}}}"#
+        ));
         check(&m, Z, Z, scale(f1, base), HAND);
     }
     // The optional Lambertian term is added as is.
@@ -312,21 +338,33 @@ fn cook_torrance_mirror_pair_shadowing() {
         ("ggx", "smith_separable", r#""fresnel": "none""#, 4.0 / 9.0, 1.0),
         ("ggx", "smith_correlated", r#""fresnel": "none""#, 0.5, 1.0),
         ("ggx", "v_cavity", r#""fresnel": "schlick", "f0": 0.04"#, 1.0, schlick),
-        ("beckmann", "smith_separable", r#""fresnel": "schlick", "f0": 0.04"#, 1.0 / ((1.0 + lb) * (1.0 + lb)), schlick),
+        (
+            "beckmann",
+            "smith_separable",
+            r#""fresnel": "schlick", "f0": 0.04"#,
+            1.0 / ((1.0 + lb) * (1.0 + lb)),
+            schlick,
+        ),
         ("beckmann", "smith_correlated", r#""fresnel": "none""#, 1.0 / (1.0 + 2.0 * lb), 1.0),
         ("beckmann", "v_cavity", r#""fresnel": "none""#, 1.0, 1.0),
     ] {
-        let m = mat(&format!(r#"{{"model": "cook_torrance", "distribution": "{dist}", "alpha_x": {ax}, "alpha_y": {ay}, "shadowing": "{shadowing}", {fresnel}}}"#));
+        let m = mat(&format!(
+            r#"{{"model": "cook_torrance", "distribution": "{dist}", "alpha_x": {ax}, "alpha_y": {ay}, "shadowing": "{shadowing}", {fresnel}}}"#
+        ));
         check(&m, wi, wo, splat(d * g * f), HAND);
     }
     // Along B at 45 degrees with ay = 1: Beckmann a = 1/(1 * tan 45) = 1 < 1.6, Lambda = 0.137/5.716.
-    let m = mat(r#"{"model": "cook_torrance", "distribution": "beckmann", "alpha_x": 0.3, "alpha_y": 1.0, "shadowing": "smith_correlated"}"#);
+    let m = mat(
+        r#"{"model": "cook_torrance", "distribution": "beckmann", "alpha_x": 0.3, "alpha_y": 1.0, "shadowing": "smith_correlated"}"#,
+    );
     let lb1 = (1.0 - 1.259 + 0.396) / (3.535 + 2.181);
     // wo.h = cos 45, 4 cos_i cos_o = 2: f = D G / 2.
     check(&m, dir(45.0, 90.0), dir(45.0, 270.0), splat(1.0 / (PI * 0.3) / (1.0 + 2.0 * lb1) / 2.0), HAND);
     // Beckmann Lambda is 0 for a >= 1.6: alpha tan theta = 0.5 tan 30 < 1/1.6, so G = 1 exactly
     // and f = D F / (4 cos^2 30) at the mirror pair.
-    let m = mat(r#"{"model": "cook_torrance", "distribution": "beckmann", "alpha_x": 0.5, "alpha_y": 0.5, "shadowing": "smith_separable"}"#);
+    let m = mat(
+        r#"{"model": "cook_torrance", "distribution": "beckmann", "alpha_x": 0.5, "alpha_y": 0.5, "shadowing": "smith_separable"}"#,
+    );
     let c = 30f64.to_radians().cos();
     check(&m, dir(30.0, 0.0), dir(30.0, 180.0), splat(1.0 / (PI * 0.25) / (4.0 * c * c)), HAND);
 }
@@ -342,7 +380,9 @@ fn cook_torrance_beckmann_lambda_cutoff_at_a_1_6() {
         let ax = (1.0 / a) as f32 as f64;
         let a = 1.0 / ax;
         let lambda = if a < 1.6 { (1.0 - 1.259 * a + 0.396 * a * a) / (3.535 * a + 2.181 * a * a) } else { 0.0 };
-        let m = mat(&format!(r#"{{"model": "cook_torrance", "distribution": "beckmann", "alpha_x": {ax}, "alpha_y": 0.2, "shadowing": "smith_correlated"}}"#));
+        let m = mat(&format!(
+            r#"{{"model": "cook_torrance", "distribution": "beckmann", "alpha_x": {ax}, "alpha_y": 0.2, "shadowing": "smith_correlated"}}"#
+        ));
         check(&m, dir(45.0, 0.0), dir(45.0, 180.0), splat(1.0 / (PI * ax * 0.2) / (1.0 + 2.0 * lambda) / 2.0), HAND);
     }
 }
@@ -404,8 +444,11 @@ fn fakefur_density_zero_is_the_skin() {
     for (wi, wo) in [(Z, Z), (dir(20.0, 75.0), dir(65.0, 140.0)), (dir(87.0, 10.0), dir(30.0, 200.0))] {
         check(&m, wi, wo, splat(0.5 / PI), HAND);
     }
-    let tilted = mat(r#"{"model": "fakefur", "skin": {"model": "ward", "variant": "duer", "diffuse": 0.3, "specular": 0.2, "alpha_x": 0.2, "alpha_y": 0.3}, "density": 0.0, "hair_elevation": 40.0}"#);
-    let skin = mat(r#"{"model": "ward", "variant": "duer", "diffuse": 0.3, "specular": 0.2, "alpha_x": 0.2, "alpha_y": 0.3}"#);
+    let tilted = mat(
+        r#"{"model": "fakefur", "skin": {"model": "ward", "variant": "duer", "diffuse": 0.3, "specular": 0.2, "alpha_x": 0.2, "alpha_y": 0.3}, "density": 0.0, "hair_elevation": 40.0}"#,
+    );
+    let skin =
+        mat(r#"{"model": "ward", "variant": "duer", "diffuse": 0.3, "specular": 0.2, "alpha_x": 0.2, "alpha_y": 0.3}"#);
     for (wi, wo) in [(Z, Z), (dir(40.0, 30.0), dir(42.0, 205.0)), (dir(85.0, 0.0), dir(86.0, 178.0))] {
         let want = skin.eval(wi, wo);
         check(&tilted, wi, wo, [want.x as f64, want.y as f64, want.z as f64], 1e-6);
@@ -418,9 +461,11 @@ fn fakefur_opaque_hair_limit() {
     // f = (1 - s) f_hair / cos_i. At wi = wo = z with hair along T (elevation 0): T.wi = T.wo = 0,
     // sin = 1, cone = 1, kappa = wi.wo = 1 so f_dir = rho_reflect; N.wi = 1 > cos theta_min so
     // f_surface = 1: f = (1 - s) rho_reflect (kd + ks).
-    let m = mat(r#"{"model": "fakefur", "skin": {"model": "lambert", "albedo": 0.9}, "kd": [0.3, 0.17, 0.08], "ks": [0.2, 0.18, 0.16],
+    let m = mat(
+        r#"{"model": "fakefur", "skin": {"model": "lambert", "albedo": 0.9}, "kd": [0.3, 0.17, 0.08], "ks": [0.2, 0.18, 0.16],
         "exponent": 25.0, "rho_reflect": 0.8, "rho_transmit": 0.35, "rho_surface": 0.7, "theta_min": 25.0, "theta_max": 85.0,
-        "density": 100000.0, "hair_length": 1.0, "radius_base": 0.01, "radius_top": 0.01, "hair_shadow": 0.25}"#);
+        "density": 100000.0, "hair_length": 1.0, "radius_base": 0.01, "radius_top": 0.01, "hair_shadow": 0.25}"#,
+    );
     let (kd, ks) = ([0.3, 0.17, 0.08], [0.2, 0.18, 0.16]);
     check(&m, Z, Z, scale(add(kd, ks), 0.75 * 0.8), HAND);
     // Light grazing beyond theta_max (N.wi = cos 88 < cos 85): f_surface = 1 - rho_surface = 0.3.
@@ -449,15 +494,19 @@ fn fakefur_partial_cover_at_normal() {
 fn fakefur_tilted_hair() {
     // hair_elevation = 90: T = N. At wi = wo = z both directions run along the hair: sin(T, w) = 0,
     // g = 0, alpha_f = 0, so f = f_skin (kappa's 0/0 is irrelevant, its weight is 0).
-    let m = mat(r#"{"model": "fakefur", "skin": {"model": "lambert", "albedo": 0.5}, "density": 500.0, "hair_elevation": 90.0}"#);
+    let m = mat(
+        r#"{"model": "fakefur", "skin": {"model": "lambert", "albedo": 0.5}, "density": 500.0, "hair_elevation": 90.0}"#,
+    );
     check(&m, Z, Z, splat(0.5 / PI), HAND);
     // Elevation 30: T = (cos 30, 0, sin 30). At wi = wo = z: T.wi = T.wo = 1/2, sin(T, w) = sqrt(3)/2,
     // cone = 3/4 - 1/4 = 1/2, kappa = (wi.wo - (T.wi)(T.wo)) / (sin sin) = (3/4)/(3/4) = 1 so
     // f_dir = rho_reflect; f_surface = 1; g = sin(T, z) / 1 = sqrt(3)/2, alpha = 1 - exp(-D A_h sqrt(3)/2).
     // f = alpha (1 - s alpha) rho_reflect (kd sqrt(3)/2 + ks (1/2)^p) + (1 - alpha)^2 f_skin.
-    let m = mat(r#"{"model": "fakefur", "skin": {"model": "lambert", "albedo": 0.5}, "kd": 0.3, "ks": 0.2, "exponent": 4.0,
+    let m = mat(
+        r#"{"model": "fakefur", "skin": {"model": "lambert", "albedo": 0.5}, "kd": 0.3, "ks": 0.2, "exponent": 4.0,
         "rho_reflect": 0.9, "density": 40.0, "hair_length": 1.0, "radius_base": 0.01, "radius_top": 0.01,
-        "hair_shadow": 0.5, "hair_elevation": 30.0}"#);
+        "hair_shadow": 0.5, "hair_elevation": 30.0}"#,
+    );
     let s3 = 3f64.sqrt() / 2.0;
     let a = 1.0 - (-40.0 * 0.01 * s3).exp();
     let f_hair = 0.9 * (0.3 * s3 + 0.2 * 0.5f64.powi(4));
@@ -514,7 +563,8 @@ fn table_of_independent_values() {
             continue;
         }
         let g = [got.x as f64, got.y as f64, got.z as f64];
-        let rel = (0..3).filter(|&i| want[i].abs() > 1e-6).map(|i| ((g[i] - want[i]) / want[i]).abs()).fold(0.0, f64::max);
+        let rel =
+            (0..3).filter(|&i| want[i].abs() > 1e-6).map(|i| ((g[i] - want[i]) / want[i]).abs()).fold(0.0, f64::max);
         let w = worst.entry(m.info().name.to_string()).or_insert((0.0, String::new()));
         if rel > w.0 {
             *w = (rel, name.to_string());

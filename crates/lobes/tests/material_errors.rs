@@ -80,7 +80,8 @@ fn unknown_key_suggests_the_closest_valid_key() {
     assert!(!e.to_string().contains("did you mean"), "{e}");
 
     // Inside a Lafortune lobe: the path includes the list index.
-    let e = json_err(json!({"model": "lafortune", "lobes": [{"cxy": -1, "cz": 1, "n": 5}, {"cxy": -1, "cz": 1, "nn": 5}]}));
+    let e =
+        json_err(json!({"model": "lafortune", "lobes": [{"cxy": -1, "cz": 1, "n": 5}, {"cxy": -1, "cz": 1, "nn": 5}]}));
     expect(&e, "lobes[1].nn", &["unknown key", "did you mean `n`?", "cx, cy, cxy, cz, n"]);
 }
 
@@ -222,7 +223,9 @@ fn lafortune_lobe_rules() {
     let e = json_err(json!({"model": "lafortune", "lobes": [{"cxy": -1, "cx": -1, "cz": 1, "n": 5}]}));
     expect(&e, "lobes[0].cxy", &["either `cxy` or both `cx` and `cy`", "not both"]);
 
-    let e = json_err(json!({"model": "lafortune", "lobes": [{"cxy": -1, "cz": 1, "n": 5}, {"cxy": -1, "cy": -1, "cz": 1, "n": 5}]}));
+    let e = json_err(
+        json!({"model": "lafortune", "lobes": [{"cxy": -1, "cz": 1, "n": 5}, {"cxy": -1, "cy": -1, "cz": 1, "n": 5}]}),
+    );
     expect(&e, "lobes[1].cxy", &["either `cxy` or both `cx` and `cy`"]);
 
     let e = json_err(json!({"model": "lafortune", "lobes": []}));
@@ -284,7 +287,8 @@ fn fakefur_rules() {
     let e = json_err(json!({"model": "fakefur", "skin": {"model": "lafortune", "lobes": [{"cxy": -1, "n": 2}]}}));
     expect(&e, "skin.lobes[0].cz", &["missing required key"]);
 
-    let e = json_err(json!({"model": "fakefur", "skin": {"model": "fakefur", "skin": {"model": "phong", "exponent": -2}}}));
+    let e =
+        json_err(json!({"model": "fakefur", "skin": {"model": "fakefur", "skin": {"model": "phong", "exponent": -2}}}));
     expect(&e, "skin.skin.exponent", &["-2 is out of range"]);
 
     let e = json_err(json!({"model": "fakefur", "skin": {"model": "fakefur", "skin": "nope"}}));
@@ -404,7 +408,10 @@ n = 2.5
 
     // Integers are numbers; a single number is a grey RGB.
     let c = Material::from_source(r#"{"model": "phong", "diffuse": 0, "specular": 1, "exponent": 7}"#).unwrap();
-    let d = Material::from_source(r#"{"model": "phong", "diffuse": [0, 0, 0], "specular": [1.0, 1.0, 1.0], "exponent": 7.0}"#).unwrap();
+    let d = Material::from_source(
+        r#"{"model": "phong", "diffuse": [0, 0, 0], "specular": [1.0, 1.0, 1.0], "exponent": 7.0}"#,
+    )
+    .unwrap();
     assert_eq!(c, d);
 
     // Every model's defaults (Lafortune aside, whose lobes are required) are accepted.

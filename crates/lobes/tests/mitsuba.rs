@@ -36,7 +36,9 @@ fn check(distribution: &str, ax: f64, ay: f64) {
         "mitsuba test",
     )
     .unwrap();
-    let v = |r: usize, o: usize| glam::Vec3::new(dirs[6 * r + o] as f32, dirs[6 * r + o + 1] as f32, dirs[6 * r + o + 2] as f32);
+    let v = |r: usize, o: usize| {
+        glam::Vec3::new(dirs[6 * r + o] as f32, dirs[6 * r + o + 1] as f32, dirs[6 * r + o + 2] as f32)
+    };
     let (wi, wo): (Vec<_>, Vec<_>) = (0..n).map(|r| (v(r, 0), v(r, 3))).unzip();
     let (wi, wo) = (SoaVec::from_vecs(&wi), SoaVec::from_vecs(&wo));
     let mut batch = SoaVec::zeros(n);
@@ -53,13 +55,18 @@ fn check(distribution: &str, ax: f64, ay: f64) {
                 continue;
             }
             let rel = ((got - want) / want).abs();
-            assert!(rel <= REL_TOL, "{distribution} {ax}/{ay} row {r} channel {c}: lobes {got}, Mitsuba {want}, relative {rel:.2e}");
+            assert!(
+                rel <= REL_TOL,
+                "{distribution} {ax}/{ay} row {r} channel {c}: lobes {got}, Mitsuba {want}, relative {rel:.2e}"
+            );
             worst = worst.max(rel);
             compared += 1;
         }
     }
     assert!(compared > 3000, "too few non-zero values compared ({compared}; {flushed} flushed by Mitsuba)");
-    eprintln!("{distribution} {ax}/{ay}: {compared} values, worst relative difference {worst:.2e}, {flushed} flushed to 0 by Mitsuba");
+    eprintln!(
+        "{distribution} {ax}/{ay}: {compared} values, worst relative difference {worst:.2e}, {flushed} flushed to 0 by Mitsuba"
+    );
 }
 
 #[test]

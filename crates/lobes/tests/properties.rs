@@ -137,10 +137,7 @@ fn materials() -> &'static [(String, Material)] {
 /// Asserts the contract above both horizons: finite and non-negative in every channel.
 fn assert_valid(name: &str, m: &Material, wi: Vec3, wo: Vec3) {
     let f = m.eval(wi, wo);
-    assert!(
-        f.is_finite() && f.cmpge(Vec3::ZERO).all(),
-        "{name}: f({wi:?}, {wo:?}) = {f:?}, expected finite and >= 0"
-    );
+    assert!(f.is_finite() && f.cmpge(Vec3::ZERO).all(), "{name}: f({wi:?}, {wo:?}) = {f:?}, expected finite and >= 0");
 }
 
 /// Asserts f is exactly 0 (any direction at or below its horizon).
@@ -276,7 +273,9 @@ fn tiny_positive_cosines_stay_finite() {
         for (name, m) in materials() {
             for phi in [0.0, PI / 3.0] {
                 let g = dir(z, phi);
-                for (wi, wo) in [(g, mirror(g)), (g, g), (g, Vec3::Z), (Vec3::Z, g), (dir(0.5, 1.0), g), (g, dir(0.5, 1.0))] {
+                for (wi, wo) in
+                    [(g, mirror(g)), (g, g), (g, Vec3::Z), (Vec3::Z, g), (dir(0.5, 1.0), g), (g, dir(0.5, 1.0))]
+                {
                     let f = m.eval(wi, wo);
                     if !(f.is_finite() && f.cmpge(Vec3::ZERO).all()) {
                         let e = worst.entry(m.info().name).or_insert(0.0);
@@ -292,11 +291,7 @@ fn tiny_positive_cosines_stay_finite() {
             }
         }
     }
-    assert!(
-        worst.is_empty(),
-        "largest failing cosine per model: {worst:?}\nexamples:\n{}",
-        examples.join("\n")
-    );
+    assert!(worst.is_empty(), "largest failing cosine per model: {worst:?}\nexamples:\n{}", examples.join("\n"));
 }
 
 /// Lafortune's |C| and n are each bounded by the table, but together they could make a lobe whose
@@ -341,7 +336,8 @@ proptest! {
 
 #[test]
 fn documented_non_reciprocal_models_are_exactly_banks_kajiya_kay_fakefur() {
-    let non: Vec<&str> = MODELS.iter().filter(|m| matches!(m.reciprocity, Reciprocity::NotReciprocal(_))).map(|m| m.name).collect();
+    let non: Vec<&str> =
+        MODELS.iter().filter(|m| matches!(m.reciprocity, Reciprocity::NotReciprocal(_))).map(|m| m.name).collect();
     assert_eq!(non, ["banks", "kajiya_kay", "fakefur"]);
 
     // A concrete pair for each where the two orders differ by far more than rounding.
@@ -351,7 +347,10 @@ fn documented_non_reciprocal_models_are_exactly_banks_kajiya_kay_fakefur() {
         let m = Material::from_value(&json!({"model": name}), "test").unwrap();
         assert!(!m.is_reciprocal(), "{name} defaults claim reciprocity");
         let (a, b) = (m.eval(wi, wo), m.eval(wo, wi));
-        assert!(!close3(a, b, 1e-2, 1e-4), "{name}: f(wi, wo) = {a:?} and f(wo, wi) = {b:?} agree: the documented non-reciprocity is false");
+        assert!(
+            !close3(a, b, 1e-2, 1e-4),
+            "{name}: f(wi, wo) = {a:?} and f(wo, wi) = {b:?} agree: the documented non-reciprocity is false"
+        );
         let reason = match model_info(name).unwrap().reciprocity {
             Reciprocity::NotReciprocal(r) => r,
             Reciprocity::Reciprocal => unreachable!(),
@@ -363,7 +362,10 @@ fn documented_non_reciprocal_models_are_exactly_banks_kajiya_kay_fakefur() {
     for name in ["banks", "kajiya_kay"] {
         let m = Material::from_value(&json!({"model": name, "kd": 0.0}), "test").unwrap();
         assert!(m.is_reciprocal(), "{name} with kd = 0");
-        let (a, b) = (m.eval(Vec3::new(0.6, 0.0, 0.8), Vec3::new(-0.3, 0.5, 0.81).normalize()), m.eval(Vec3::new(-0.3, 0.5, 0.81).normalize(), Vec3::new(0.6, 0.0, 0.8)));
+        let (a, b) = (
+            m.eval(Vec3::new(0.6, 0.0, 0.8), Vec3::new(-0.3, 0.5, 0.81).normalize()),
+            m.eval(Vec3::new(-0.3, 0.5, 0.81).normalize(), Vec3::new(0.6, 0.0, 0.8)),
+        );
         assert!(close3(a, b, 1e-5, 1e-6), "{name} kd = 0: {a:?} vs {b:?}");
     }
     // Every other model claims reciprocity for its defaults.
@@ -485,7 +487,11 @@ fn swap_pairs() -> Vec<(String, Material, Material)> {
             );
         }
     }
-    pair("ashikhmin_shirley", json!({"model": "ashikhmin_shirley", "nu": 80.0, "nv": 5.0}), json!({"model": "ashikhmin_shirley", "nu": 5.0, "nv": 80.0}));
+    pair(
+        "ashikhmin_shirley",
+        json!({"model": "ashikhmin_shirley", "nu": 80.0, "nv": 5.0}),
+        json!({"model": "ashikhmin_shirley", "nu": 5.0, "nv": 80.0}),
+    );
     pair(
         "lafortune",
         json!({"model": "lafortune", "diffuse": 0.1, "lobes": [{"cx": -1.05, "cy": -0.7, "cz": 1.0, "n": 12.0}, {"cx": 0.4, "cy": [0.1, 0.2, 0.3], "cz": 0.3, "n": 2.0}]}),
@@ -661,7 +667,10 @@ fn normalised_phong_lobe_has_unit_albedo_at_normal_incidence() {
         for theta in [30.0, 60.0, 85.0] {
             let a = albedo(&m, view(theta, 0.0), 1024, 256);
             assert!(a.max_element() <= 1.0 + 1e-3, "n = {n}, theta {theta}: albedo {a:?} > 1");
-            assert!(a.min_element() > if theta <= 60.0 { 0.3 } else { 0.1 }, "n = {n}, theta {theta}: albedo {a:?} implausibly low");
+            assert!(
+                a.min_element() > if theta <= 60.0 { 0.3 } else { 0.1 },
+                "n = {n}, theta {theta}: albedo {a:?} implausibly low"
+            );
         }
     }
 }
@@ -669,11 +678,16 @@ fn normalised_phong_lobe_has_unit_albedo_at_normal_incidence() {
 #[test]
 fn balanced_ward_albedo_never_exceeds_rho_s() {
     for (ax, ay) in [(0.1f64, 0.3f64), (0.3, 0.1), (0.2, 0.2), (0.5, 0.5), (1.0, 1.0), (0.1, 1.0)] {
-        let m = mat(json!({"model": "ward", "variant": "balanced", "diffuse": 0.0, "specular": 0.8, "alpha_x": ax, "alpha_y": ay}));
+        let m = mat(
+            json!({"model": "ward", "variant": "balanced", "diffuse": 0.0, "specular": 0.8, "alpha_x": ax, "alpha_y": ay}),
+        );
         for theta in [0.0, 30.0, 60.0, 80.0, 89.0] {
             for phi in [0.0, PI / 4.0, FRAC_PI_2] {
                 let a = albedo(&m, view(theta, phi), 1024, 256);
-                assert!(a.max_element() <= 0.8 * (1.0 + 1e-3), "alpha {ax} x {ay}, theta {theta}, phi {phi}: albedo {a:?} > rho_s = 0.8");
+                assert!(
+                    a.max_element() <= 0.8 * (1.0 + 1e-3),
+                    "alpha {ax} x {ay}, theta {theta}, phi {phi}: albedo {a:?} > rho_s = 0.8"
+                );
                 // Not vacuous: narrow lobes keep most of their energy away from grazing.
                 if theta <= 60.0 && ax.max(ay) <= 0.3 {
                     assert!(a.min_element() > 0.4, "alpha {ax} x {ay}, theta {theta}: albedo {a:?} implausibly low");
@@ -683,7 +697,9 @@ fn balanced_ward_albedo_never_exceeds_rho_s() {
     }
     // The bound is not vacuous: Duer's 2006 normalisation (1 / (cos_i cos_o)) exceeds rho_s toward
     // grazing (about 1.25 rho_s at 85 degrees for alpha 0.3), which the same check catches.
-    let m = mat(json!({"model": "ward", "variant": "duer", "diffuse": 0.0, "specular": 0.8, "alpha_x": 0.3, "alpha_y": 0.3}));
+    let m = mat(
+        json!({"model": "ward", "variant": "duer", "diffuse": 0.0, "specular": 0.8, "alpha_x": 0.3, "alpha_y": 0.3}),
+    );
     let a = albedo(&m, view(85.0, 0.0), 1024, 256);
     assert!(a.x > 0.8 * 1.1, "Duer 2006 at grazing: {a:?}");
 }
@@ -693,14 +709,22 @@ fn cook_torrance_without_fresnel_albedo_at_most_one() {
     for d in ["ggx", "beckmann"] {
         for s in ["smith_separable", "smith_correlated", "v_cavity"] {
             for (ax, ay) in [(0.1f64, 0.1f64), (0.3, 0.3), (0.1, 0.5), (1.0, 1.0), (2.0, 2.0)] {
-                let m = mat(json!({"model": "cook_torrance", "distribution": d, "shadowing": s, "fresnel": "none", "alpha_x": ax, "alpha_y": ay}));
+                let m = mat(
+                    json!({"model": "cook_torrance", "distribution": d, "shadowing": s, "fresnel": "none", "alpha_x": ax, "alpha_y": ay}),
+                );
                 for theta in [0.0, 45.0, 75.0, 89.0] {
                     let a = albedo(&m, view(theta, 0.5), 1024, 256);
-                    assert!(a.max_element() <= 1.0 + 1e-3, "{d} {s} alpha {ax} x {ay}, theta {theta}: albedo {a:?} > 1");
+                    assert!(
+                        a.max_element() <= 1.0 + 1e-3,
+                        "{d} {s} alpha {ax} x {ay}, theta {theta}: albedo {a:?} > 1"
+                    );
                     // Not vacuous (an independent numpy quadrature gives 0.877 for GGX, alpha 0.3,
                     // separable Smith, at normal incidence).
                     if theta == 0.0 && ax.max(ay) <= 0.3 {
-                        assert!(a.min_element() > 0.85, "{d} {s} alpha {ax} x {ay} at normal incidence: albedo {a:?} implausibly low");
+                        assert!(
+                            a.min_element() > 0.85,
+                            "{d} {s} alpha {ax} x {ay} at normal incidence: albedo {a:?} implausibly low"
+                        );
                     }
                 }
             }

@@ -21,8 +21,22 @@ pub const MAX_INTENSITY: f64 = 100.0;
 
 pub const PARAMS: &[Param] = &[
     Param::new("kd", "diffuse coefficient (multiplies L.N')", Kind::Rgb, 0.0, MAX_INTENSITY, Default::Rgb([0.3; 3])),
-    Param::new("ks", "specular coefficient (multiplies (V.R')^n)", Kind::Rgb, 0.0, MAX_INTENSITY, Default::Rgb([0.5; 3])),
-    Param::new("exponent", "specular exponent n (the notes' 1/r)", Kind::Number, 0.0, MAX_EXPONENT, Default::Number(40.0)),
+    Param::new(
+        "ks",
+        "specular coefficient (multiplies (V.R')^n)",
+        Kind::Rgb,
+        0.0,
+        MAX_INTENSITY,
+        Default::Rgb([0.5; 3]),
+    ),
+    Param::new(
+        "exponent",
+        "specular exponent n (the notes' 1/r)",
+        Kind::Number,
+        0.0,
+        MAX_EXPONENT,
+        Default::Number(40.0),
+    ),
 ];
 
 pub const INFO: ModelInfo = ModelInfo {

@@ -26,15 +26,67 @@ use glam::Vec3;
 use std::f32::consts::{FRAC_1_PI, PI};
 
 pub const PARAMS: &[Param] = &[
-    Param::new("distribution", "microfacet normal distribution D", Kind::Choice(&["beckmann", "ggx"]), 0.0, 0.0, Default::Choice("ggx")),
+    Param::new(
+        "distribution",
+        "microfacet normal distribution D",
+        Kind::Choice(&["beckmann", "ggx"]),
+        0.0,
+        0.0,
+        Default::Choice("ggx"),
+    ),
     Param::new("alpha_x", "roughness along the tangent T", Kind::Number, MIN_ALPHA, MAX_ALPHA, Default::Number(0.1)),
     Param::new("alpha_y", "roughness along the bitangent B", Kind::Number, MIN_ALPHA, MAX_ALPHA, Default::Number(0.3)),
-    Param::new("fresnel", "Fresnel term F", Kind::Choice(&["none", "schlick", "conductor"]), 0.0, 0.0, Default::Choice("none")),
-    Param::new("f0", "reflectance at normal incidence (Schlick)", Kind::Rgb, 0.0, 1.0, Default::Rgb([0.95, 0.64, 0.54])).when("fresnel", &["schlick"]),
-    Param::new("eta", "real part of the conductor's index of refraction", Kind::Rgb, 0.01, 10.0, Default::Rgb([1.66, 0.88, 0.52])).when("fresnel", &["conductor"]),
-    Param::new("k", "imaginary part (extinction) of the conductor's index", Kind::Rgb, 0.0, 20.0, Default::Rgb([9.22, 6.27, 4.84])).when("fresnel", &["conductor"]),
-    Param::new("shadowing", "shadowing-masking G", Kind::Choice(&["smith_separable", "smith_correlated", "v_cavity"]), 0.0, 0.0, Default::Choice("smith_separable")),
-    Param::new("diffuse", "optional Lambertian reflectance added to the specular", Kind::Rgb, 0.0, 1.0, Default::Absent),
+    Param::new(
+        "fresnel",
+        "Fresnel term F",
+        Kind::Choice(&["none", "schlick", "conductor"]),
+        0.0,
+        0.0,
+        Default::Choice("none"),
+    ),
+    Param::new(
+        "f0",
+        "reflectance at normal incidence (Schlick)",
+        Kind::Rgb,
+        0.0,
+        1.0,
+        Default::Rgb([0.95, 0.64, 0.54]),
+    )
+    .when("fresnel", &["schlick"]),
+    Param::new(
+        "eta",
+        "real part of the conductor's index of refraction",
+        Kind::Rgb,
+        0.01,
+        10.0,
+        Default::Rgb([1.66, 0.88, 0.52]),
+    )
+    .when("fresnel", &["conductor"]),
+    Param::new(
+        "k",
+        "imaginary part (extinction) of the conductor's index",
+        Kind::Rgb,
+        0.0,
+        20.0,
+        Default::Rgb([9.22, 6.27, 4.84]),
+    )
+    .when("fresnel", &["conductor"]),
+    Param::new(
+        "shadowing",
+        "shadowing-masking G",
+        Kind::Choice(&["smith_separable", "smith_correlated", "v_cavity"]),
+        0.0,
+        0.0,
+        Default::Choice("smith_separable"),
+    ),
+    Param::new(
+        "diffuse",
+        "optional Lambertian reflectance added to the specular",
+        Kind::Rgb,
+        0.0,
+        1.0,
+        Default::Absent,
+    ),
 ];
 
 pub const INFO: ModelInfo = ModelInfo {
@@ -86,7 +138,8 @@ pub struct CookTorrance {
 
 impl CookTorrance {
     pub fn from_fields(f: &Fields) -> Result<Self, MaterialError> {
-        let distribution = if f.choice("distribution")? == "beckmann" { Distribution::Beckmann } else { Distribution::Ggx };
+        let distribution =
+            if f.choice("distribution")? == "beckmann" { Distribution::Beckmann } else { Distribution::Ggx };
         let fresnel = match f.choice("fresnel")? {
             "schlick" => Fresnel::Schlick,
             "conductor" => Fresnel::Conductor,

@@ -42,17 +42,73 @@ pub const PARAMS: &[Param] = &[
     Param::new("kd", "hair diffuse coefficient Kd", Kind::Rgb, 0.0, MAX_INTENSITY, Default::Rgb([0.35, 0.22, 0.12])),
     Param::new("ks", "hair specular coefficient Ks", Kind::Rgb, 0.0, MAX_INTENSITY, Default::Rgb([0.25, 0.22, 0.2])),
     Param::new("exponent", "hair specular exponent p", Kind::Number, 0.0, MAX_EXPONENT, Default::Number(20.0)),
-    Param::new("rho_reflect", "weight of light reflected back toward its side of the hair", Kind::Number, 0.0, 1.0, Default::Number(1.0)),
-    Param::new("rho_transmit", "weight of light transmitted through to the far side", Kind::Number, 0.0, 1.0, Default::Number(0.4)),
-    Param::new("rho_surface", "strength of self-shadowing toward grazing light", Kind::Number, 0.0, 1.0, Default::Number(0.7)),
-    Param::new("theta_min", "light angle from N (degrees) below which the hair is fully lit", Kind::Number, 0.0, 90.0, Default::Number(20.0)),
-    Param::new("theta_max", "light angle from N (degrees) beyond which shadowing is full (1 - rho_surface)", Kind::Number, 0.0, 90.0, Default::Number(85.0)),
+    Param::new(
+        "rho_reflect",
+        "weight of light reflected back toward its side of the hair",
+        Kind::Number,
+        0.0,
+        1.0,
+        Default::Number(1.0),
+    ),
+    Param::new(
+        "rho_transmit",
+        "weight of light transmitted through to the far side",
+        Kind::Number,
+        0.0,
+        1.0,
+        Default::Number(0.4),
+    ),
+    Param::new(
+        "rho_surface",
+        "strength of self-shadowing toward grazing light",
+        Kind::Number,
+        0.0,
+        1.0,
+        Default::Number(0.7),
+    ),
+    Param::new(
+        "theta_min",
+        "light angle from N (degrees) below which the hair is fully lit",
+        Kind::Number,
+        0.0,
+        90.0,
+        Default::Number(20.0),
+    ),
+    Param::new(
+        "theta_max",
+        "light angle from N (degrees) beyond which shadowing is full (1 - rho_surface)",
+        Kind::Number,
+        0.0,
+        90.0,
+        Default::Number(85.0),
+    ),
     Param::new("density", "hairs per unit area D", Kind::Number, 0.0, MAX_SIZE, Default::Number(200.0)),
     Param::new("hair_length", "hair length l", Kind::Number, 0.0, MAX_SIZE, Default::Number(1.0)),
     Param::new("radius_base", "hair radius at the root", Kind::Number, 0.0, MAX_SIZE, Default::Number(0.01)),
-    Param::new("radius_top", "hair radius at the tip (at most radius_base)", Kind::Number, 0.0, MAX_SIZE, Default::Number(0.005)),
-    Param::new("hair_shadow", "hair-over-hair shadowing s (the notes fix it at 1/2)", Kind::Number, 0.0, 1.0, Default::Number(0.5)),
-    Param::new("hair_elevation", "tilt of the hair from T toward N (degrees)", Kind::Number, 0.0, 90.0, Default::Number(0.0)),
+    Param::new(
+        "radius_top",
+        "hair radius at the tip (at most radius_base)",
+        Kind::Number,
+        0.0,
+        MAX_SIZE,
+        Default::Number(0.005),
+    ),
+    Param::new(
+        "hair_shadow",
+        "hair-over-hair shadowing s (the notes fix it at 1/2)",
+        Kind::Number,
+        0.0,
+        1.0,
+        Default::Number(0.5),
+    ),
+    Param::new(
+        "hair_elevation",
+        "tilt of the hair from T toward N (degrees)",
+        Kind::Number,
+        0.0,
+        90.0,
+        Default::Number(0.0),
+    ),
 ];
 
 pub const INFO: ModelInfo = ModelInfo {
@@ -102,7 +158,9 @@ impl Fakefur {
         }
         let (rb, rt) = (f.number("radius_base")?, f.number("radius_top")?);
         if rt > rb {
-            return Err(f.err("radius_top", format!("hairs taper: radius_top ({rt}) must not exceed radius_base ({rb})")));
+            return Err(
+                f.err("radius_top", format!("hairs taper: radius_top ({rt}) must not exceed radius_base ({rb})"))
+            );
         }
         let area = f.number("hair_length")? * (rb + rt) / 2.0;
         let e = f.number("hair_elevation")?.to_radians();

@@ -17,7 +17,14 @@ use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reci
 use glam::Vec3;
 
 pub const PARAMS: &[Param] = &[
-    Param::new("kd", "diffuse coefficient (multiplies sin(T, wi))", Kind::Rgb, 0.0, MAX_INTENSITY, Default::Rgb([0.3; 3])),
+    Param::new(
+        "kd",
+        "diffuse coefficient (multiplies sin(T, wi))",
+        Kind::Rgb,
+        0.0,
+        MAX_INTENSITY,
+        Default::Rgb([0.3; 3]),
+    ),
     Param::new("ks", "specular coefficient", Kind::Rgb, 0.0, MAX_INTENSITY, Default::Rgb([0.4; 3])),
     Param::new("exponent", "specular exponent p", Kind::Number, 0.0, MAX_EXPONENT, Default::Number(30.0)),
 ];

@@ -35,7 +35,14 @@ pub const MAX_LOBES: usize = 8;
 
 pub const PARAMS: &[Param] = &[
     Param::new("diffuse", "diffuse reflectance rho_d", Kind::Rgb, 0.0, 1.0, Default::Rgb([0.0; 3])),
-    Param::new("lobes", "the lobes, each {cx, cy, cz, n} or {cxy, cz, n}", Kind::List(LOBE_PARAMS), 1.0, MAX_LOBES as f64, Default::Required),
+    Param::new(
+        "lobes",
+        "the lobes, each {cx, cy, cz, n} or {cxy, cz, n}",
+        Kind::List(LOBE_PARAMS),
+        1.0,
+        MAX_LOBES as f64,
+        Default::Required,
+    ),
 ];
 
 pub const INFO: ModelInfo = ModelInfo {
@@ -75,7 +82,9 @@ impl Lafortune {
         let mut lobes = Vec::new();
         for l in f.list("lobes")? {
             let (cx, cy) = match (l.rgb_opt("cxy")?, l.has("cx") || l.has("cy")) {
-                (Some(_), true) => return Err(l.err("cxy", "give either `cxy` or both `cx` and `cy`, not both forms".into())),
+                (Some(_), true) => {
+                    return Err(l.err("cxy", "give either `cxy` or both `cx` and `cy`, not both forms".into()));
+                }
                 (Some(c), false) => (c, c),
                 (None, _) => match (l.rgb_opt("cx")?, l.rgb_opt("cy")?) {
                     (Some(cx), Some(cy)) => (cx, cy),

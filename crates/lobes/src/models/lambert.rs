@@ -8,7 +8,8 @@ use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reci
 use glam::Vec3;
 use std::f32::consts::FRAC_1_PI;
 
-pub const PARAMS: &[Param] = &[Param::new("albedo", "diffuse reflectance rho_d", Kind::Rgb, 0.0, 1.0, Default::Rgb([0.8; 3]))];
+pub const PARAMS: &[Param] =
+    &[Param::new("albedo", "diffuse reflectance rho_d", Kind::Rgb, 0.0, 1.0, Default::Rgb([0.8; 3]))];
 
 pub const INFO: ModelInfo = ModelInfo {
     name: "lambert",

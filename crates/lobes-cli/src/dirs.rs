@@ -1,0 +1,134 @@
+//! Reading direction pairs (`.npy` N x 6 or `.csv` with six columns) and writing N x K results.
+
+use anyhow::{Context, Result, bail};
+use glam::Vec3;
+use lobes::batch::SoaVec;
+use npyz::WriterBuilder;
+use std::path::Path;
+
+/// Direction pairs in structure-of-arrays form, normalised.
+pub struct Pairs {
+    pub wi: SoaVec,
+    pub wo: SoaVec,
+}
+
+impl Pairs {
+    pub fn len(&self) -> usize {
+        self.wi.len()
+    }
+}
+
+/// Reads an N x `cols` table of numbers from `.npy` (float32 or float64) or `.csv`.
+pub fn read_table(path: &Path, cols: usize) -> Result<Vec<f64>> {
+    let name = path.display();
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {name}"))?;
+    match ext {
+        "npy" => read_npy(&bytes, cols).with_context(|| format!("{name}: not a valid N x {cols} .npy file")),
+        "csv" => read_csv(&String::from_utf8_lossy(&bytes), cols)
+            .with_context(|| format!("{name}: not a valid {cols}-column CSV file")),
+        _ => bail!("{name}: directions must be a .npy or .csv file"),
+    }
+}
+
+fn read_npy(bytes: &[u8], cols: usize) -> Result<Vec<f64>> {
+    let npy = npyz::NpyFile::new(bytes)?;
+    let shape = npy.shape().to_vec();
+    if shape.len() != 2 || shape[1] != cols as u64 {
+        bail!("shape is {shape:?}, expected [N, {cols}]");
+    }
+    let fortran = npy.order() == npyz::Order::Fortran;
+    let data: Vec<f64> = match npy.try_data::<f64>() {
+        Ok(r) => r.collect::<std::io::Result<Vec<f64>>>()?,
+        Err(npy) => match npy.try_data::<f32>() {
+            Ok(r) => r.map(|x| x.map(f64::from)).collect::<std::io::Result<Vec<f64>>>()?,
+            Err(npy) => bail!("dtype is {}, expected float32 or float64", npy.dtype().descr()),
+        },
+    };
+    if fortran {
+        let n = shape[0] as usize;
+        return Ok((0..n * cols).map(|k| data[(k % cols) * n + k / cols]).collect());
+    }
+    Ok(data)
+}
+
+fn read_csv(text: &str, cols: usize) -> Result<Vec<f64>> {
+    let mut out = Vec::new();
+    for (line_no, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let parsed: Result<Vec<f64>, _> = fields.iter().map(|f| f.parse::<f64>()).collect();
+        match parsed {
+            Ok(v) if v.len() == cols => out.extend(v),
+            Ok(v) => bail!("line {}: {} columns, expected {cols}", line_no + 1, v.len()),
+            // A first line of words is a header.
+            Err(_) if out.is_empty() && line_no == 0 => continue,
+            Err(e) => bail!("line {}: {e} in {line:?}", line_no + 1),
+        }
+    }
+    Ok(out)
+}
+
+/// Turns an N x 6 table into normalised pairs. Zero or non-finite directions are errors naming
+/// the row (0-based, as numpy indexes it).
+pub fn pairs_from_table(name: &str, t: &[f64]) -> Result<Pairs> {
+    let n = t.len() / 6;
+    let (mut wi, mut wo) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for r in 0..n {
+        let row = &t[6 * r..6 * r + 6];
+        wi.push(unit(name, r, "wi", &row[0..3])?);
+        wo.push(unit(name, r, "wo", &row[3..6])?);
+    }
+    Ok(Pairs { wi: SoaVec::from_vecs(&wi), wo: SoaVec::from_vecs(&wo) })
+}
+
+/// A direction given as three numbers, normalised; zero or non-finite is an error.
+pub fn unit(name: &str, row: usize, what: &str, v: &[f64]) -> Result<Vec3> {
+    let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    if !v.iter().all(|x| x.is_finite()) {
+        bail!("{name}: row {row}: {what} = {v:?} is not finite");
+    }
+    // Directions shorter than this cannot be normalised reliably in f32.
+    if len < 1e-12 {
+        bail!("{name}: row {row}: {what} = {v:?} is a zero vector; directions need a length");
+    }
+    Ok(Vec3::new((v[0] / len) as f32, (v[1] / len) as f32, (v[2] / len) as f32))
+}
+
+/// Parses "x,y,z".
+pub fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
+    let v: Result<Vec<f64>, _> = s.split(',').map(|p| p.trim().parse::<f64>()).collect();
+    match v {
+        Ok(v) if v.len() == 3 => Ok([v[0], v[1], v[2]]),
+        Ok(v) => Err(format!("expected three numbers x,y,z, found {}", v.len())),
+        Err(e) => Err(format!("expected three numbers x,y,z: {e}")),
+    }
+}
+
+/// Writes an N x `cols` table of f64 (row-major) to `.npy` or `.csv`, atomically.
+pub fn write_table(path: &Path, cols: usize, header: &[&str], data: &[f64]) -> Result<()> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let n = data.len() / cols;
+    match ext {
+        "npy" => lobes::io::write_atomic(path, |w| {
+            let mut npy =
+                npyz::WriteOptions::new().default_dtype().shape(&[n as u64, cols as u64]).writer(w).begin_nd()?;
+            npy.extend(data.iter().copied())?;
+            npy.finish()
+        })?,
+        "csv" => lobes::io::write_atomic(path, |w| {
+            use std::io::Write;
+            writeln!(w, "{}", header.join(","))?;
+            for row in data.chunks(cols) {
+                let cells: Vec<String> = row.iter().map(|x| format!("{x:e}")).collect();
+                writeln!(w, "{}", cells.join(","))?;
+            }
+            Ok(())
+        })?,
+        _ => bail!("{}: output must be a .npy or .csv file", path.display()),
+    }
+    Ok(())
+}

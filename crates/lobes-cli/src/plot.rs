@@ -1,0 +1,75 @@
+//! `lobes plot` and `lobes gallery`: PNG figures of a material's reflectance for one incident
+//! direction.
+//!
+//! - [`figure`](figure::figure): the four panels (two polar cuts, a Rusinkiewicz slice, a 3D lobe).
+//! - `gallery`: every preset's figure, a contact sheet of thumbnails and an index.
+//! - `sample`: directions, the half/difference conversion, and the checked evaluator.
+//! - `draw`: fonts (embedded, no system fonts), colours, PNG encoding.
+//!
+//! Every file is rendered into memory, encoded, and written with
+//! [`lobes::io::write_bytes_atomic`], so an interrupted run leaves no truncated PNG.
+
+mod backend;
+mod draw;
+mod figure;
+mod gallery;
+mod sample;
+
+pub use draw::Size;
+use figure::{Subject, View};
+
+use anyhow::{Context, Result, bail};
+use lobes::Material;
+use std::path::Path;
+
+/// `lobes plot`.
+pub fn plot(material: &str, theta_i: f64, phi_i: f64, output: &Path, size: Size, log: bool) -> Result<()> {
+    let view = View::new(theta_i, phi_i, log)?;
+    check_output(output)?;
+    let subject = subject(material)?;
+    let png = figure::figure(&subject, &view, size)?.png()?;
+    lobes::io::write_bytes_atomic(output, &png).with_context(|| "writing the plot".to_string())?;
+    Ok(())
+}
+
+/// `lobes gallery`.
+pub fn gallery(dir: &Path, theta_i: f64, phi_i: f64, size: Size, log: bool) -> Result<()> {
+    let view = View::new(theta_i, phi_i, log)?;
+    if dir.exists() && !dir.is_dir() {
+        bail!("-o {}: exists and is not a folder", dir.display());
+    }
+    gallery::gallery(dir, view, size)
+}
+
+/// The material and its display name: the preset's name and source, the file's name, or
+/// "inline JSON".
+fn subject(source: &str) -> Result<Subject> {
+    let material = Material::from_source(source)?;
+    let s = source.trim();
+    let path = Path::new(s);
+    let (name, source) = if s.starts_with('{') {
+        ("inline JSON".to_string(), None)
+    } else if s.ends_with(".toml") || s.ends_with(".json") || path.exists() {
+        (path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| s.to_string()), None)
+    } else {
+        let p = lobes::presets::find(s);
+        (s.to_string(), p.map(|p| p.source.clone()))
+    };
+    Ok(Subject { name, material, source })
+}
+
+/// The output must be a .png in an existing folder (checked before the work, so a typo fails fast).
+fn check_output(output: &Path) -> Result<()> {
+    let is_png = output.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if !is_png {
+        bail!("-o {}: the output must be a .png file", output.display());
+    }
+    if output.is_dir() {
+        bail!("-o {}: is a folder, not a file", output.display());
+    }
+    let parent = output.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !parent.is_dir() {
+        bail!("-o {}: the folder {} does not exist", output.display(), parent.display());
+    }
+    Ok(())
+}
