@@ -1,8 +1,10 @@
 //! `lobes`: the command-line front end of the lobes toolkit.
 
+mod albedo;
 mod bench;
 mod dirs;
 mod plot;
+mod sample;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -44,6 +46,59 @@ enum Cmd {
         #[arg(long)]
         cosine: bool,
     },
+    /// Importance-sample incident directions: N x 7 rows (wi xyz, weight = f cos / pdf rgb, pdf).
+    /// A lost sample (below the horizon) is a row of zeros.
+    Sample {
+        /// Preset name, .toml/.json file, or inline JSON.
+        material: String,
+        /// Direction toward the viewer, local frame: x,y,z.
+        #[arg(long, value_parser = dirs::parse_vec3, allow_hyphen_values = true)]
+        wo: [f64; 3],
+        /// Number of samples.
+        #[arg(short, default_value_t = 1000)]
+        n: usize,
+        /// Output: .npy (float64 N x 7) or .csv.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Random seed: the same seed gives the same samples.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+    },
+    /// The sampling density pdf(wo, wi) (1/sr) for each pair of a file.
+    Pdf {
+        /// Preset name, .toml/.json file, or inline JSON.
+        material: String,
+        /// N x 6 pairs (wi xyz, wo xyz): .npy (float32/float64) or .csv.
+        #[arg(long)]
+        dirs: PathBuf,
+        /// Output: .npy (float64 N x 1) or .csv.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// Directional albedo E(θo) = ∫ f cos θi dωi by importance sampling, at θo = 0, 5, ..., 85, 89°.
+    ///
+    /// Prints θo, φo, E per channel and its standard error. Anisotropic materials (decided
+    /// numerically: f changes under rotations about the normal) are measured at φo = 0, 45, 90 and
+    /// 135° unless --phi picks one; isotropic ones at φo = 0.
+    Albedo {
+        /// Preset name, .toml/.json file, or inline JSON.
+        material: String,
+        /// Only this outgoing azimuth, degrees from the tangent T toward B.
+        #[arg(long, allow_hyphen_values = true)]
+        phi: Option<f64>,
+        /// Also draw the curves (E against θo, one curve per φo, ±2 standard errors) to this PNG.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Importance samples per direction, 1 to 2^30.
+        #[arg(long, default_value_t = albedo::DEFAULT_SAMPLES)]
+        samples: usize,
+        /// Random seed: the same seed gives the same estimates.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Print a JSON list of {"theta_o", "phi_o", "albedo": [r, g, b], "stderr": [r, g, b]}.
+        #[arg(long)]
+        json: bool,
+    },
     /// Batch-evaluation throughput (M evals/s) on random pairs.
     Bench {
         /// Materials to time; by default one representative preset per model.
@@ -57,6 +112,9 @@ enum Cmd {
         /// Timed runs (the median is reported), after one warm-up.
         #[arg(long, default_value_t = 7)]
         runs: usize,
+        /// Time importance sampling (M samples/s) instead of evaluation.
+        #[arg(long)]
+        sample: bool,
     },
     /// Four-panel PNG of one material for one incident direction.
     ///
@@ -129,7 +187,12 @@ fn run(cli: Cli) -> Result<()> {
                 _ => anyhow::bail!("give --wi and --wo, or --dirs IN -o OUT"),
             }
         }
-        Cmd::Bench { materials, json, pairs, runs } => bench::run(&materials, json, pairs, runs),
+        Cmd::Sample { material, wo, n, output, seed } => sample::sample(&material, wo, n, &output, seed),
+        Cmd::Pdf { material, dirs, output } => sample::pdf(&material, &dirs, &output),
+        Cmd::Albedo { material, phi, plot, samples, seed, json } => {
+            albedo::run(&albedo::Args { material, phi, plot, samples, seed, json })
+        }
+        Cmd::Bench { materials, json, pairs, runs, sample } => bench::run(&materials, json, pairs, runs, sample),
         Cmd::Plot { material, theta_i, phi_i, output, size, log } => {
             plot::plot(&material, theta_i, phi_i, &output, size, log)
         }

@@ -10,6 +10,7 @@
 //! [`lobes::io::write_bytes_atomic`], so an interrupted run leaves no truncated PNG.
 
 mod backend;
+pub mod curves;
 mod draw;
 mod figure;
 mod gallery;

@@ -142,9 +142,10 @@ impl PairOp for HairOverSkin {
 #[derive(Clone, Copy)]
 struct FixedCt<const D: u8, const S: u8, const F: u8>(CookTorrance);
 
-impl<const D: u8, const S: u8, const F: u8> Bsdf for FixedCt<D, S, F> {
+impl<const D: u8, const S: u8, const F: u8> PairOp for FixedCt<D, S, F> {
+    const READS_PREV: bool = false;
     #[inline(always)]
-    fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
+    fn apply(&self, wi: Vec3, wo: Vec3, _prev: Vec3) -> Vec3 {
         let d = [Distribution::Ggx, Distribution::Beckmann][D as usize];
         let s = [Shadowing::SmithSeparable, Shadowing::SmithCorrelated, Shadowing::VCavity][S as usize];
         let f = [Fresnel::None, Fresnel::Schlick, Fresnel::Conductor][F as usize];
@@ -156,9 +157,10 @@ impl<const D: u8, const S: u8, const F: u8> Bsdf for FixedCt<D, S, F> {
 #[derive(Clone, Copy)]
 struct FixedWard<const V: u8>(Ward);
 
-impl<const V: u8> Bsdf for FixedWard<V> {
+impl<const V: u8> PairOp for FixedWard<V> {
+    const READS_PREV: bool = false;
     #[inline(always)]
-    fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
+    fn apply(&self, wi: Vec3, wo: Vec3, _prev: Vec3) -> Vec3 {
         self.0.eval_with([WardVariant::Ward, WardVariant::Duer, WardVariant::Balanced][V as usize], wi, wo)
     }
 }
@@ -180,9 +182,9 @@ fn ct_shadowing<const D: u8>(m: &CookTorrance, wi: Soa, wo: Soa, out: SoaMut, co
 
 fn ct_fresnel<const D: u8, const S: u8>(m: &CookTorrance, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
     match m.fresnel {
-        Fresnel::None => dispatch(Plain(FixedCt::<D, S, 0>(*m)), wi, wo, out, cosine),
-        Fresnel::Schlick => dispatch(Plain(FixedCt::<D, S, 1>(*m)), wi, wo, out, cosine),
-        Fresnel::Conductor => dispatch(Plain(FixedCt::<D, S, 2>(*m)), wi, wo, out, cosine),
+        Fresnel::None => dispatch(FixedCt::<D, S, 0>(*m), wi, wo, out, cosine),
+        Fresnel::Schlick => dispatch(FixedCt::<D, S, 1>(*m), wi, wo, out, cosine),
+        Fresnel::Conductor => dispatch(FixedCt::<D, S, 2>(*m), wi, wo, out, cosine),
     }
 }
 
@@ -219,9 +221,9 @@ fn eval_chunk(m: &Material, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
         Material::Lafortune(b) => lafortune_chunk(b, wi, wo, out, cosine),
         Material::Banks(b) => dispatch(Plain(*b), wi, wo, out, cosine),
         Material::Ward(b) => match b.variant {
-            WardVariant::Ward => dispatch(Plain(FixedWard::<0>(*b)), wi, wo, out, cosine),
-            WardVariant::Duer => dispatch(Plain(FixedWard::<1>(*b)), wi, wo, out, cosine),
-            WardVariant::Balanced => dispatch(Plain(FixedWard::<2>(*b)), wi, wo, out, cosine),
+            WardVariant::Ward => dispatch(FixedWard::<0>(*b), wi, wo, out, cosine),
+            WardVariant::Duer => dispatch(FixedWard::<1>(*b), wi, wo, out, cosine),
+            WardVariant::Balanced => dispatch(FixedWard::<2>(*b), wi, wo, out, cosine),
         },
         Material::CookTorrance(b) => ct_chunk(b, wi, wo, out, cosine),
         Material::AshikhminShirley(b) => dispatch(Plain(*b), wi, wo, out, cosine),

@@ -11,15 +11,62 @@
 //! - Directions within [`MIN_COS`] of the horizon count as below it (f = 0): there `f32` cannot
 //!   hold these models' values (powers of h.z underflow, 1/cos overflows), and the band they
 //!   cover, 2 pi MIN_COS sr, carries no measurable energy.
+//! - [`Bsdf::sample`] draws `wi` for a given `wo` from three uniform numbers in [0, 1) and returns
+//!   `wi`, `weight = f(wi, wo) cos_i / pdf` and `pdf`, the density of `wi` in solid angle (1/sr).
+//!   A sample that lands below the horizon (or within [`MIN_COS`] of it) is lost: `sample` returns
+//!   `None`, and [`Bsdf::pdf`] is 0 there, so the pdf integrates to 1 minus the chance of a loss.
+//! - [`Bsdf::pdf`]`(wo, wi)` is that same density, consistent with `sample` and positive wherever
+//!   f is.
 //! - Models whose published form is a reflected intensity with the cosine already folded in
 //!   (Banks, Kajiya-Kay, Goldman's fur) document in their own files how that form becomes f.
 
 use glam::Vec3;
 
+/// A direction drawn by [`Bsdf::sample`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// The incident direction, toward the light, local frame.
+    pub wi: Vec3,
+    /// f(wi, wo) cos_i / pdf, per RGB channel.
+    pub weight: Vec3,
+    /// Solid-angle density of `wi` (1/sr).
+    pub pdf: f32,
+}
+
 /// A reflectance model in the local shading frame (see the module docs for the contract).
 pub trait Bsdf {
     /// f(wi, wo) per RGB channel, without the cosine; 0 below either horizon.
     fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3;
+
+    /// Draws an incident direction for the outgoing `wo` from `u` in [0, 1)^3; `None` when the
+    /// sample is lost (below the horizon) or `wo` is below the horizon.
+    fn sample(&self, wo: Vec3, u: [f32; 3]) -> Option<Sample>;
+
+    /// The solid-angle density with which [`Bsdf::sample`] draws `wi` given `wo`.
+    fn pdf(&self, wo: Vec3, wi: Vec3) -> f32;
+}
+
+/// A cosine-distributed direction on the upper hemisphere (Malley's method: a uniform point on
+/// the unit disc, concentric mapping of Shirley & Chiu 1997, lifted to the hemisphere).
+#[inline]
+pub fn cosine_hemisphere(u1: f32, u2: f32) -> Vec3 {
+    let (a, b) = (2.0 * u1 - 1.0, 2.0 * u2 - 1.0);
+    let (r, phi) = if a == 0.0 && b == 0.0 {
+        (0.0, 0.0)
+    } else if a.abs() > b.abs() {
+        (a, std::f32::consts::FRAC_PI_4 * (b / a))
+    } else {
+        (b, std::f32::consts::FRAC_PI_2 - std::f32::consts::FRAC_PI_4 * (a / b))
+    };
+    let (s, c) = phi.sin_cos();
+    let (x, y) = (r * c, r * s);
+    Vec3::new(x, y, (1.0 - x * x - y * y).max(0.0).sqrt())
+}
+
+/// The density of [`cosine_hemisphere`]: cos_i / pi above the horizon band, else 0.
+#[inline]
+pub fn cosine_pdf(wi: Vec3) -> f32 {
+    if wi.z > MIN_COS { wi.z * std::f32::consts::FRAC_1_PI } else { 0.0 }
 }
 
 /// The half vector `normalize(wi + wo)`; `None` when wi = -wo (no half vector exists).

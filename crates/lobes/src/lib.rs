@@ -8,17 +8,25 @@
 //! - [`presets`]: published fits and hand-made materials.
 //! - [`batch`]: parallel SIMD evaluation over structure-of-arrays directions.
 //! - [`math`]: vectorisable `f32` pow / exp / log2.
+//! - [`io`]: atomic file output (temporary file, then rename).
+//! - [`rng`]: the seeded PCG32 generator.
 
+pub mod albedo;
 pub mod batch;
 pub mod bsdf;
+pub mod chi2;
+pub mod envmap;
 pub mod frame;
 pub mod io;
+pub mod lighting;
 pub mod material;
 pub mod math;
+pub mod microfacet;
 pub mod models;
 pub mod params;
 pub mod presets;
 pub mod rng;
+pub mod sampling;
 
 pub use bsdf::Bsdf;
 pub use frame::{Frame, FrameError};

@@ -189,30 +189,49 @@ impl Material {
     }
 
     /// Whether f(wi, wo) = f(wo, wi) for this material. Banks and Kajiya-Kay become reciprocal
-    /// when their diffuse term is zero.
+    /// when their diffuse term is zero, fakefur when it has no hair over a reciprocal skin.
     pub fn is_reciprocal(&self) -> bool {
         match self {
             Material::Banks(b) => b.kd == Vec3::ZERO,
             Material::KajiyaKay(k) => k.kd == Vec3::ZERO,
+            // With no hair the model is exactly its skin.
+            Material::Fakefur(f) => f.hair.coverage == 0.0 && f.skin.is_reciprocal(),
             m => m.info().reciprocity == crate::params::Reciprocity::Reciprocal,
         }
     }
 }
 
+/// Calls `$body` with `$m` bound to the model inside a material.
+macro_rules! each_model {
+    ($mat:expr, $m:ident => $body:expr) => {
+        match $mat {
+            Material::Lambert($m) => $body,
+            Material::Phong($m) => $body,
+            Material::BlinnPhong($m) => $body,
+            Material::Lafortune($m) => $body,
+            Material::Banks($m) => $body,
+            Material::Ward($m) => $body,
+            Material::CookTorrance($m) => $body,
+            Material::AshikhminShirley($m) => $body,
+            Material::KajiyaKay($m) => $body,
+            Material::Fakefur($m) => $body,
+        }
+    };
+}
+
 impl Bsdf for Material {
     #[inline]
     fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
-        match self {
-            Material::Lambert(m) => m.eval(wi, wo),
-            Material::Phong(m) => m.eval(wi, wo),
-            Material::BlinnPhong(m) => m.eval(wi, wo),
-            Material::Lafortune(m) => m.eval(wi, wo),
-            Material::Banks(m) => m.eval(wi, wo),
-            Material::Ward(m) => m.eval(wi, wo),
-            Material::CookTorrance(m) => m.eval(wi, wo),
-            Material::AshikhminShirley(m) => m.eval(wi, wo),
-            Material::KajiyaKay(m) => m.eval(wi, wo),
-            Material::Fakefur(m) => m.eval(wi, wo),
-        }
+        each_model!(self, m => m.eval(wi, wo))
+    }
+
+    #[inline]
+    fn sample(&self, wo: Vec3, u: [f32; 3]) -> Option<crate::bsdf::Sample> {
+        each_model!(self, m => m.sample(wo, u))
+    }
+
+    #[inline]
+    fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        each_model!(self, m => m.pdf(wo, wi))
     }
 }

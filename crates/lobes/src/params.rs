@@ -33,7 +33,8 @@ pub enum Default {
     Choice(&'static str),
     /// A preset's name (for [`Kind::Material`]).
     Preset(&'static str),
-    /// Absent means "not used" (an optional term); the reader returns `None`.
+    /// No default: an optional key (an optional term, or one of two alternative forms); the reader
+    /// returns `None` when it is left out.
     Absent,
 }
 
@@ -88,7 +89,7 @@ impl Param {
             Default::Rgb([r, g, b]) if r == g && g == b => fmt_num(r),
             Default::Rgb([r, g, b]) => format!("[{}, {}, {}]", fmt_num(r), fmt_num(g), fmt_num(b)),
             Default::Choice(w) | Default::Preset(w) => w.to_string(),
-            Default::Absent => "absent (term off)".into(),
+            Default::Absent => "none".into(),
         }
     }
 }

@@ -11,6 +11,21 @@ use std::sync::OnceLock;
 const FITS: &str = include_str!("../presets/lafortune-fits.json");
 const HAND_MADE: &str = include_str!("../presets/presets.toml");
 
+/// One representative preset per model, in the order of [`crate::MODELS`]: what `lobes bench`,
+/// the criterion benches and the docs' model plots use.
+pub const REPRESENTATIVE: &[&str] = &[
+    "white_lambert",
+    "phong_plastic",
+    "blinn_plastic",
+    "matte_finished_steel",
+    "banks_brushed",
+    "brushed_aluminium",
+    "ggx_anisotropic",
+    "satin",
+    "silk_fibres",
+    "brown_fur",
+];
+
 /// A named material with its source.
 #[derive(Debug, Clone)]
 pub struct Preset {

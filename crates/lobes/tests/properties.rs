@@ -377,6 +377,13 @@ fn documented_non_reciprocal_models_are_exactly_banks_kajiya_kay_fakefur() {
     // mirror cone (wo.x = -wi.x) the highlight makes the difference large.
     let m = Material::from_value(&json!({"model": "fakefur", "skin": "white_lambert", "kd": 0.0}), "t").unwrap();
     assert!(!m.is_reciprocal());
+    // With no hair it is its skin, and as reciprocal as the skin.
+    let bare =
+        Material::from_value(&json!({"model": "fakefur", "skin": "white_lambert", "density": 0.0}), "t").unwrap();
+    assert!(bare.is_reciprocal());
+    let bare_banks =
+        Material::from_value(&json!({"model": "fakefur", "skin": {"model": "banks"}, "density": 0.0}), "t").unwrap();
+    assert!(!bare_banks.is_reciprocal());
     let (wi, wo) = (Vec3::new(0.6, 0.0, 0.8), Vec3::new(-0.6, 0.6, (0.28f32).sqrt()));
     let (a, b) = (m.eval(wi, wo), m.eval(wo, wi));
     assert!(!close3(a, b, 1e-2, 1e-4), "fakefur kd = 0 over lambert: {a:?} vs {b:?}");

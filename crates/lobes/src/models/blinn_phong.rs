@@ -5,10 +5,11 @@
 //! Akenine-Moller et al., Real-Time Rendering, eq. 7.48):
 //! `f = rho_d / pi + rho_s (n + 8) / (8 pi) (n.h)^n`.
 
-use crate::bsdf::{Bsdf, above, half_vector};
+use crate::bsdf::{Bsdf, Sample, above, cosine_hemisphere, cosine_pdf, half_vector};
 use crate::math::pow;
 use crate::models::phong::MAX_EXPONENT;
 use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reciprocity};
+use crate::sampling::{finish, lobe_sample, lum, normalise, pick};
 use glam::Vec3;
 use std::f32::consts::{FRAC_1_PI, PI};
 
@@ -37,6 +38,15 @@ impl BlinnPhong {
     pub fn from_fields(f: &Fields) -> Result<Self, MaterialError> {
         Ok(BlinnPhong { diffuse: f.rgb("diffuse")?, specular: f.rgb("specular")?, exponent: f.number("exponent")? })
     }
+
+    /// Strategy probabilities [cosine, half vector] (`docs/sampling/blinn_phong.md`): proportional
+    /// to lum(rho_d) and lum(rho_s); both black: cosine alone.
+    #[inline]
+    pub fn strategy_probabilities(&self) -> [f32; 2] {
+        let mut w = [lum(self.diffuse), lum(self.specular)];
+        normalise(&mut w, 0);
+        w
+    }
 }
 
 impl Bsdf for BlinnPhong {
@@ -49,5 +59,46 @@ impl Bsdf for BlinnPhong {
         let n = self.exponent;
         let lobe = (n + 8.0) / (8.0 * PI) * pow(h.z, n);
         self.diffuse * FRAC_1_PI + self.specular * lobe
+    }
+
+    /// The mixture of cosine-hemisphere sampling and half-vector sampling, h from the cos^n lobe
+    /// around the normal and wi the mirror of wo about h (`docs/sampling/blinn_phong.md`). A
+    /// half vector facing away from wo, or a wi below the horizon, is a lost sample.
+    fn sample(&self, wo: Vec3, u: [f32; 3]) -> Option<Sample> {
+        if wo.z <= crate::bsdf::MIN_COS {
+            return None;
+        }
+        let wi = match pick(u[2], &self.strategy_probabilities()).0 {
+            0 => cosine_hemisphere(u[0], u[1]),
+            _ => {
+                let h = lobe_sample(Vec3::Z, self.exponent, u[0], u[1]);
+                let o_h = wo.dot(h);
+                if o_h <= 0.0 {
+                    return None;
+                }
+                (2.0 * o_h * h - wo).normalize()
+            }
+        };
+        finish(self, wo, wi, self.pdf(wo, wi))
+    }
+
+    /// `p_d cos_i / pi + p_s (n + 1) / (2 pi) (n.h)^n / (4 wo.h)` above both horizons, else 0;
+    /// h and (n.h)^n are computed as in `eval`.
+    fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        if !above(wi, wo) {
+            return 0.0;
+        }
+        let [p_d, p_s] = self.strategy_probabilities();
+        let mut p = p_d * cosine_pdf(wi);
+        if p_s > 0.0
+            && let Some(h) = half_vector(wi, wo)
+        {
+            let o_h = wo.dot(h);
+            if h.z > 0.0 && o_h > 0.0 {
+                let n = self.exponent;
+                p += p_s * (n + 1.0) / (2.0 * PI) * pow(h.z, n) / (4.0 * o_h);
+            }
+        }
+        p
     }
 }

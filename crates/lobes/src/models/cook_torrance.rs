@@ -16,10 +16,21 @@
 //!   G1 = 1/(1 + Lambda); `smith_correlated` G = 1/(1 + Lambda(wi) + Lambda(wo)) (Heitz 2014, eq. 99).
 //! - Fresnel: none (F = 1), Schlick 1994 `F0 + (1 - F0)(1 - wo.h)^5`, or the exact unpolarised
 //!   conductor Fresnel for a complex index eta + i k.
+//!
 //! An optional Lambertian `diffuse` term is added as is (no energy coupling with the specular).
+//!
+//! Sampling (see `docs/sampling/cook_torrance.md`): GGX by visible normals (E. Heitz, 2018,
+//! "Sampling the GGX distribution of visible normals", JCGT 7(4)), `pdf = G1(wo) D(h) / (4 wo.z)`
+//! with Smith's G1 of GGX whatever `shadowing` is; Beckmann by D(h) cos(theta_h) (B. Walter,
+//! 2005, "Notes on the Ward BRDF"), `pdf = D(h) h.z / (4 wo.h)`. A `diffuse` term adds cosine
+//! sampling with `p_spec = lum(F(wo.z)) / (lum(F(wo.z)) + lum(diffuse))`.
 
-use crate::bsdf::{Bsdf, above};
+use crate::bsdf::{Bsdf, MIN_COS, Sample, above, cosine_hemisphere};
 use crate::math::{exp, pow5, safe_sqrt};
+use crate::microfacet::{
+    beckmann_reflection_pdf, finish, luminance, mixture_pdf, reflect, sample_beckmann_h, sample_ggx_vndf,
+    specular_probability,
+};
 use crate::models::ward::{MAX_ALPHA, MIN_ALPHA};
 use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reciprocity};
 use glam::Vec3;
@@ -256,9 +267,221 @@ pub fn fresnel_conductor(c: f32, eta: f32, k: f32) -> f32 {
     0.5 * (rs + rp)
 }
 
+impl CookTorrance {
+    /// The chance that [`Bsdf::sample`] draws from the microfacet lobe rather than the cosine: the
+    /// lobe's albedo is estimated by F at normal-ish incidence, F(wo.z) (the microfacet lobe without
+    /// F reflects at most 1), the diffuse term's by lum(diffuse).
+    #[inline]
+    pub fn specular_probability(&self, wo: Vec3) -> f32 {
+        let d = luminance(self.diffuse);
+        if d.is_nan() || d <= 0.0 {
+            return 1.0;
+        }
+        specular_probability(luminance(self.f(self.fresnel, wo.z.min(1.0))), d)
+    }
+
+    /// The density of the microfacet strategy at `wi`; both above the horizon.
+    #[inline]
+    fn specular_pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        // The half vector exactly as `eval_with` computes it.
+        let h = (wi + wo).normalize();
+        match self.distribution {
+            Distribution::Ggx => {
+                // Visible normals: D_wo(h) = G1(wo) (wo.h) D(h) / wo.z, times 1 / (4 wo.h). G1 is
+                // Smith's for GGX (the one that normalises D_wo), whatever G the model uses.
+                let g1 = 1.0 / (1.0 + self.lambda(Distribution::Ggx, wo));
+                (g1 * self.d(Distribution::Ggx, h) / (4.0 * wo.z)).min(f32::MAX)
+            }
+            Distribution::Beckmann => {
+                // D(h) h.z / (4 wo.h), with D's Gaussian factor computed as in `d`.
+                let (sx, sy) = (h.x / self.alpha_x, h.y / self.alpha_y);
+                let e = exp(-(sx * sx + sy * sy) / (h.z * h.z));
+                // wo.h = |wi + wo| / 2 for unit wi, wo: positive even where wo.dot(h) cancels
+                // (wi ~ -wo at grazing).
+                beckmann_reflection_pdf(e, self.alpha_x, self.alpha_y, h.z, 0.5 * (wi + wo).length())
+            }
+        }
+    }
+}
+
 impl Bsdf for CookTorrance {
     #[inline(always)]
     fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
         self.eval_with(self.distribution, self.shadowing, self.fresnel, wi, wo)
+    }
+
+    /// `u[2]` picks the strategy (microfacet with [`CookTorrance::specular_probability`]), `u[0]`,
+    /// `u[1]` draw the direction.
+    fn sample(&self, wo: Vec3, u: [f32; 3]) -> Option<Sample> {
+        if wo.z.is_nan() || wo.z <= MIN_COS {
+            return None;
+        }
+        let wi = if u[2] < self.specular_probability(wo) {
+            let (ax, ay) = (self.alpha_x, self.alpha_y);
+            let h = match self.distribution {
+                Distribution::Ggx => sample_ggx_vndf(wo, ax, ay, u[0], u[1]),
+                Distribution::Beckmann => sample_beckmann_h(ax, ay, u[0], u[1]),
+            };
+            reflect(wo, h)
+        } else {
+            cosine_hemisphere(u[0], u[1])
+        };
+        finish(self, wo, wi)
+    }
+
+    fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        if !above(wi, wo) {
+            return 0.0;
+        }
+        mixture_pdf(self.specular_probability(wo), || self.specular_pdf(wo, wi), wi)
+    }
+}
+
+#[cfg(test)]
+mod sampling_tests {
+    use super::*;
+    use crate::microfacet::testutil::{assert_fits, assert_robust};
+    use crate::rng::Rng;
+
+    fn ct(
+        distribution: Distribution,
+        ax: f32,
+        ay: f32,
+        shadowing: Shadowing,
+        fresnel: Fresnel,
+        diffuse: f32,
+    ) -> CookTorrance {
+        CookTorrance {
+            distribution,
+            alpha_x: ax,
+            alpha_y: ay,
+            fresnel,
+            f0: Vec3::new(0.95, 0.64, 0.54),
+            eta: Vec3::new(1.66, 0.88, 0.52),
+            k: Vec3::new(9.22, 6.27, 4.84),
+            shadowing,
+            diffuse: Vec3::splat(diffuse),
+        }
+    }
+
+    const SHADOWING: [Shadowing; 3] = [Shadowing::SmithSeparable, Shadowing::SmithCorrelated, Shadowing::VCavity];
+    const FRESNEL: [Fresnel; 3] = [Fresnel::None, Fresnel::Schlick, Fresnel::Conductor];
+
+    #[test]
+    fn samples_follow_the_pdf() {
+        let wos = [Vec3::Z, Vec3::new(0.5, 0.3, 0.81240386).normalize(), Vec3::new(-0.2, 0.9, 0.15).normalize()];
+        let mut seed = 100;
+        for dist in [Distribution::Ggx, Distribution::Beckmann] {
+            for (ax, ay, sh, fr, d) in [
+                (0.2, 0.4, Shadowing::SmithSeparable, Fresnel::None, 0.0),
+                (0.5, 0.1, Shadowing::VCavity, Fresnel::Schlick, 0.3),
+                (1.0, 0.7, Shadowing::SmithCorrelated, Fresnel::Conductor, 0.0),
+            ] {
+                let m = ct(dist, ax, ay, sh, fr, d);
+                for &wo in &wos {
+                    seed += 1;
+                    assert_fits(&m, wo, 100_000, seed, 0.01);
+                }
+            }
+        }
+    }
+
+    /// Heitz 2018's D_wo(h) = G1(wo) max(0, wo.h) D(h) / wo.z integrates to 1 over h.
+    #[test]
+    fn visible_normal_density_integrates_to_one() {
+        for &(ax, ay) in &[(0.1f32, 0.1f32), (0.3, 0.05), (0.8, 0.4), (1.5, 2.0)] {
+            let m = ct(Distribution::Ggx, ax, ay, Shadowing::SmithSeparable, Fresnel::None, 0.0);
+            for wo in [Vec3::Z, Vec3::new(0.6, 0.0, 0.8), Vec3::new(0.3, -0.9, 0.1).normalize()] {
+                let g1 = 1.0 / (1.0 + m.lambda(Distribution::Ggx, wo) as f64);
+                // theta = (pi/2) t^2 crowds the grid toward the normal, where D peaks.
+                let (nt, np) = (1500usize, 600usize);
+                let mut acc = 0.0;
+                for i in 0..nt {
+                    let t = (i as f64 + 0.5) / nt as f64;
+                    let th = std::f64::consts::FRAC_PI_2 * t * t;
+                    let jac = th.sin() * std::f64::consts::PI * t / nt as f64 * 2.0 * std::f64::consts::PI / np as f64;
+                    for j in 0..np {
+                        let ph = (j as f64 + 0.5) / np as f64 * 2.0 * std::f64::consts::PI;
+                        let h = Vec3::new((th.sin() * ph.cos()) as f32, (th.sin() * ph.sin()) as f32, th.cos() as f32);
+                        let dwo = (wo.dot(h) as f64).max(0.0);
+                        acc += g1 * dwo * m.d(Distribution::Ggx, h) as f64 / wo.z as f64 * jac;
+                    }
+                }
+                assert!((acc - 1.0).abs() < 2e-3, "ax {ax} ay {ay} wo {wo}: {acc}");
+            }
+        }
+    }
+
+    /// The sampled normals follow D_wo: compare moments of h with the density's.
+    #[test]
+    fn vndf_sampler_has_the_density_moments() {
+        let (ax, ay) = (0.4f32, 0.15f32);
+        let m = ct(Distribution::Ggx, ax, ay, Shadowing::SmithSeparable, Fresnel::None, 0.0);
+        let wo = Vec3::new(0.5, -0.4, 0.3).normalize();
+        let mut rng = Rng::new(9);
+        let n = 400_000;
+        let mut mean = glam::DVec3::ZERO;
+        for _ in 0..n {
+            mean += sample_ggx_vndf(wo, ax, ay, rng.uniform(), rng.uniform()).as_dvec3();
+        }
+        mean /= n as f64;
+        let g1 = 1.0 / (1.0 + m.lambda(Distribution::Ggx, wo) as f64);
+        let (nt, np) = (1500usize, 600usize);
+        let mut want = glam::DVec3::ZERO;
+        for i in 0..nt {
+            let t = (i as f64 + 0.5) / nt as f64;
+            let th = std::f64::consts::FRAC_PI_2 * t * t;
+            let jac = th.sin() * std::f64::consts::PI * t / nt as f64 * 2.0 * std::f64::consts::PI / np as f64;
+            for j in 0..np {
+                let ph = (j as f64 + 0.5) / np as f64 * 2.0 * std::f64::consts::PI;
+                let h = glam::DVec3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos());
+                let p = g1 * wo.as_dvec3().dot(h).max(0.0) * m.d(Distribution::Ggx, h.as_vec3()) as f64 / wo.z as f64;
+                want += h * p * jac;
+            }
+        }
+        assert!((mean - want).abs().max_element() < 3e-3, "{mean} vs {want}");
+    }
+
+    #[test]
+    fn ggx_pdf_is_heitz() {
+        let m = ct(Distribution::Ggx, 0.3, 0.1, Shadowing::VCavity, Fresnel::Schlick, 0.0);
+        let wo = Vec3::new(0.2, 0.1, 0.9).normalize();
+        let wi = Vec3::new(-0.3, 0.05, 0.85).normalize();
+        let h = (wi + wo).normalize();
+        // pdf_h / (4 wo.h) with pdf_h = G1(wo) max(0, wo.h) D(h) / wo.z.
+        let g1 = 1.0 / (1.0 + m.lambda(Distribution::Ggx, wo));
+        let want = g1 * wo.dot(h) * m.d(Distribution::Ggx, h) / wo.z / (4.0 * wo.dot(h));
+        assert!((m.pdf(wo, wi) / want - 1.0).abs() < 1e-5);
+        // Separable Smith G: the weight is F G1(wi).
+        let s = ct(Distribution::Ggx, 0.3, 0.1, Shadowing::SmithSeparable, Fresnel::None, 0.0)
+            .sample(wo, [0.3, 0.6, 0.5])
+            .unwrap();
+        let g1i = 1.0 / (1.0 + m.lambda(Distribution::Ggx, s.wi));
+        assert!((s.weight - Vec3::splat(g1i)).abs().max_element() < 1e-5, "{} vs {g1i}", s.weight);
+    }
+
+    #[test]
+    fn robust_at_extreme_roughness() {
+        for dist in [Distribution::Ggx, Distribution::Beckmann] {
+            for &(ax, ay) in &[(1e-4f32, 1e-4f32), (1e-4, 2.0), (2.0, 2.0), (0.01, 0.05)] {
+                for (i, &sh) in SHADOWING.iter().enumerate() {
+                    for &d in &[0.0f32, 0.5] {
+                        assert_robust(&ct(dist, ax, ay, sh, FRESNEL[i], d), 7);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn mixture_probability() {
+        let m = ct(Distribution::Ggx, 0.2, 0.2, Shadowing::SmithSeparable, Fresnel::None, 0.0);
+        assert_eq!(m.specular_probability(Vec3::Z), 1.0);
+        let m = ct(Distribution::Ggx, 0.2, 0.2, Shadowing::SmithSeparable, Fresnel::None, 1.0);
+        assert!((m.specular_probability(Vec3::Z) - 0.5).abs() < 1e-6);
+        let m = ct(Distribution::Ggx, 0.2, 0.2, Shadowing::SmithSeparable, Fresnel::Schlick, 0.5);
+        let (p_normal, p_grazing) =
+            (m.specular_probability(Vec3::Z), m.specular_probability(Vec3::new(0.99, 0.0, 0.141)));
+        assert!(p_normal > 0.0 && p_normal < p_grazing && p_grazing < 1.0);
     }
 }

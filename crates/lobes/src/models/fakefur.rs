@@ -24,14 +24,18 @@
 //! The hair tangent is T tilted toward N by `hair_elevation`: `(cos e, 0, sin e)` locally.
 //! Not reciprocal (the diffuse and self-shadowing terms depend on wi alone).
 
-use crate::bsdf::{Bsdf, above};
+use crate::bsdf::{Bsdf, MIN_COS, Sample, above};
 use crate::material::Material;
 use crate::math::{exp, pow, smoothstep};
 use crate::models::banks::MAX_INTENSITY;
 use crate::models::kajiya_kay::fibre_terms;
 use crate::models::phong::MAX_EXPONENT;
 use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reciprocity};
+use crate::sampling::{
+    Azimuth, ConeBand, cos_power_width, finish, lum, normalise, pick, uniform_hemisphere, uniform_pdf,
+};
 use glam::Vec3;
+use std::f32::consts::PI;
 
 /// Largest hair density, length or radius accepted (scene units): far beyond any furry surface,
 /// small enough that D A_h g stays finite in f32.
@@ -211,10 +215,96 @@ impl HairLayer {
     }
 }
 
+/// The sampling mixture for one view (`docs/sampling/fakefur.md`): probabilities of the skin's
+/// own sampler, the uniform hemisphere and the hair's mirror-cone band, and the band.
+#[derive(Debug, Clone, Copy)]
+pub struct FurMixture {
+    /// [skin, uniform hemisphere, band].
+    pub probs: [f32; 3],
+    pub band: Option<ConeBand>,
+}
+
+impl HairLayer {
+    /// The mixture for `wo` (above the horizon). The skin's share is its weight in Goldman's blend,
+    /// 1 - alpha_f(wo); the hair's, alpha_f(wo), is split between the uniform hemisphere (hair
+    /// diffuse) and the band (hair specular) in proportion to the integrals over the hemisphere of
+    /// f cos_i without the common factors alpha_f(wo) (1 - s alpha_f(wi)) f_dir f_surface:
+    /// `lum(Kd) pi^2 / 2` (the integral of sin(T, wi), exact for T in the tangent plane and for
+    /// T = N) and `lum(Ks) pi sin(T, wo) cos_power_width(p)` (half of the cone's circle, length
+    /// 2 pi sin(T, wo), times its width). With p = 0 the specular term is the constant Ks,
+    /// integral 2 pi lum(Ks), and joins the uniform share.
+    pub fn mixture(&self, wo: Vec3) -> FurMixture {
+        let t = self.hair_tangent;
+        let to = t.dot(wo);
+        let so = (1.0 - to * to).max(0.0).sqrt();
+        let a_o = self.opacity(wo, so);
+        let mut a_d = lum(self.kd) * (PI * PI / 2.0);
+        let mut a_b = 0.0;
+        let band = if self.exponent == 0.0 {
+            a_d += lum(self.ks) * 2.0 * PI;
+            None
+        } else {
+            a_b = lum(self.ks) * PI * so * cos_power_width(self.exponent);
+            Some(ConeBand::new(t, wo, self.exponent, Azimuth::Uniform, Vec3::Z))
+        };
+        let hair = a_d + a_b;
+        let mut probs =
+            if hair > 0.0 { [1.0 - a_o, a_o * a_d / hair, a_o * a_b / hair] } else { [1.0 - a_o, 0.0, 0.0] };
+        normalise(&mut probs, 1);
+        FurMixture { probs, band }
+    }
+}
+
+impl Fakefur {
+    /// The mixture density at `wi` (both directions above the horizon).
+    fn mixture_pdf(&self, mix: &FurMixture, wo: Vec3, wi: Vec3) -> f32 {
+        let [p_skin, p_u, p_b] = mix.probs;
+        let mut p = 0.0;
+        if p_skin > 0.0 {
+            p += p_skin * self.skin.pdf(wo, wi);
+        }
+        if p_u > 0.0 {
+            p += p_u * uniform_pdf(wi);
+        }
+        if let (true, Some(band)) = (p_b > 0.0, mix.band) {
+            p += p_b * band.pdf(wi);
+        }
+        p
+    }
+}
+
 impl Bsdf for Fakefur {
     fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
         let (hair, skin_weight) = self.hair.eval(wi, wo);
         // Skip the skin where the hair hides it completely (and below the horizons).
         if skin_weight > 0.0 { hair + self.skin.eval(wi, wo) * skin_weight } else { hair }
+    }
+
+    /// A mixture of the skin's own sampler, the uniform hemisphere and a band around the hair's
+    /// mirror cone (`docs/sampling/fakefur.md`). u[2] picks the strategy and, rescaled, becomes the
+    /// skin sampler's own third number.
+    fn sample(&self, wo: Vec3, u: [f32; 3]) -> Option<Sample> {
+        if wo.z <= MIN_COS {
+            return None;
+        }
+        let mix = self.hair.mixture(wo);
+        let (k, u2) = pick(u[2], &mix.probs);
+        let wi = match (k, mix.band) {
+            (0, _) => self.skin.sample(wo, [u[0], u[1], u2])?.wi,
+            (2, Some(band)) => band.sample(u[0], u[1]),
+            _ => uniform_hemisphere(u[0], u[1]),
+        };
+        if !above(wi, wo) {
+            return None;
+        }
+        finish(self, wo, wi, self.mixture_pdf(&mix, wo, wi))
+    }
+
+    /// `p_skin pdf_skin + p_u / (2 pi) + p_band pdf_band` above both horizons, else 0.
+    fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        if !above(wi, wo) {
+            return 0.0;
+        }
+        self.mixture_pdf(&self.hair.mixture(wo), wo, wi)
     }
 }

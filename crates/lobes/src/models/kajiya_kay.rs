@@ -9,11 +9,12 @@
 //! As with Banks, the renderer's cosine acts as the surface's self-shadowing and `f = I`.
 //! Not reciprocal when kd > 0.
 
-use crate::bsdf::{Bsdf, above};
+use crate::bsdf::{Bsdf, MIN_COS, Sample, above};
 use crate::math::{pow, safe_sqrt};
 use crate::models::banks::MAX_INTENSITY;
 use crate::models::phong::MAX_EXPONENT;
 use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reciprocity};
+use crate::sampling::{FibreMix, finish};
 use glam::Vec3;
 
 pub const PARAMS: &[Param] = &[
@@ -66,5 +67,23 @@ impl Bsdf for KajiyaKay {
         }
         let (si, _, cone) = fibre_terms(Vec3::X, wi, wo);
         self.kd * si + self.ks * pow(cone.max(0.0), self.exponent)
+    }
+
+    /// A mixture of cosine-hemisphere sampling (diffuse) and a band around the mirror cone
+    /// T.wi = -T.wo (specular), `docs/sampling/kajiya_kay.md`.
+    fn sample(&self, wo: Vec3, u: [f32; 3]) -> Option<Sample> {
+        if wo.z <= MIN_COS {
+            return None;
+        }
+        let wi = FibreMix::new(self.kd, self.ks, self.exponent, wo).sample(u);
+        finish(self, wo, wi, self.pdf(wo, wi))
+    }
+
+    /// The mixture's density above both horizons, else 0.
+    fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        if !above(wi, wo) {
+            return 0.0;
+        }
+        FibreMix::new(self.kd, self.ks, self.exponent, wo).pdf(wi)
     }
 }

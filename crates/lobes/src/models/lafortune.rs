@@ -7,20 +7,35 @@
 //! A normalised Phong lobe of exponent n and albedo rho_s is `-Cx = -Cy = Cz = (rho_s (n + 2) /
 //! (2 pi))^(1/n)`: the lobe's scale lives inside the C's.
 
-use crate::bsdf::{Bsdf, above};
+use crate::bsdf::{Bsdf, MIN_COS, Sample, above, cosine_hemisphere, cosine_pdf};
 use crate::math::pow;
 use crate::models::phong::MAX_EXPONENT;
 use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reciprocity};
+use crate::sampling::{LUMINANCE, finish, lobe_pdf, lobe_sample, lum, pick};
 use glam::Vec3;
-use std::f32::consts::FRAC_1_PI;
+use std::f32::consts::{FRAC_1_PI, PI, TAU};
 
 /// Largest |C| accepted. Published fits stay below 3; a larger value makes lobes whose peak
 /// overflows f32 for moderate exponents.
 pub const MAX_C: f64 = 100.0;
 
 pub const LOBE_PARAMS: &[Param] = &[
-    Param::new("cx", "coefficient of wi.x wo.x (along the tangent)", Kind::Rgb, -MAX_C, MAX_C, Default::Absent),
-    Param::new("cy", "coefficient of wi.y wo.y (along the bitangent)", Kind::Rgb, -MAX_C, MAX_C, Default::Absent),
+    Param::new(
+        "cx",
+        "coefficient of wi.x wo.x (along the tangent); with cy, instead of cxy",
+        Kind::Rgb,
+        -MAX_C,
+        MAX_C,
+        Default::Absent,
+    ),
+    Param::new(
+        "cy",
+        "coefficient of wi.y wo.y (along the bitangent); with cx, instead of cxy",
+        Kind::Rgb,
+        -MAX_C,
+        MAX_C,
+        Default::Absent,
+    ),
     Param::new("cxy", "sets cx = cy (isotropic lobe); excludes cx and cy", Kind::Rgb, -MAX_C, MAX_C, Default::Absent),
     Param::new("cz", "coefficient of wi.z wo.z (along the normal)", Kind::Rgb, -MAX_C, MAX_C, Default::Required),
     Param::new("n", "lobe exponent", Kind::Rgb, 0.0, MAX_EXPONENT, Default::Required),
@@ -129,9 +144,165 @@ fn eval_lobes(diffuse: Vec3, lobes: &[Lobe], wi: Vec3, wo: Vec3) -> Vec3 {
     f
 }
 
+/// Share of the lobe mixture spread evenly over the cosine strategy and every lobe strategy,
+/// whatever their albedo estimates (`docs/sampling/lafortune.md`). Because the cosine strategy
+/// always gets at least its part, the pdf is positive over the whole upper hemisphere, so wherever
+/// f is: a lobe's f = |v|^n (a.wi)^n can be a normal f32 where its own density (a.wi)^n has
+/// already underflowed (|v| > 1), and a dim lobe's estimate can underflow next to a bright one.
+pub const DEFENSIVE_SHARE: f32 = 1e-3;
+
+/// Most strategies of the lobe mixture: one per lobe and distinct colour channel.
+const MAX_STRATEGIES: usize = 3 * MAX_LOBES;
+
+/// A cos^n lobe strategy: axis, exponent and probability.
+#[derive(Debug, Clone, Copy, Default)]
+struct LobeStrategy {
+    axis: Vec3,
+    n: f32,
+    p: f32,
+}
+
+/// The sampling mixture for one view: a cosine strategy and one cos^n lobe per (lobe, distinct
+/// channel), each lobe around its own axis `normalize(Cx wo.x, Cy wo.y, Cz wo.z)`.
+#[derive(Debug, Clone, Copy)]
+struct Mixture {
+    p_cos: f32,
+    lobes: [LobeStrategy; MAX_STRATEGIES],
+    len: usize,
+}
+
+/// ln E[max(0, wi.z)] for wi drawn from the cos^n lobe around unit `a`: wi.z has mean
+/// `a.z (n + 1)/(n + 2)` and, in the lobe's Gaussian approximation, standard deviation
+/// `sqrt((1 - a.z^2) / (n + 2))`; E[max(0, X)] of a Gaussian, sigma (phi(k) + k Phi(k)) with
+/// k = mean / sigma, is approximated by sigma softplus(1.7 k) / 1.7, which errs high in the far
+/// tail (lobes pointing below the horizon keep some probability). Never -inf for a.z > -1.
+fn ln_expected_cos(az: f32, n: f32) -> f32 {
+    let mean = az * (n + 1.0) / (n + 2.0);
+    let sigma = ((1.0 - az * az).max(0.0) / (n + 2.0)).sqrt();
+    if sigma < 1e-12 {
+        return mean.max(1e-30).ln();
+    }
+    let x = 1.7 * mean / sigma;
+    if x > 15.0 {
+        mean.ln()
+    } else if x < -15.0 {
+        sigma.ln() + x - 1.7_f32.ln()
+    } else {
+        (sigma * x.exp().ln_1p() / 1.7).max(1e-30).ln()
+    }
+}
+
+impl Lafortune {
+    /// The mixture for `wo` (above the horizon). Weights, in ln space so that lobe peaks up to
+    /// 2^100 neither overflow nor swamp the others' underflow:
+    /// - cosine: lum(rho_d), plus pi times the luminance weight of every channel whose exponent is
+    ///   0 (that channel's lobe is the constant 1, albedo pi);
+    /// - lobe j, channel c: `L_c |v|^n (2 pi / (n + 1)) E[max(0, cos_i)]`, v = (Cx wo.x, Cy wo.y,
+    ///   Cz wo.z): the lobe is `|v|^n (a.wi)^n`, a = v / |v|, so this is its exact albedo
+    ///   `int f cos_i` up to the estimate of E[cos_i] ([`ln_expected_cos`]). Channels with equal
+    ///   (Cx, Cy, Cz, n) share one strategy with the sum of their weights L_c. A lobe with v = 0,
+    ///   or with a pointing straight down, is 0 over the upper hemisphere and gets no strategy.
+    ///
+    /// Then `p_k = (1 - DEFENSIVE_SHARE) w_k / sum w + DEFENSIVE_SHARE / K` over the K strategies,
+    /// the cosine strategy always among them (with weight 0 when rho_d = 0 and no channel has
+    /// n = 0, it still gets DEFENSIVE_SHARE / K).
+    fn mixture(&self, wo: Vec3) -> Mixture {
+        let mut mix = Mixture { p_cos: 0.0, lobes: [LobeStrategy::default(); MAX_STRATEGIES], len: 0 };
+        let mut ln_w = [f32::NEG_INFINITY; MAX_STRATEGIES];
+        let mut cos_weight = lum(self.diffuse);
+        for lobe in self.lobes.iter().take(MAX_LOBES) {
+            let channel = |c: usize| (lobe.cx[c], lobe.cy[c], lobe.cz[c], lobe.n[c]);
+            for c in 0..3 {
+                if (0..c).any(|e| channel(e) == channel(c)) {
+                    continue; // counted with the first equal channel
+                }
+                let share: f32 = (c..3).filter(|&e| channel(e) == channel(c)).map(|e| LUMINANCE[e]).sum();
+                let (cx, cy, cz, n) = channel(c);
+                if n == 0.0 {
+                    cos_weight += share * PI;
+                    continue;
+                }
+                let v = Vec3::new(cx * wo.x, cy * wo.y, cz * wo.z);
+                let len = v.length();
+                if len <= 0.0 || !len.is_finite() || (v.x == 0.0 && v.y == 0.0 && v.z < 0.0) {
+                    continue;
+                }
+                let a = v / len;
+                ln_w[mix.len] = n * len.ln() + (TAU / (n + 1.0)).ln() + share.ln() + ln_expected_cos(a.z, n);
+                mix.lobes[mix.len] = LobeStrategy { axis: a, n, p: 0.0 };
+                mix.len += 1;
+            }
+        }
+        let ln_cos = if cos_weight > 0.0 { cos_weight.ln() } else { f32::NEG_INFINITY };
+        if mix.len == 0 {
+            // Only the cosine strategy (f is rho_d / pi plus constant channels, or 0).
+            mix.p_cos = 1.0;
+            return mix;
+        }
+        let live = mix.len + 1;
+        let top = ln_w[..mix.len].iter().copied().fold(ln_cos, f32::max);
+        let w_cos = if cos_weight > 0.0 { (ln_cos - top).exp() } else { 0.0 };
+        let mut total = w_cos;
+        for (l, w) in mix.lobes[..mix.len].iter_mut().zip(&ln_w) {
+            l.p = (w - top).exp();
+            total += l.p;
+        }
+        let (scale, floor) = (1.0 - DEFENSIVE_SHARE, DEFENSIVE_SHARE / live as f32);
+        mix.p_cos = scale * w_cos / total + floor;
+        for l in &mut mix.lobes[..mix.len] {
+            l.p = scale * l.p / total + floor;
+        }
+        mix
+    }
+}
+
+impl Mixture {
+    fn pdf(&self, wi: Vec3) -> f32 {
+        let mut p = self.p_cos * cosine_pdf(wi);
+        for l in &self.lobes[..self.len] {
+            p += l.p * lobe_pdf(l.axis, l.n, wi);
+        }
+        p
+    }
+}
+
 impl Bsdf for Lafortune {
     #[inline(always)]
     fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
         eval_lobes(self.diffuse, &self.lobes, wi, wo)
+    }
+
+    /// Lafortune et al. 1997's lobe mixture (`docs/sampling/lafortune.md`): u[2] picks the cosine
+    /// strategy or one lobe; lobe samples below the horizon are lost.
+    fn sample(&self, wo: Vec3, u: [f32; 3]) -> Option<Sample> {
+        if wo.z <= MIN_COS {
+            return None;
+        }
+        let mix = self.mixture(wo);
+        let mut probs = [0.0; MAX_STRATEGIES + 1];
+        probs[0] = mix.p_cos;
+        for k in 0..mix.len {
+            probs[k + 1] = mix.lobes[k].p;
+        }
+        let wi = match pick(u[2], &probs[..mix.len + 1]).0 {
+            0 => cosine_hemisphere(u[0], u[1]),
+            k => {
+                let l = mix.lobes[k - 1];
+                lobe_sample(l.axis, l.n, u[0], u[1])
+            }
+        };
+        if !above(wi, wo) {
+            return None;
+        }
+        finish(self, wo, wi, mix.pdf(wi))
+    }
+
+    /// The mixture density: `p_cos cos_i / pi + sum_k p_k (n_k + 1)/(2 pi) max(0, a_k.wi)^n_k`
+    /// above both horizons, else 0.
+    fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        if !above(wi, wo) {
+            return 0.0;
+        }
+        self.mixture(wo).pdf(wi)
     }
 }

@@ -5,9 +5,10 @@
 //! `f = rho_d / pi + rho_s (n + 2) / (2 pi) max(0, r.wo)^n`, `r = (-wi.x, -wi.y, wi.z)` the mirror
 //! of `wi`. With rho_d + rho_s <= 1 it conserves energy.
 
-use crate::bsdf::{Bsdf, above};
+use crate::bsdf::{Bsdf, Sample, above, cosine_hemisphere, cosine_pdf};
 use crate::math::pow;
 use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reciprocity};
+use crate::sampling::{finish, lobe_sample, lum, normalise, pick};
 use glam::Vec3;
 use std::f32::consts::{FRAC_1_PI, PI};
 
@@ -40,6 +41,21 @@ impl Phong {
     pub fn from_fields(f: &Fields) -> Result<Self, MaterialError> {
         Ok(Phong { diffuse: f.rgb("diffuse")?, specular: f.rgb("specular")?, exponent: f.number("exponent")? })
     }
+
+    /// Strategy probabilities [cosine, lobe] (`docs/sampling/phong.md`): proportional to the
+    /// terms' albedos lum(rho_d) and lum(rho_s). With n = 0 the lobe is the constant rho_s / pi,
+    /// which the cosine strategy samples (the lobe sampler would miss r.wi < 0, where it is not 0).
+    /// Both black: cosine alone.
+    #[inline]
+    pub fn strategy_probabilities(&self) -> [f32; 2] {
+        let mut w = if self.exponent == 0.0 {
+            [lum(self.diffuse) + lum(self.specular), 0.0]
+        } else {
+            [lum(self.diffuse), lum(self.specular)]
+        };
+        normalise(&mut w, 0);
+        w
+    }
 }
 
 impl Bsdf for Phong {
@@ -52,5 +68,36 @@ impl Bsdf for Phong {
         let n = self.exponent;
         let lobe = (n + 2.0) / (2.0 * PI) * pow(r_dot_o.max(0.0), n);
         self.diffuse * FRAC_1_PI + self.specular * lobe
+    }
+
+    /// The mixture of cosine-hemisphere sampling and the cos^n lobe around the mirror direction
+    /// r = (-wo.x, -wo.y, wo.z) of Lafortune & Willems 1994 (`docs/sampling/phong.md`); lobe
+    /// samples below the horizon are lost.
+    fn sample(&self, wo: Vec3, u: [f32; 3]) -> Option<Sample> {
+        if wo.z <= crate::bsdf::MIN_COS {
+            return None;
+        }
+        let wi = match pick(u[2], &self.strategy_probabilities()).0 {
+            0 => cosine_hemisphere(u[0], u[1]),
+            _ => lobe_sample(Vec3::new(-wo.x, -wo.y, wo.z), self.exponent, u[0], u[1]),
+        };
+        finish(self, wo, wi, self.pdf(wo, wi))
+    }
+
+    /// `p_d cos_i / pi + p_s (n + 1) / (2 pi) max(0, r.wi)^n` above both horizons, else 0. The
+    /// lobe's cosine is computed exactly as in `eval` (r.wi = r(wi).wo), so the lobe's pdf and f
+    /// share their zeros.
+    fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        if !above(wi, wo) {
+            return 0.0;
+        }
+        let [p_d, p_s] = self.strategy_probabilities();
+        let mut p = p_d * cosine_pdf(wi);
+        if p_s > 0.0 {
+            let r_dot_o = -wi.x * wo.x - wi.y * wo.y + wi.z * wo.z;
+            let n = self.exponent;
+            p += p_s * (n + 1.0) / (2.0 * PI) * pow(r_dot_o.max(0.0), n);
+        }
+        p
     }
 }

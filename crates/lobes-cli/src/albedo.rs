@@ -1,0 +1,536 @@
+//! `lobes albedo`: the directional albedo E(ωo) = ∫ f(ωi, ωo) cos θi dωi of a material, by
+//! importance sampling through [`lobes::albedo::directional_albedo`], as a function of θo (and of
+//! φo for anisotropic materials), printed as a table or JSON and optionally plotted.
+//!
+//! E > 1 means the model reflects more energy than it receives from that direction; an
+//! energy-conserving BRDF has E ≤ 1 everywhere.
+
+use crate::plot::curves::{self, Chart, Curve, Panel, Point};
+use anyhow::{Context, Result, bail};
+use glam::Vec3;
+use lobes::albedo::{Albedo, directional_albedo};
+use lobes::rng::Rng;
+use lobes::{Bsdf, Material};
+use std::path::{Path, PathBuf};
+
+/// The outgoing polar angles θo (degrees): every 5° from the normal, and 89° for grazing.
+pub const THETAS: [f64; 19] =
+    [0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0, 80.0, 85.0, 89.0];
+
+/// The outgoing azimuths φo (degrees, from the tangent T toward B) of an anisotropic material.
+/// Together with the model's own symmetries these cover the tangent, the bitangent and both
+/// diagonals; a material need not be mirror-symmetric about T, so 135° is measured as well as 45°.
+pub const ANISOTROPIC_PHIS: [f64; 4] = [0.0, 45.0, 90.0, 135.0];
+
+/// Importance samples per (θo, φo) by default.
+pub const DEFAULT_SAMPLES: usize = 1 << 18;
+
+/// Most samples per (θo, φo).
+pub const MAX_SAMPLES: usize = 1 << 30;
+
+/// What `lobes albedo` was asked for.
+pub struct Args {
+    pub material: String,
+    pub phi: Option<f64>,
+    pub plot: Option<PathBuf>,
+    pub samples: usize,
+    pub seed: u64,
+    pub json: bool,
+}
+
+/// One measured direction.
+#[derive(Debug, Clone, Copy)]
+pub struct Row {
+    pub theta_o: f64,
+    pub phi_o: f64,
+    pub albedo: Albedo,
+}
+
+/// `lobes albedo`.
+pub fn run(args: &Args) -> Result<()> {
+    // Every argument is checked before the (possibly long) measurement starts.
+    if !(1..=MAX_SAMPLES).contains(&args.samples) {
+        bail!("--samples {}: allowed 1 to {MAX_SAMPLES} (2^30) per direction", args.samples);
+    }
+    if let Some(phi) = args.phi.filter(|p| !p.is_finite()) {
+        bail!("--phi must be a finite angle in degrees (from the tangent T toward B); got {phi}");
+    }
+    if let Some(out) = &args.plot {
+        check_png(out)?;
+    }
+    let material = Material::from_source(&args.material)?;
+    let (name, source) = describe(&args.material);
+    let isotropic = is_isotropic(&material);
+    let phis: Vec<f64> = match (args.phi, isotropic) {
+        (Some(p), _) => vec![p.rem_euclid(360.0)],
+        (None, true) => vec![0.0],
+        (None, false) => ANISOTROPIC_PHIS.to_vec(),
+    };
+    let rows = measure(&material, &phis, args.samples, args.seed);
+    if let Some(r) = rows.iter().find(|r| !(r.albedo.mean.is_finite() && r.albedo.stderr.is_finite())) {
+        bail!(
+            "the {} model's sampler returned non-finite weights at θo = {}°, φo = {}° (E = {}); \
+             this is a bug in the model or its sampler",
+            material.info().name,
+            r.theta_o,
+            r.phi_o,
+            r.albedo.mean
+        );
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&json(&rows)).context("formatting the JSON")?);
+    } else {
+        print_table(&name, &material, isotropic, &rows, args);
+    }
+    if let Some(out) = &args.plot {
+        let info = material.info();
+        let png = curves::render(&chart(&name, source.as_deref(), info, &rows, args.samples, args.seed))?;
+        lobes::io::write_bytes_atomic(out, &png).context("writing the plot")?;
+    }
+    Ok(())
+}
+
+/// E for every θo in [`THETAS`] at every φo of `phis`, φo-major. Each direction has its own random
+/// stream, a hash of (seed, θo, φo): a direction's estimate does not depend on which others are
+/// measured with it.
+pub fn measure(m: &Material, phis: &[f64], samples: usize, seed: u64) -> Vec<Row> {
+    let mut rows = Vec::with_capacity(phis.len() * THETAS.len());
+    for &phi_o in phis {
+        for &theta_o in &THETAS {
+            let s = splitmix(splitmix(splitmix(seed) ^ theta_o.to_bits()) ^ phi_o.to_bits());
+            let albedo = directional_albedo(m, direction(theta_o, phi_o), samples, s);
+            rows.push(Row { theta_o, phi_o, albedo });
+        }
+    }
+    rows
+}
+
+/// The unit direction at polar angle `theta` and azimuth `phi` (degrees), computed in f64.
+fn direction(theta: f64, phi: f64) -> Vec3 {
+    let (t, p) = (theta.to_radians(), phi.to_radians());
+    Vec3::new((t.sin() * p.cos()) as f32, (t.sin() * p.sin()) as f32, t.cos() as f32)
+}
+
+/// SplitMix64's finaliser (Steele, Lea & Flood 2014): a well-mixed 64-bit hash.
+fn splitmix(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// Rec. 709 / sRGB luminance.
+pub fn luminance(v: Vec3) -> f64 {
+    0.2126 * v.x as f64 + 0.7152 * v.y as f64 + 0.0722 * v.z as f64
+}
+
+/// An upper bound on the standard error of the luminance of E: the channels' estimates share
+/// their samples, so their errors are correlated, and Σ c_k σ_k bounds σ(Σ c_k E_k) whatever the
+/// correlation (it is exact for a grey material, whose channels are identical).
+pub fn luminance_stderr(a: &Albedo) -> f64 {
+    luminance(a.stderr)
+}
+
+/// Whether every row's three channels agree (to 1e-6 relative): the plot then shows one curve per
+/// φo instead of one panel per channel.
+fn is_grey(rows: &[Row]) -> bool {
+    rows.iter().all(|r| {
+        let v = r.albedo.mean;
+        v.max_element() - v.min_element() <= 1e-6 * v.max_element()
+    })
+}
+
+// ------------------------------------------------------------------------------------------------
+// Isotropy
+
+/// Random direction pairs [`is_isotropic`] checks.
+const ISOTROPY_PAIRS: usize = 64;
+/// Rotations about the normal (degrees) [`is_isotropic`] applies: generic angles, so that no
+/// discrete symmetry (mirror, 90°, 180°) of an anisotropic model passes for isotropy.
+const ISOTROPY_ANGLES: [f64; 6] = [17.0, 45.0, 90.0, 133.0, 180.0, 251.0];
+/// Relative tolerance of [`is_isotropic`].
+const ISOTROPY_REL: f32 = 1e-5;
+/// Tiny rotations per pair that measure its f32 rounding noise.
+const ISOTROPY_JITTERS: usize = 32;
+
+/// Whether f is unchanged by rotations about the normal: f(R ωi, R ωo) = f(ωi, ωo) per channel,
+/// within 1e-5 relative, for 64 fixed pseudo-random pairs and each rotation R about z by the
+/// angles of [`ISOTROPY_ANGLES`] (384 comparisons per channel).
+///
+/// Half the pairs are uniform over the hemisphere; the other half put ωi within 1e-4 to 0.3 rad
+/// (log-uniform) of the mirror direction of ωo, so that sharp lobes, which are 0 at almost every
+/// uniform pair, are probed where they are non-zero.
+///
+/// f32 rounding must not pass for anisotropy. A rotated direction rounded to f32 is off the exact
+/// rotation, and off unit length, by up to about 6e-8, and every f32 operation of the model rounds
+/// afresh; a lobe of exponent n turns one unit in the last place of its cosine into a relative
+/// change of about n 1e-7 (2.4e-5 for clay's Lafortune lobe of n = 201, 0.6% near the peak of
+/// cos^n for n = 1e5). Hence three allowances:
+/// - each pair's rounding noise is added to the tolerance: 4 times the largest change of f under
+///   32 tiny rotations of the pair (1e-6 to 1e-4 rad, log-uniform, either way), which re-round
+///   every component but move the pair by far too little to show anisotropy;
+/// - values below 1e-7 of the largest value met count as equal, so that the far tails of a sharp
+///   lobe (where f underflows toward 0 at slightly different places) do not decide;
+/// - a rounding flip that the tiny rotations happened to miss is rare and isolated, whereas
+///   anisotropy fails most comparisons where f is not negligible: the material counts as
+///   anisotropic when at least 2, and at least 1/8, of those comparisons fail.
+pub fn is_isotropic(m: &Material) -> bool {
+    let (failed, informative) = isotropy_failures(m);
+    failed < 2 || failed * 8 < informative
+}
+
+/// The comparisons of [`is_isotropic`] that failed, and those where f was not negligible.
+fn isotropy_failures(m: &Material) -> (usize, usize) {
+    let pairs = isotropy_pairs();
+    let base: Vec<Vec3> = pairs.iter().map(|&(wi, wo)| m.eval(to_f32(wi), to_f32(wo))).collect();
+    let fmax = base.iter().map(|f| f.max_element()).filter(|x| x.is_finite()).fold(0.0f32, f32::max);
+    let floor = 1e-7 * fmax;
+    let mut rng = Rng::new(0x0005_eed0_f150_u64);
+    let (mut informative, mut failed) = (0usize, 0usize);
+    for (k, &(wi, wo)) in pairs.iter().enumerate() {
+        let f0 = base[k];
+        // The change of f under rotations too small to matter: rounding noise alone.
+        let mut noise = Vec3::ZERO;
+        for _ in 0..ISOTROPY_JITTERS {
+            let sign = if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
+            let eps = sign * 10f64.powf(-6.0 + 2.0 * rng.uniform_f64()).to_degrees();
+            noise = noise.max((m.eval(to_f32(rotate(wi, eps)), to_f32(rotate(wo, eps))) - f0).abs());
+        }
+        for &angle in &ISOTROPY_ANGLES {
+            let f1 = m.eval(to_f32(rotate(wi, angle)), to_f32(rotate(wo, angle)));
+            for c in 0..3 {
+                let (a, b) = (f0[c], f1[c]);
+                if a.is_nan() || b.is_nan() {
+                    // Not a value at all (a broken model): it decides only if just one side is NaN.
+                    informative += 1;
+                    failed += usize::from(a.is_nan() != b.is_nan());
+                    continue;
+                }
+                if a.abs().max(b.abs()) <= floor {
+                    continue;
+                }
+                informative += 1;
+                let tol = ISOTROPY_REL * a.abs().max(b.abs()) + 4.0 * noise[c] + floor;
+                if (a - b).abs() > tol {
+                    failed += 1;
+                }
+            }
+        }
+    }
+    (failed, informative)
+}
+
+/// The fixed pairs of [`is_isotropic`], in f64.
+fn isotropy_pairs() -> Vec<([f64; 3], [f64; 3])> {
+    let mut rng = Rng::new(0x0150_7209_u64);
+    let mut u = || rng.uniform_f64();
+    let mut out = Vec::with_capacity(ISOTROPY_PAIRS);
+    let hemi = |a: f64, b: f64| {
+        let z = a;
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        let p = std::f64::consts::TAU * b;
+        [r * p.cos(), r * p.sin(), z]
+    };
+    for _ in 0..ISOTROPY_PAIRS / 2 {
+        let (wi, wo) = (hemi(u(), u()), hemi(u(), u()));
+        out.push((wi, wo));
+    }
+    for _ in 0..ISOTROPY_PAIRS - ISOTROPY_PAIRS / 2 {
+        // ωo with cos θo in [0.05, 1]; ωi its mirror, tilted by delta toward a random azimuth.
+        let wo = hemi(0.05 + 0.95 * u(), u());
+        let mirror = [-wo[0], -wo[1], wo[2]];
+        let delta = 10f64.powf(-4.0 + 3.5 * u());
+        // An orthonormal basis around the mirror direction.
+        let t = normalise(cross(if mirror[2].abs() < 0.9 { [0.0, 0.0, 1.0] } else { [1.0, 0.0, 0.0] }, mirror));
+        let b = cross(mirror, t);
+        let p = std::f64::consts::TAU * u();
+        let (s, c) = (delta.sin(), delta.cos());
+        let wi = normalise([
+            c * mirror[0] + s * (p.cos() * t[0] + p.sin() * b[0]),
+            c * mirror[1] + s * (p.cos() * t[1] + p.sin() * b[1]),
+            c * mirror[2] + s * (p.cos() * t[2] + p.sin() * b[2]),
+        ]);
+        out.push((wi, wo));
+    }
+    out
+}
+
+fn rotate(v: [f64; 3], deg: f64) -> [f64; 3] {
+    let (s, c) = deg.to_radians().sin_cos();
+    [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]]
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+fn normalise(v: [f64; 3]) -> [f64; 3] {
+    let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    [v[0] / l, v[1] / l, v[2] / l]
+}
+
+fn to_f32(v: [f64; 3]) -> Vec3 {
+    Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32)
+}
+
+// ------------------------------------------------------------------------------------------------
+// Output
+
+/// An `f32` as the shortest decimal that reads back to it (0.8, not 0.800000011920929).
+fn short(x: f32) -> f64 {
+    x.to_string().parse().unwrap_or(x as f64)
+}
+
+fn json(rows: &[Row]) -> serde_json::Value {
+    let rgb = |v: Vec3| serde_json::json!([short(v.x), short(v.y), short(v.z)]);
+    serde_json::Value::Array(
+        rows.iter()
+            .map(|r| {
+                serde_json::json!({
+                    "theta_o": r.theta_o,
+                    "phi_o": r.phi_o,
+                    "albedo": rgb(r.albedo.mean),
+                    "stderr": rgb(r.albedo.stderr),
+                })
+            })
+            .collect(),
+    )
+}
+
+fn print_table(name: &str, m: &Material, isotropic: bool, rows: &[Row], args: &Args) {
+    let info = m.info();
+    let phis: Vec<String> = dedup(rows.iter().map(|r| r.phi_o)).iter().map(|p| format!("{p}")).collect();
+    println!(
+        "# directional albedo E(wo) = integral of f(wi, wo) cos(theta_i) dwi: {name}, {} ({})",
+        info.name, info.title
+    );
+    println!(
+        "# {}; phi_o = {} deg; {} importance samples per row, seed {}; stderr = standard error of E",
+        if isotropic { "isotropic (f unchanged by rotations about the normal)" } else { "anisotropic" },
+        phis.join(", "),
+        args.samples,
+        args.seed
+    );
+    println!(
+        "# {:>7} {:>7} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}",
+        "theta_o", "phi_o", "E_r", "E_g", "E_b", "stderr_r", "stderr_g", "stderr_b"
+    );
+    for r in rows {
+        let (e, s) = (r.albedo.mean, r.albedo.stderr);
+        println!(
+            "  {:>7} {:>7} {:>10.6} {:>10.6} {:>10.6} {:>10.3e} {:>10.3e} {:>10.3e}",
+            r.theta_o, r.phi_o, e.x, e.y, e.z, s.x, s.y, s.z
+        );
+    }
+    let lum = |r: &&Row| luminance(r.albedo.mean);
+    if let (Some(hi), Some(lo)) =
+        (rows.iter().max_by(|a, b| lum(a).total_cmp(&lum(b))), rows.iter().min_by(|a, b| lum(a).total_cmp(&lum(b))))
+    {
+        for (what, r) in [("largest", hi), ("smallest", lo)] {
+            println!(
+                "# {what} E (luminance): {:.4} ± {:.1e} at theta_o = {}, phi_o = {}",
+                luminance(r.albedo.mean),
+                luminance_stderr(&r.albedo),
+                r.theta_o,
+                r.phi_o
+            );
+        }
+        let over = rows.iter().filter(|r| luminance(r.albedo.mean) > 1.0 + 4.0 * luminance_stderr(&r.albedo)).count();
+        println!("# rows with E (luminance) above 1 by more than 4 standard errors: {over} of {}", rows.len());
+    }
+}
+
+/// The distinct values of `xs`, in order of first appearance.
+fn dedup(xs: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::new();
+    for x in xs {
+        if !out.contains(&x) {
+            out.push(x);
+        }
+    }
+    out
+}
+
+/// A display name for the material source, and where its numbers come from: a preset's name and
+/// source, a file's name, or "inline JSON" with the JSON itself.
+fn describe(source: &str) -> (String, Option<String>) {
+    let s = source.trim();
+    let path = Path::new(s);
+    if s.starts_with('{') {
+        let compact = serde_json::from_str::<serde_json::Value>(s).map(|v| v.to_string()).unwrap_or_else(|_| s.into());
+        ("inline JSON".into(), Some(compact))
+    } else if s.ends_with(".toml") || s.ends_with(".json") || path.exists() {
+        (path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| s.to_string()), None)
+    } else {
+        (s.to_string(), lobes::presets::find(s).map(|p| p.source.clone()))
+    }
+}
+
+/// The plot must be a .png in an existing folder (checked before the measurement).
+fn check_png(out: &Path) -> Result<()> {
+    let is_png = out.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if !is_png {
+        bail!("--plot {}: the plot must be a .png file", out.display());
+    }
+    if out.is_dir() {
+        bail!("--plot {}: is a folder, not a file", out.display());
+    }
+    let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !parent.is_dir() {
+        bail!("--plot {}: the folder {} does not exist", out.display(), parent.display());
+    }
+    Ok(())
+}
+
+/// The albedo chart: one panel of luminance (grey materials) or one curve per channel (a single
+/// φo), else one panel per channel with a curve per φo.
+fn chart(
+    name: &str,
+    source: Option<&str>,
+    info: &lobes::params::ModelInfo,
+    rows: &[Row],
+    samples: usize,
+    seed: u64,
+) -> Chart {
+    let phis = dedup(rows.iter().map(|r| r.phi_o));
+    let grey = is_grey(rows);
+    let curve = |phi: f64, value: &dyn Fn(&Albedo) -> (f64, f64), label: String, color| Curve {
+        label,
+        color,
+        points: rows
+            .iter()
+            .filter(|r| r.phi_o == phi)
+            .map(|r| {
+                let (y, se) = value(&r.albedo);
+                Point { x: r.theta_o, y, err: 2.0 * se }
+            })
+            .collect(),
+    };
+    let channel = |c: usize| move |a: &Albedo| (a.mean[c] as f64, a.stderr[c] as f64);
+    let phi_label = |p: f64| format!("φo = {}°", curves::num(p));
+    let (panels, what) = if grey {
+        let curves =
+            phis.iter().enumerate().map(|(k, &p)| curve(p, &channel(0), phi_label(p), curves::palette(k))).collect();
+        (vec![Panel { title: String::new(), curves }], "E (R = G = B)")
+    } else if phis.len() == 1 {
+        let p = phis[0];
+        let curves = ["R", "G", "B"]
+            .iter()
+            .enumerate()
+            .map(|(c, n)| curve(p, &channel(c), format!("{n}, {}", phi_label(p)), curves::CHANNELS[c]))
+            .collect();
+        (vec![Panel { title: String::new(), curves }], "E per channel")
+    } else {
+        let panels = ["red", "green", "blue"]
+            .iter()
+            .enumerate()
+            .map(|(c, n)| Panel {
+                title: format!("{n} channel"),
+                curves: phis
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &p)| curve(p, &channel(c), phi_label(p), curves::palette(k)))
+                    .collect(),
+            })
+            .collect();
+        (panels, "E per channel")
+    };
+    let mut subtitle: Vec<String> = source.map(|s| truncate(s, 190)).into_iter().collect();
+    subtitle.push(format!(
+        "E(ωo) = ∫ f(ωi, ωo) cos θi dωi by importance sampling, {samples} samples per point (seed {seed}); \
+         error bars ±2 standard errors; E > 1 reflects more than it receives."
+    ));
+    Chart {
+        title: format!("{name} — {} ({}): directional albedo E(θo)", info.name, info.title),
+        subtitle,
+        x_desc: "θo [deg]".into(),
+        y_desc: what.into(),
+        x_range: (0.0, 90.0),
+        reference: Some(1.0),
+        panels,
+    }
+}
+
+fn truncate(s: &str, n: usize) -> String {
+    if s.chars().count() <= n { s.to_string() } else { format!("{}…", s.chars().take(n - 1).collect::<String>()) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mat(json: &str) -> Material {
+        Material::from_json_str(json, "test").unwrap()
+    }
+
+    #[test]
+    fn isotropy_is_decided_numerically() {
+        for iso in [
+            r#"{"model": "lambert"}"#,
+            r#"{"model": "phong", "exponent": 20}"#,
+            r#"{"model": "phong", "exponent": 100000}"#,
+            r#"{"model": "blinn_phong", "exponent": 1000000}"#,
+            r#"{"model": "ward", "alpha_x": 0.2, "alpha_y": 0.2}"#,
+            r#"{"model": "ward", "alpha_x": 0.0001, "alpha_y": 0.0001}"#,
+            r#"{"model": "cook_torrance", "alpha_x": 0.01, "alpha_y": 0.01}"#,
+            r#"{"model": "ashikhmin_shirley", "nu": 5000, "nv": 5000}"#,
+            r#"{"model": "ashikhmin_shirley", "nu": 100000, "nv": 100000}"#,
+            r#"{"model": "phong", "exponent": 1000000}"#,
+            r#"{"model": "cook_torrance", "alpha_x": 0.0001, "alpha_y": 0.0001}"#,
+            r#"{"model": "cook_torrance", "distribution": "beckmann", "alpha_x": 0.0001, "alpha_y": 0.0001}"#,
+            r#"{"model": "lafortune", "lobes": [{"cxy": -1.0, "cz": 1.0, "n": 100000}]}"#,
+        ] {
+            assert!(is_isotropic(&mat(iso)), "{iso} should be isotropic");
+        }
+        for name in ["white_lambert", "phong_plastic", "blinn_plastic", "clay", "matte_finished_steel", "skin"] {
+            assert!(is_isotropic(&Material::preset(name).unwrap()), "{name} should be isotropic");
+        }
+        for aniso in [
+            r#"{"model": "ward", "alpha_x": 0.2, "alpha_y": 0.21}"#,
+            r#"{"model": "ward", "alpha_x": 0.001, "alpha_y": 0.002}"#,
+            r#"{"model": "ward", "alpha_x": 0.0001, "alpha_y": 0.0002}"#,
+            r#"{"model": "ashikhmin_shirley", "nu": 100000, "nv": 90000}"#,
+            r#"{"model": "lafortune", "lobes": [{"cx": -1.0, "cy": -0.999, "cz": 1.0, "n": 1000}]}"#,
+            r#"{"model": "cook_torrance", "alpha_x": 0.5, "alpha_y": 0.49}"#,
+            r#"{"model": "ashikhmin_shirley", "nu": 10, "nv": 11}"#,
+            r#"{"model": "banks", "kd": 0, "ks": 1, "exponent": 5}"#,
+            r#"{"model": "kajiya_kay", "kd": 1, "ks": 0}"#,
+        ] {
+            assert!(!is_isotropic(&mat(aniso)), "{aniso} should be anisotropic");
+        }
+        // Isotropic presets fail no comparison at all; anisotropic ones fail over a third.
+        for p in lobes::presets::all() {
+            let (failed, informative) = isotropy_failures(&p.material());
+            assert!(failed == 0 || failed * 3 > informative, "{}: {failed} of {informative}", p.name);
+        }
+        for name in [
+            "brushed_aluminium",
+            "rolled_brass",
+            "ggx_anisotropic",
+            "satin",
+            "banks_brushed",
+            "silk_fibres",
+            "brown_fur",
+            "anisotropic_steel_lafortune",
+        ] {
+            assert!(!is_isotropic(&Material::preset(name).unwrap()), "{name} should be anisotropic");
+        }
+    }
+
+    #[test]
+    fn rows_do_not_depend_on_their_neighbours() {
+        let m = Material::preset("brushed_aluminium").unwrap();
+        let all = measure(&m, &ANISOTROPIC_PHIS, 4096, 3);
+        let one = measure(&m, &[90.0], 4096, 3);
+        assert_eq!(all.len(), 4 * THETAS.len());
+        for (a, b) in all[2 * THETAS.len()..3 * THETAS.len()].iter().zip(&one) {
+            assert_eq!(a.albedo, b.albedo);
+        }
+    }
+
+    #[test]
+    fn short_floats() {
+        assert_eq!(short(0.8), 0.8);
+        assert_eq!(short(1.0 / 3.0), 0.33333334);
+    }
+}

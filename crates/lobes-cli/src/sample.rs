@@ -1,0 +1,64 @@
+//! `lobes sample` and `lobes pdf`: the importance samplers from the command line.
+
+use crate::dirs;
+use anyhow::{Context, Result, ensure};
+use glam::Vec3;
+use lobes::rng::Rng;
+use lobes::{Bsdf, Material};
+use rayon::prelude::*;
+use std::path::Path;
+
+/// Samples per independent random stream: stream k is seeded from (seed, k), so the output depends
+/// on the seed alone, not on the thread count.
+const STREAM: usize = 1 << 14;
+
+/// Most samples one call may draw (the output holds 56 bytes per sample).
+pub const MAX_SAMPLES: usize = 1 << 28;
+
+/// Draws `n` samples for `wo`: one row per draw, (wi xyz, weight rgb, pdf); a lost draw (below the
+/// horizon) is a row of zeros.
+pub fn draw(m: &Material, wo: Vec3, n: usize, seed: u64) -> Vec<[f64; 7]> {
+    let streams = n.div_ceil(STREAM);
+    (0..streams)
+        .into_par_iter()
+        .flat_map_iter(|s| {
+            let mut rng = Rng::new(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(s as u64));
+            let count = STREAM.min(n - s * STREAM);
+            (0..count)
+                .map(|_| match m.sample(wo, [rng.uniform(), rng.uniform(), rng.uniform()]) {
+                    Some(smp) => [
+                        smp.wi.x as f64,
+                        smp.wi.y as f64,
+                        smp.wi.z as f64,
+                        smp.weight.x as f64,
+                        smp.weight.y as f64,
+                        smp.weight.z as f64,
+                        smp.pdf as f64,
+                    ],
+                    None => [0.0; 7],
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+/// `lobes sample`.
+pub fn sample(material: &str, wo: [f64; 3], n: usize, output: &Path, seed: u64) -> Result<()> {
+    ensure!((1..=MAX_SAMPLES).contains(&n), "-n {n}: allowed 1 to {MAX_SAMPLES}");
+    let m = Material::from_source(material)?;
+    let wo = dirs::unit("--wo", 0, "wo", &wo)?;
+    let rows = draw(&m, wo, n, seed);
+    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+    dirs::write_table(output, 7, &["wi_x", "wi_y", "wi_z", "weight_r", "weight_g", "weight_b", "pdf"], &flat)
+        .with_context(|| format!("writing {}", output.display()))
+}
+
+/// `lobes pdf`: pdf(wo, wi) for each row of an N x 6 file (wi xyz, wo xyz).
+pub fn pdf(material: &str, input: &Path, output: &Path) -> Result<()> {
+    let m = Material::from_source(material)?;
+    let table = dirs::read_table(input, 6)?;
+    let pairs = dirs::pairs_from_table(&input.display().to_string(), &table)?;
+    let values: Vec<f64> =
+        (0..pairs.len()).into_par_iter().map(|k| m.pdf(pairs.wo.get(k), pairs.wi.get(k)) as f64).collect();
+    dirs::write_table(output, 1, &["pdf"], &values).with_context(|| format!("writing {}", output.display()))
+}

@@ -1,0 +1,31 @@
+//! Criterion benchmarks of the batch evaluator: the same work as `lobes bench` (random pairs on
+//! the upper hemisphere, one representative material per model), at 2^20 pairs per iteration.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use lobes::Material;
+use lobes::batch::{SoaVec, eval_batch};
+use lobes::rng::Rng;
+
+const PAIRS: usize = 1 << 20;
+
+fn pairs() -> (SoaVec, SoaVec) {
+    let mut rng = Rng::new(1);
+    let mut draw = || SoaVec::from_vecs(&(0..PAIRS).map(|_| rng.hemisphere()).collect::<Vec<_>>());
+    (draw(), draw())
+}
+
+fn batch_eval(c: &mut Criterion) {
+    let (wi, wo) = pairs();
+    let mut out = SoaVec::zeros(PAIRS);
+    let mut group = c.benchmark_group("batch_eval");
+    group.throughput(Throughput::Elements(PAIRS as u64));
+    group.sample_size(20);
+    for &name in lobes::presets::REPRESENTATIVE {
+        let m = Material::from_source(name).expect("shipped preset");
+        group.bench_function(name, |b| b.iter(|| eval_batch(&m, wi.view(), wo.view(), out.view_mut(), false)));
+    }
+    group.finish();
+}
+
+criterion_group!(benches, batch_eval);
+criterion_main!(benches);
