@@ -241,10 +241,49 @@ impl CookTorrance {
         if !above(wi, wo) {
             return Vec3::ZERO;
         }
-        // Both directions are above the horizon, so wi + wo has z > 0 and a unit half vector exists.
-        let h = (wi + wo).normalize();
-        let spec = self.d(dist, h) * self.g(dist, shadowing, wi, wo, h) / (4.0 * wi.z * wo.z);
-        self.f(fresnel, wo.dot(h)) * spec + self.diffuse * FRAC_1_PI
+        let spec = match (dist, shadowing) {
+            (Distribution::Ggx, Shadowing::SmithSeparable | Shadowing::SmithCorrelated) => {
+                self.ggx_smith(shadowing == Shadowing::SmithCorrelated, wi, wo)
+            }
+            _ => {
+                // Both directions are above the horizon, so wi + wo has z > 0 and a unit half
+                // vector exists.
+                let h = (wi + wo).normalize();
+                self.d(dist, h) * self.g(dist, shadowing, wi, wo, h) / (4.0 * wi.z * wo.z)
+            }
+        };
+        let f = match fresnel {
+            Fresnel::None => Vec3::ONE,
+            // wo.h = |wi + wo| / 2 for unit directions (exact, no cancellation).
+            _ => self.f(fresnel, 0.5 * (wi + wo).length()),
+        };
+        f * spec + self.diffuse * FRAC_1_PI
+    }
+
+    /// D G / (4 cos_i cos_o) for GGX with Smith shadowing, in a form with one division and two
+    /// square roots (the batch evaluator's hot path; the same value as `d` and `g` give).
+    /// With the unnormalised h = wi + wo and q = hx^2/ax^2 + hy^2/ay^2 + hz^2,
+    /// D = |h|^4 / (pi ax ay q^2). With S(w) = sqrt(w.z^2 + (w.x ax)^2 + (w.y ay)^2),
+    /// 1 + Lambda(w) = (w.z + S(w)) / (2 w.z), so G1 = 2 w.z / (w.z + S) and
+    /// separable: D G / (4 cos_i cos_o) = D / ((cos_i + S_i)(cos_o + S_o)),
+    /// correlated: G = 2 cos_i cos_o / (S_i cos_o + S_o cos_i), D G / (4 cos_i cos_o) = D / (2 (S_i cos_o + S_o cos_i)).
+    #[inline(always)]
+    fn ggx_smith(&self, correlated: bool, wi: Vec3, wo: Vec3) -> f32 {
+        let (ax, ay) = (self.alpha_x, self.alpha_y);
+        let (iax, iay) = (1.0 / ax, 1.0 / ay);
+        let h = wi + wo;
+        let h2 = h.length_squared();
+        let (sx, sy) = (h.x * iax, h.y * iay);
+        let q = sx * sx + sy * sy + h.z * h.z;
+        let s = |w: Vec3| {
+            let (tx, ty) = (w.x * ax, w.y * ay);
+            (w.z * w.z + tx * tx + ty * ty).sqrt()
+        };
+        let (si, so) = (s(wi), s(wo));
+        let g_denominator = if correlated { 2.0 * (si * wo.z + so * wi.z) } else { (wi.z + si) * (wo.z + so) };
+        // |h|^2 / q first: q^2 alone underflows f32 at grazing mirror pairs of very smooth surfaces.
+        let r = h2 / q;
+        r * r / (PI * ax * ay * g_denominator)
     }
 }
 
