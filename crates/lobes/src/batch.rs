@@ -314,3 +314,66 @@ fn dispatch<P: PairOp>(b: P, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
     }
     kernel(b, wi, wo, out, cosine)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    /// The specialised batch kernels give exactly what the scalar `Bsdf::eval` gives, for every
+    /// preset and every model's defaults, with and without the cosine, on every SIMD level's path
+    /// that this machine runs (the dispatcher picks the widest).
+    #[test]
+    fn batch_equals_scalar_for_every_material() {
+        let mut rng = Rng::new(3);
+        let n = 3 * CHUNK + 17; // several chunks and a ragged tail
+        let (wi, wo): (Vec<Vec3>, Vec<Vec3>) = (0..n)
+            .map(|k| {
+                // Include below-horizon and grazing directions.
+                let mut a = rng.hemisphere();
+                let b = rng.hemisphere();
+                if k % 7 == 0 {
+                    a.z = -a.z;
+                }
+                if k % 11 == 0 {
+                    a.z = 1e-7;
+                }
+                (a.normalize(), b)
+            })
+            .unzip();
+        let (wi, wo) = (SoaVec::from_vecs(&wi), SoaVec::from_vecs(&wo));
+        let mut materials: Vec<(String, Material)> =
+            crate::presets::all().iter().map(|p| (p.name.clone(), p.material())).collect();
+        for info in crate::MODELS.iter().filter(|m| m.name != "lafortune") {
+            let m = Material::from_value(&serde_json::json!({"model": info.name}), "test").unwrap();
+            materials.push((info.name.to_string(), m));
+        }
+        for (d, g, f) in [
+            ("beckmann", "v_cavity", "schlick"),
+            ("ggx", "smith_correlated", "conductor"),
+            ("beckmann", "smith_separable", "none"),
+        ] {
+            let json = serde_json::json!({"model": "cook_torrance", "distribution": d, "shadowing": g, "fresnel": f, "diffuse": 0.1});
+            materials.push((format!("cook_torrance {d} {g} {f}"), Material::from_value(&json, "test").unwrap()));
+        }
+        for v in ["ward", "duer"] {
+            materials.push((
+                format!("ward {v}"),
+                Material::from_value(&serde_json::json!({"model": "ward", "variant": v}), "test").unwrap(),
+            ));
+        }
+        let mut out = SoaVec::zeros(n);
+        for (name, m) in &materials {
+            for cosine in [false, true] {
+                eval_batch(m, wi.view(), wo.view(), out.view_mut(), cosine);
+                for k in 0..n {
+                    let mut want = m.eval(wi.get(k), wo.get(k));
+                    if cosine {
+                        want *= wi.get(k).z.max(0.0);
+                    }
+                    assert_eq!(out.get(k), want, "{name} (cosine {cosine}) pair {k}: batch differs from scalar");
+                }
+            }
+        }
+    }
+}

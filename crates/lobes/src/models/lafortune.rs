@@ -136,10 +136,10 @@ fn eval_lobes(diffuse: Vec3, lobes: &[Lobe], wi: Vec3, wo: Vec3) -> Vec3 {
     if !above(wi, wo) {
         return Vec3::ZERO;
     }
-    // A plain indexed loop: iterator adaptors are not always inlined into the SIMD kernels.
+    // The same order of additions as the batch evaluator's one-pass-per-lobe kernels.
     let mut f = diffuse * FRAC_1_PI;
-    for k in 0..lobes.len() {
-        f += lobes[k].eval(wi, wo);
+    for lobe in lobes {
+        f += lobe.eval(wi, wo);
     }
     f
 }
