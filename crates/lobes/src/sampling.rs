@@ -297,6 +297,31 @@ impl FibreMix {
         FibreMix { p_cos: w[0], p_band: w[1], band }
     }
 
+    /// `Bsdf::sample` of a fibre model with these terms (`bsdf` evaluates f for the weight).
+    pub fn sample_bsdf<B: Bsdf + ?Sized>(
+        bsdf: &B,
+        kd: Vec3,
+        ks: Vec3,
+        p: f32,
+        wo: Vec3,
+        u: [f32; 3],
+    ) -> Option<Sample> {
+        if wo.z <= MIN_COS {
+            return None;
+        }
+        let wi = FibreMix::new(kd, ks, p, wo).sample(u);
+        finish(bsdf, wo, wi, FibreMix::pdf_bsdf(kd, ks, p, wo, wi))
+    }
+
+    /// `Bsdf::pdf` of a fibre model with these terms: the mixture's density above both horizons,
+    /// else 0.
+    pub fn pdf_bsdf(kd: Vec3, ks: Vec3, p: f32, wo: Vec3, wi: Vec3) -> f32 {
+        if !crate::bsdf::above(wi, wo) {
+            return 0.0;
+        }
+        FibreMix::new(kd, ks, p, wo).pdf(wi)
+    }
+
     /// A direction for `u` (u[2] picks the strategy).
     pub fn sample(&self, u: [f32; 3]) -> Vec3 {
         match pick(u[2], &[self.p_cos, self.p_band]).0 {

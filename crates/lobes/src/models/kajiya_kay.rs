@@ -9,12 +9,12 @@
 //! As with Banks, the renderer's cosine acts as the surface's self-shadowing and `f = I`.
 //! Not reciprocal when kd > 0.
 
-use crate::bsdf::{Bsdf, MIN_COS, Sample, above};
+use crate::bsdf::{Bsdf, Sample, above};
 use crate::math::{pow, safe_sqrt};
 use crate::models::banks::MAX_INTENSITY;
 use crate::models::phong::MAX_EXPONENT;
 use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reciprocity};
-use crate::sampling::{FibreMix, finish};
+use crate::sampling::FibreMix;
 use glam::Vec3;
 
 pub const PARAMS: &[Param] = &[
@@ -72,18 +72,11 @@ impl Bsdf for KajiyaKay {
     /// A mixture of cosine-hemisphere sampling (diffuse) and a band around the mirror cone
     /// T.wi = -T.wo (specular), `docs/sampling/kajiya_kay.md`.
     fn sample(&self, wo: Vec3, u: [f32; 3]) -> Option<Sample> {
-        if wo.z <= MIN_COS {
-            return None;
-        }
-        let wi = FibreMix::new(self.kd, self.ks, self.exponent, wo).sample(u);
-        finish(self, wo, wi, self.pdf(wo, wi))
+        FibreMix::sample_bsdf(self, self.kd, self.ks, self.exponent, wo, u)
     }
 
     /// The mixture's density above both horizons, else 0.
     fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        if !above(wi, wo) {
-            return 0.0;
-        }
-        FibreMix::new(self.kd, self.ks, self.exponent, wo).pdf(wi)
+        FibreMix::pdf_bsdf(self.kd, self.ks, self.exponent, wo, wi)
     }
 }
