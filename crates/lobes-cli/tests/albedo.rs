@@ -1,29 +1,9 @@
 //! `lobes albedo`, run as a user would: the built binary's table, JSON and PNG on known materials.
 
+mod common;
+use common::{lobes, ok, scratch};
+
 use serde_json::Value;
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn lobes(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_lobes")).args(args).output().expect("the lobes binary runs")
-}
-
-fn ok(out: &Output) {
-    assert!(
-        out.status.success(),
-        "lobes failed: {}\n{}",
-        String::from_utf8_lossy(&out.stderr),
-        String::from_utf8_lossy(&out.stdout)
-    );
-}
-
-/// A fresh, empty folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("lobes-albedo-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 /// One row of `--json`.
 #[derive(Debug)]

@@ -1,30 +1,11 @@
 //! `lobes plot` and `lobes gallery`, run as a user would: the built binary on real presets, its PNGs
 //! decoded and inspected.
 
+mod common;
+use common::{lobes, ok, scratch};
+
 use std::collections::HashSet;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn lobes(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_lobes")).args(args).output().expect("the lobes binary runs")
-}
-
-/// A fresh, empty folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("lobes-plot-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn ok(out: &Output) {
-    assert!(
-        out.status.success(),
-        "lobes failed: {}\n{}",
-        String::from_utf8_lossy(&out.stderr),
-        String::from_utf8_lossy(&out.stdout)
-    );
-}
+use std::path::Path;
 
 fn plot(material: &str, theta_i: &str, size: &str, path: &Path) -> image::RgbImage {
     ok(&lobes(&[

@@ -1,29 +1,10 @@
 //! `lobes sample` and `lobes pdf`, run as a user would: the built binary writes sample files,
 //! which are read back with npyz and checked against `lobes eval` and `lobes pdf`.
 
+mod common;
+use common::{lobes, ok, scratch};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn lobes(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_lobes")).args(args).output().expect("the lobes binary runs")
-}
-
-fn ok(out: &Output) {
-    assert!(
-        out.status.success(),
-        "lobes failed: {}\n{}",
-        String::from_utf8_lossy(&out.stderr),
-        String::from_utf8_lossy(&out.stdout)
-    );
-}
-
-/// A fresh, empty folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("lobes-sample-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
