@@ -12,7 +12,7 @@ export DRJIT_LIBLLVM_PATH=${DRJIT_LIBLLVM_PATH:-/usr/lib/x86_64-linux-gnu/libLLV
 cargo build --release --locked -q -p lobes-cli
 lobes_rates=() mitsuba_rates=() steel_rates=()
 for r in $(seq "$ROUNDS"); do
-  l=$(./target/release/lobes bench ggx_anisotropic matte_finished_steel --json)
+  l=$("${CARGO_TARGET_DIR:-target}/release/lobes" bench ggx_anisotropic matte_finished_steel --json)
   lobes_rates+=("$(echo "$l" | python3 -c 'import json,sys; print(json.load(sys.stdin)[0]["m_evals_per_s"])')")
   steel_rates+=("$(echo "$l" | python3 -c 'import json,sys; print(json.load(sys.stdin)[1]["m_evals_per_s"])')")
   m=$("$PY" "$ANCHORS/mitsuba_eval.py" --bench)

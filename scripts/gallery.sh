@@ -4,5 +4,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 cargo build --release --locked -p lobes-cli
-./target/release/lobes gallery -o out/gallery "$@"
+"${CARGO_TARGET_DIR:-target}/release/lobes" gallery -o out/gallery "$@"
 echo "gallery written to out/gallery (contact sheet: out/gallery/contact-sheet.png)"
