@@ -14,15 +14,9 @@
 //! of the vectorised batch evaluator, and the approximations of [`crate::math`] would lose accuracy
 //! in the tails that the samplers reach.
 
-use crate::bsdf::{Bsdf, MIN_COS, Sample, cosine_pdf};
+use crate::bsdf::cosine_pdf;
 use glam::Vec3;
 use std::f32::consts::PI;
-
-/// Rec. 709 luminance, the scalar the mixtures weigh RGB reflectances by.
-#[inline]
-pub fn luminance(c: Vec3) -> f32 {
-    0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
-}
 
 /// Smallest probability either component of a two-component mixture gets when both are present:
 /// it keeps the mixture pdf positive wherever either term of f is, and it is larger than the
@@ -61,21 +55,6 @@ pub fn reflect(wo: Vec3, h: Vec3) -> Vec3 {
     let wi = 2.0 * wo.dot(h) * h - wo;
     let l2 = wi.length_squared();
     if l2 > 0.0 { wi / l2.sqrt() } else { wi }
-}
-
-/// Completes a draw: `None` when `wi` is lost (at or below [`MIN_COS`], or NaN) or its density is
-/// 0; otherwise the sample with `pdf = b.pdf(wo, wi)` (the very code callers of `pdf` get) and
-/// `weight = f(wi, wo) cos_i / pdf`.
-#[inline]
-pub fn finish<B: Bsdf + ?Sized>(b: &B, wo: Vec3, wi: Vec3) -> Option<Sample> {
-    if wi.z.is_nan() || wi.z <= MIN_COS {
-        return None;
-    }
-    let pdf = b.pdf(wo, wi);
-    if pdf.is_nan() || pdf <= 0.0 {
-        return None;
-    }
-    Some(Sample { wi, weight: b.eval(wi, wo) * wi.z / pdf, pdf })
 }
 
 /// A unit half vector distributed as `D(h) cos(theta_h)` for the anisotropic Gaussian

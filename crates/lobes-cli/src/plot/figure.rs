@@ -4,11 +4,12 @@
 //! the figure with an error instead of reaching a pixel.
 
 use super::draw::*;
-use super::sample::{Probe, half_diff_to_dirs, luminance, spherical};
+use super::sample::{Probe, half_diff_to_dirs, spherical};
 use anyhow::{Result, bail};
 use glam::Vec3;
 use lobes::Material;
 use lobes::bsdf::MIN_COS;
+use lobes::sampling::lum as luminance;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};

@@ -7,11 +7,6 @@ use lobes::batch::{SoaVec, eval_batch};
 use lobes::{Bsdf, Material};
 use std::cell::Cell;
 
-/// Rec. 709 / sRGB luminance of an RGB value.
-pub fn luminance(f: Vec3) -> f32 {
-    0.2126 * f.x + 0.7152 * f.y + 0.0722 * f.z
-}
-
 /// The unit direction with polar angle `theta` (from the normal) and azimuth `phi` (from the
 /// tangent T toward B), both in radians, in the local frame x = T, y = B, z = N.
 pub fn spherical(theta: f32, phi: f32) -> Vec3 {

@@ -16,9 +16,10 @@
 
 use crate::bsdf::{Bsdf, MIN_COS, Sample, above, cosine_hemisphere};
 use crate::math::{pow, pow5};
-use crate::microfacet::{finish, luminance, mixture_pdf, reflect, specular_probability};
+use crate::microfacet::{mixture_pdf, reflect, specular_probability};
 use crate::models::phong::MAX_EXPONENT;
 use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reciprocity};
+use crate::sampling::{finish, lum};
 use glam::Vec3;
 use std::f32::consts::{FRAC_PI_2, PI};
 
@@ -86,7 +87,7 @@ impl Bsdf for AshikhminShirley {
         } else {
             cosine_hemisphere(u[0], u[1])
         };
-        finish(self, wo, wi)
+        finish(self, wo, wi, self.pdf(wo, wi))
     }
 
     fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
@@ -105,7 +106,7 @@ impl AshikhminShirley {
     #[inline]
     pub fn specular_probability(&self, wo: Vec3) -> f32 {
         let f = self.rs + (Vec3::ONE - self.rs) * pow5(1.0 - wo.z.min(1.0));
-        specular_probability(luminance(f), luminance(self.rd * (Vec3::ONE - self.rs)))
+        specular_probability(lum(f), lum(self.rd * (Vec3::ONE - self.rs)))
     }
 
     /// A half vector drawn from p_h (the paper's eq. 9): the azimuth from

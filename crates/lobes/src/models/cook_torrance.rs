@@ -28,11 +28,11 @@
 use crate::bsdf::{Bsdf, MIN_COS, Sample, above, cosine_hemisphere};
 use crate::math::{exp, pow5, safe_sqrt};
 use crate::microfacet::{
-    beckmann_reflection_pdf, finish, luminance, mixture_pdf, reflect, sample_beckmann_h, sample_ggx_vndf,
-    specular_probability,
+    beckmann_reflection_pdf, mixture_pdf, reflect, sample_beckmann_h, sample_ggx_vndf, specular_probability,
 };
 use crate::models::ward::{MAX_ALPHA, MIN_ALPHA};
 use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reciprocity};
+use crate::sampling::{finish, lum};
 use glam::Vec3;
 use std::f32::consts::{FRAC_1_PI, PI};
 
@@ -312,11 +312,11 @@ impl CookTorrance {
     /// F reflects at most 1), the diffuse term's by lum(diffuse).
     #[inline]
     pub fn specular_probability(&self, wo: Vec3) -> f32 {
-        let d = luminance(self.diffuse);
+        let d = lum(self.diffuse);
         if d.is_nan() || d <= 0.0 {
             return 1.0;
         }
-        specular_probability(luminance(self.f(self.fresnel, wo.z.min(1.0))), d)
+        specular_probability(lum(self.f(self.fresnel, wo.z.min(1.0))), d)
     }
 
     /// The density of the microfacet strategy at `wi`; both above the horizon.
@@ -365,7 +365,7 @@ impl Bsdf for CookTorrance {
         } else {
             cosine_hemisphere(u[0], u[1])
         };
-        finish(self, wo, wi)
+        finish(self, wo, wi, self.pdf(wo, wi))
     }
 
     fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {

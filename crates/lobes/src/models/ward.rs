@@ -20,10 +20,9 @@
 
 use crate::bsdf::{Bsdf, MIN_COS, Sample, above, cosine_hemisphere};
 use crate::math::exp;
-use crate::microfacet::{
-    beckmann_reflection_pdf, finish, luminance, mixture_pdf, reflect, sample_beckmann_h, specular_probability,
-};
+use crate::microfacet::{beckmann_reflection_pdf, mixture_pdf, reflect, sample_beckmann_h, specular_probability};
 use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reciprocity};
+use crate::sampling::{finish, lum};
 use glam::Vec3;
 use std::f32::consts::{FRAC_1_PI, PI};
 
@@ -120,7 +119,7 @@ impl Ward {
     /// The chance that [`Bsdf::sample`] draws from the specular lobe rather than the cosine.
     #[inline]
     pub fn specular_probability(&self) -> f32 {
-        specular_probability(luminance(self.specular), luminance(self.diffuse))
+        specular_probability(lum(self.specular), lum(self.diffuse))
     }
 
     /// The density of the specular strategy (Walter 2005) at `wi`; both above the horizon.
@@ -155,7 +154,7 @@ impl Bsdf for Ward {
         } else {
             cosine_hemisphere(u[0], u[1])
         };
-        finish(self, wo, wi)
+        finish(self, wo, wi, self.pdf(wo, wi))
     }
 
     fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
