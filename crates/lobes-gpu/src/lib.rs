@@ -1,0 +1,1 @@
+//! lobes-gpu: the lobes models on the GPU through wgpu.

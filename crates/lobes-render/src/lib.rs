@@ -1,0 +1,2 @@
+//! lobes-render: a CPU renderer for the lobes models (scenes, geometry, tangent fields, lights,
+//! integrators, film).
