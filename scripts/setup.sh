@@ -4,7 +4,9 @@
 set -euo pipefail
 
 # System packages (Debian names). The CPU core and CLI are pure Rust; a C toolchain links them.
-APT_PACKAGES=(build-essential pkg-config)
+# glslang-tools validates the GLSL shader library; mesa-vulkan-drivers is lavapipe, the software
+# Vulkan device on which the GPU tests run where no GPU is present.
+APT_PACKAGES=(build-essential pkg-config glslang-tools mesa-vulkan-drivers)
 
 missing=()
 for p in "${APT_PACKAGES[@]}"; do
