@@ -4,6 +4,7 @@ mod albedo;
 mod bench;
 mod dirs;
 mod plot;
+mod render;
 mod sample;
 
 use anyhow::{Context, Result};
@@ -140,6 +141,32 @@ enum Cmd {
         #[arg(long)]
         log: bool,
     },
+    /// Render a scene file (docs/scene-format.md) to a PNG (tone-mapped sRGB) or EXR (linear).
+    ///
+    /// Deterministic for a seed: each pixel has its own random sequence, so the thread count does
+    /// not change the image.
+    Render {
+        /// The scene, a .toml file.
+        scene: PathBuf,
+        /// Output image: .png or .exr.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Samples per pixel (overrides the scene's [render] spp).
+        #[arg(long)]
+        spp: Option<u32>,
+        /// Random seed (overrides the scene's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Worker threads (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// PNG exposure in stops (overrides the scene's [film] exposure).
+        #[arg(long, allow_hyphen_values = true)]
+        exposure: Option<f32>,
+        /// No progress bar or timing line.
+        #[arg(long, short)]
+        quiet: bool,
+    },
     /// DIR/<preset>.png for every preset, DIR/contact-sheet.png and DIR/index.md.
     Gallery {
         /// Output folder (created if missing).
@@ -195,6 +222,9 @@ fn run(cli: Cli) -> Result<()> {
         Cmd::Bench { materials, json, pairs, runs, sample } => bench::run(&materials, json, pairs, runs, sample),
         Cmd::Plot { material, theta_i, phi_i, output, size, log } => {
             plot::plot(&material, theta_i, phi_i, &output, size, log)
+        }
+        Cmd::Render { scene, output, spp, seed, threads, exposure, quiet } => {
+            render::run(&render::Args { scene, output, spp, seed, threads, exposure, quiet })
         }
         Cmd::Gallery { output, theta_i, phi_i, size, log } => plot::gallery(&output, theta_i, phi_i, size, log),
     }

@@ -1,0 +1,99 @@
+//! `lobes render`: a scene file to an image, with a progress bar.
+
+use anyhow::{Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use lobes_render::scene::{MAX_SPP, Scene};
+use lobes_render::{render, scene_file};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+/// The command's options beyond the scene file.
+pub struct Args {
+    pub scene: PathBuf,
+    pub output: PathBuf,
+    pub spp: Option<u32>,
+    pub seed: Option<u64>,
+    pub threads: Option<usize>,
+    pub exposure: Option<f32>,
+    pub quiet: bool,
+}
+
+pub fn run(a: &Args) -> Result<()> {
+    check_output(&a.output)?;
+    let mut scene = scene_file::load(&a.scene)?;
+    if let Some(spp) = a.spp {
+        if !(1..=MAX_SPP).contains(&spp) {
+            bail!("--spp must be in [1, {MAX_SPP}], found {spp}");
+        }
+        scene.spp = spp;
+    }
+    if let Some(seed) = a.seed {
+        scene.seed = seed;
+    }
+    if let Some(e) = a.exposure {
+        if !(e.is_finite() && e.abs() <= 30.0) {
+            bail!("--exposure must be in [-30, 30] stops, found {e}");
+        }
+        scene.film.exposure = e;
+    }
+    let pool = {
+        let mut b = rayon::ThreadPoolBuilder::new();
+        if let Some(n) = a.threads {
+            if n == 0 || n > 4096 {
+                bail!("--threads must be in [1, 4096], found {n}");
+            }
+            b = b.num_threads(n);
+        }
+        b.build()?
+    };
+    let rendered = pool.install(|| render_with_progress(&scene, a.quiet));
+    rendered.image.save(&a.output, scene.film.exposure).map_err(anyhow::Error::msg)?;
+    let s = rendered.stats;
+    if s.bad_samples > 0 {
+        eprintln!(
+            "warning: {} samples were NaN or infinite and were dropped (not written into the image)",
+            s.bad_samples
+        );
+    }
+    if s.tangent_fallbacks > 0 {
+        eprintln!(
+            "note: the tangent field was undefined at {} shading points (e.g. a pole or a field's centre); \
+             a frame from the normal alone was used there",
+            s.tangent_fallbacks
+        );
+    }
+    Ok(())
+}
+
+/// Refuses an output whose format cannot be written, before any rendering time is spent.
+fn check_output(p: &Path) -> Result<()> {
+    match p.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("png" | "exr") => Ok(()),
+        _ => bail!("{}: the output must end in .png (tone-mapped sRGB) or .exr (linear float)", p.display()),
+    }
+}
+
+/// Renders with a progress bar (rows, ETA) on stderr and prints the time and throughput.
+pub fn render_with_progress(scene: &Scene, quiet: bool) -> render::Rendered {
+    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(scene.film.height as u64) };
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {pos}/{len} rows, ETA {eta}")
+            .expect("the template is valid"),
+    );
+    let cancel = AtomicBool::new(false);
+    let t = Instant::now();
+    let rendered = render::render(scene, &|done, _| bar.set_position(done), &cancel);
+    bar.finish_and_clear();
+    let secs = t.elapsed().as_secs_f64();
+    if !quiet {
+        eprintln!(
+            "rendered {}x{} at {} spp in {secs:.3} s ({:.2} M samples/s)",
+            scene.film.width,
+            scene.film.height,
+            scene.spp,
+            rendered.samples as f64 / secs / 1e6
+        );
+    }
+    rendered
+}

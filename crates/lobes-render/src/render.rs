@@ -1,0 +1,70 @@
+//! The render loop: pixels in parallel, each with its own random sequence.
+//!
+//! Pixel `i` of a render with seed `s` draws from a PCG32 generator seeded with a hash of (s, i),
+//! so an image depends on the seed alone: not on the thread count or the order in which threads
+//! take rows.
+
+use crate::film::Image;
+use crate::integrator::{Stats, radiance};
+use crate::scene::Scene;
+use glam::Vec3;
+use lobes::rng::Rng;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+/// What a render produced.
+#[derive(Debug, Clone)]
+pub struct Rendered {
+    pub image: Image,
+    pub stats: Stats,
+    /// Samples taken (pixels x spp).
+    pub samples: u64,
+}
+
+/// The generator seed of pixel `index` for render seed `seed` (SplitMix64's finaliser, so nearby
+/// pixels get unrelated streams).
+fn pixel_seed(seed: u64, index: u64) -> u64 {
+    let mut z = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ index.wrapping_add(0xD1B5_4A32_D192_ED03);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Renders `scene` with `spp` samples per pixel. `progress(rows_done, rows_total)` is called as
+/// rows finish (from worker threads); setting `cancel` stops the render early (the unfinished
+/// rows stay black) — the CLI uses it on Ctrl-C so that no partial file is written.
+pub fn render(scene: &Scene, progress: &(dyn Fn(u64, u64) + Sync), cancel: &AtomicBool) -> Rendered {
+    let (w, h) = (scene.film.width, scene.film.height);
+    let spp = scene.spp;
+    let mut image = Image::new(w, h);
+    let done = AtomicU64::new(0);
+    let stats: Stats = image
+        .pixels
+        .par_chunks_mut(w as usize)
+        .enumerate()
+        .map(|(y, row)| {
+            let mut stats = Stats::default();
+            if cancel.load(Ordering::Relaxed) {
+                return stats;
+            }
+            for (x, px) in row.iter_mut().enumerate() {
+                let index = y as u64 * w as u64 + x as u64;
+                let mut rng = Rng::new(pixel_seed(scene.seed, index));
+                let mut sum = Vec3::ZERO;
+                for _ in 0..spp {
+                    let [dx, dy] = scene.film.filter.offset([rng.uniform(), rng.uniform()]);
+                    let fx = (x as f32 + 0.5 + dx) / w as f32;
+                    let fy = (y as f32 + 0.5 + dy) / h as f32;
+                    sum += radiance(scene, scene.camera.ray(fx, fy), &mut rng, &mut stats);
+                }
+                *px = sum / spp as f32;
+            }
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, h as u64);
+            stats
+        })
+        .reduce(Stats::default, |mut a, b| {
+            a.add(&b);
+            a
+        });
+    Rendered { image, stats, samples: w as u64 * h as u64 * spp as u64 }
+}

@@ -1,0 +1,299 @@
+//! Scene files: TOML in, [`Scene`] out. The format is documented in `docs/scene-format.md`.
+//!
+//! Everything is validated before anything large is allocated: image sizes and sample counts
+//! against [`crate::scene`]'s limits, every number for finiteness and range, every key against
+//! the keys its table knows. Paths inside a scene (maps, meshes, textures, material files) are
+//! relative to the scene file's folder.
+
+pub mod reader;
+
+use crate::camera::Camera;
+use crate::film::Filter;
+use crate::geometry::{Geometry, Instance, Shape};
+use crate::light::{Environment, Light};
+use crate::scene::{FilmSettings, Integrator, MAX_DEPTH, MAX_PIXELS, MAX_SIDE, MAX_SPP, Object, Scene};
+use glam::{Affine3A, Quat, Vec3};
+use lobes::Material;
+use lobes::envmap::EnvMap;
+use reader::{Doc, Path as FieldPath, SceneError, Table, describe};
+use std::path::{Path, PathBuf};
+use toml::Value;
+
+/// Largest coordinate magnitude accepted anywhere in a scene: far beyond any scene's extent, and
+/// small enough that squared distances stay finite in f32.
+const MAX_COORD: f64 = 1e9;
+/// Largest light intensity / radiance component accepted (f32 headroom for products with f).
+const MAX_POWER: f64 = 1e12;
+
+/// Reads and validates the scene file at `path`.
+pub fn load(path: &Path) -> Result<Scene, SceneError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+        file: file.clone(),
+        position: None,
+        field: String::new(),
+        message: format!("cannot read the scene file: {e}"),
+    })?;
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    from_str(&text, &file, &dir)
+}
+
+/// Reads a scene from TOML `text`; `file` names it in errors and `dir` resolves relative paths.
+pub fn from_str(text: &str, file: &str, dir: &Path) -> Result<Scene, SceneError> {
+    let (doc, table) = Doc::parse(file, text)?;
+    let root = Table::new(&doc, FieldPath::default(), &table);
+    let reader = Reader { dir: dir.to_path_buf(), materials: root.table("materials")? };
+    let scene = reader.scene(&root)?;
+    root.finish()?;
+    Ok(scene)
+}
+
+struct Reader<'d, 't> {
+    dir: PathBuf,
+    /// The `[materials]` table of named materials.
+    materials: Option<Table<'d, 't>>,
+}
+
+impl<'d, 't> Reader<'d, 't> {
+    fn resolve(&self, p: &str) -> PathBuf {
+        self.dir.join(p)
+    }
+
+    fn scene(&self, root: &Table<'d, 't>) -> Result<Scene, SceneError> {
+        let film = match root.table("film")? {
+            Some(t) => film(&t)?,
+            None => FilmSettings { width: 512, height: 512, filter: Filter::Box, exposure: 0.0 },
+        };
+        let (integrator, spp, seed) = match root.table("render")? {
+            Some(t) => render_settings(&t)?,
+            None => (Integrator::Direct, 16, 0),
+        };
+        let camera = match root.table("camera")? {
+            Some(t) => camera(&t, &film)?,
+            None => return Err(root.err("camera", "missing; every scene needs a [camera] with position and look_at")),
+        };
+        let environment = match root.table("environment")? {
+            Some(t) => Some(self.environment(&t)?),
+            None => None,
+        };
+        let mut instances = Vec::new();
+        let mut objects = Vec::new();
+        let mut lights = Vec::new();
+        for t in root.tables("lights")? {
+            let (light, shape) = light(&t, instances.len() as u32)?;
+            if let Some((shape, to_world)) = shape {
+                instances.push(Instance::new(shape, to_world));
+                objects.push(Object {
+                    name: format!("{}", t.path),
+                    material: black(),
+                    emitter: Some(lights.len() as u32),
+                });
+            }
+            lights.push(light);
+        }
+        for t in root.tables("shapes")? {
+            let (shape, to_world, object) = self.shape(&t)?;
+            instances.push(Instance::new(shape, to_world));
+            objects.push(object);
+        }
+        if let Some(m) = &self.materials {
+            for key in m.table.keys() {
+                // Named materials are read where shapes use them; reading each once here reports
+                // errors in unused ones too.
+                self.named_material(m, key)?;
+            }
+        }
+        Ok(Scene {
+            camera,
+            film,
+            integrator,
+            spp,
+            seed,
+            geometry: Geometry::new(instances),
+            objects,
+            lights,
+            environment,
+        })
+    }
+
+    fn environment(&self, t: &Table) -> Result<Environment, SceneError> {
+        let file =
+            t.string("file")?.ok_or_else(|| t.err("file", "missing; the environment map's .exr or .hdr file"))?;
+        let rotation = t.number_in("rotation", Some(0.0), -360.0, 360.0)? as f32;
+        let scale = t.number_in("scale", Some(1.0), 0.0, MAX_POWER)? as f32;
+        let map = EnvMap::from_file(self.resolve(file), rotation).map_err(|e| t.err("file", e.to_string()))?;
+        for w in &map.warnings {
+            eprintln!("warning: {}: {w}", t.path);
+        }
+        t.finish()?;
+        Ok(Environment { map, scale })
+    }
+
+    /// The material of a shape: a named material of `[materials]`, a preset name, a `.toml` or
+    /// `.json` file, or an inline table.
+    fn material(&self, t: &Table, key: &'static str) -> Result<Material, SceneError> {
+        let at = t.path.key(key);
+        match t.get(key) {
+            None => Err(t.err(key, "missing; a preset name, a material file, a [materials] name or a table")),
+            Some(Value::String(name)) => {
+                if let Some(m) = &self.materials
+                    && m.table.contains_key(name)
+                {
+                    return self.named_material(m, name);
+                }
+                if name.ends_with(".toml") || name.ends_with(".json") {
+                    return Material::from_file(&self.resolve(name)).map_err(|e| t.doc.error(&at, e.to_string()));
+                }
+                Material::preset(name).ok_or_else(|| {
+                    let names = lobes::presets::names();
+                    let hint = lobes::params::closest(name, &names)
+                        .map(|c| format!(" (did you mean {c:?}?)"))
+                        .unwrap_or_default();
+                    t.doc.error(
+                        &at,
+                        format!(
+                            "unknown material {name:?}{hint}: not in [materials], not a preset, not a .toml/.json file"
+                        ),
+                    )
+                })
+            }
+            Some(v @ Value::Table(_)) => inline_material(t.doc, &at, v),
+            Some(other) => Err(t.err(key, format!("expected a material name or table, found {}", describe(other)))),
+        }
+    }
+
+    fn named_material(&self, m: &Table, name: &str) -> Result<Material, SceneError> {
+        let at = m.path.key(name);
+        match &m.table[name] {
+            v @ Value::Table(_) => inline_material(m.doc, &at, v),
+            Value::String(s) if s.ends_with(".toml") || s.ends_with(".json") => {
+                Material::from_file(&self.resolve(s)).map_err(|e| m.doc.error(&at, e.to_string()))
+            }
+            Value::String(s) => Material::preset(s).ok_or_else(|| m.doc.error(&at, format!("unknown preset {s:?}"))),
+            other => Err(m.doc.error(&at, format!("expected a material table or name, found {}", describe(other)))),
+        }
+    }
+
+    fn shape(&self, t: &Table) -> Result<(Shape, Affine3A, Object), SceneError> {
+        let kind = t.choice("type", &["sphere"])?;
+        let shape = match kind {
+            "sphere" => Shape::Sphere { radius: t.positive("radius", Some(1.0), MAX_COORD)? as f32 },
+            _ => unreachable!("choice() returns one of the listed types"),
+        };
+        let to_world = transform(t)?;
+        let material = self.material(t, "material")?;
+        let name = t.string("name")?.map_or_else(|| format!("{} ({kind})", t.path), str::to_string);
+        t.finish()?;
+        Ok((shape, to_world, Object { name, material, emitter: None }))
+    }
+}
+
+/// A black Lambert surface: what an area light is made of when rays continue from it.
+fn black() -> Material {
+    Material::from_json_str(r#"{"model": "lambert", "albedo": 0}"#, "built-in black")
+        .expect("a zero-albedo Lambert material is valid")
+}
+
+fn inline_material(doc: &Doc, at: &FieldPath, v: &Value) -> Result<Material, SceneError> {
+    let json = lobes::params::toml_to_json(v.clone());
+    Material::from_value(&json, &doc.file).map_err(|e| {
+        let mut field = at.clone();
+        if !e.field.is_empty() {
+            field.0.push(reader::Step::Key(e.field.clone()));
+        }
+        SceneError { file: doc.file.clone(), position: doc.position(at), field: field.to_string(), message: e.message }
+    })
+}
+
+fn film(t: &Table) -> Result<FilmSettings, SceneError> {
+    let width = t.integer_in("width", 512, 1, MAX_SIDE as u64)? as u32;
+    let height = t.integer_in("height", 512, 1, MAX_SIDE as u64)? as u32;
+    if width as u64 * height as u64 > MAX_PIXELS {
+        return Err(t.err("height", format!("{width} x {height} exceeds the limit of {MAX_PIXELS} pixels")));
+    }
+    let filter = match t.choice("filter", &["box", "gaussian"])? {
+        "box" => Filter::Box,
+        _ => Filter::Gaussian { stddev: t.positive("stddev", Some(0.5), 4.0)? as f32 },
+    };
+    let exposure = t.number_in("exposure", Some(0.0), -30.0, 30.0)? as f32;
+    t.finish()?;
+    Ok(FilmSettings { width, height, filter, exposure })
+}
+
+fn render_settings(t: &Table) -> Result<(Integrator, u32, u64), SceneError> {
+    let spp = t.integer_in("spp", 16, 1, MAX_SPP as u64)? as u32;
+    let seed = t.integer_in("seed", 0, 0, i64::MAX as u64)?;
+    let integrator = match t.choice("integrator", &["direct", "path"])? {
+        "direct" => Integrator::Direct,
+        _ => Integrator::Path { max_depth: t.integer_in("max_depth", 8, 1, MAX_DEPTH as u64)? as u32 },
+    };
+    t.finish()?;
+    Ok((integrator, spp, seed))
+}
+
+fn camera(t: &Table, film: &FilmSettings) -> Result<Camera, SceneError> {
+    let position = t.vec3("position", None, MAX_COORD)?;
+    let target = t.vec3("look_at", None, MAX_COORD)?;
+    let up = t.vec3("up", Some(Vec3::Y), MAX_COORD)?;
+    let fov = t.number_in("fov", Some(40.0), 0.0, 180.0)? as f32;
+    t.finish()?;
+    Camera::look_at(position, target, up, fov, film.width, film.height).map_err(|e| t.err("look_at", e.to_string()))
+}
+
+/// A light, and for a quad the shape that makes it visible.
+fn light(t: &Table, instance: u32) -> Result<(Light, Option<(Shape, Affine3A)>), SceneError> {
+    let kind = t.choice("type", &["point", "directional"])?;
+    let light = match kind {
+        "point" => Light::Point {
+            position: t.vec3("position", None, MAX_COORD)?,
+            intensity: t.color("intensity", None, MAX_POWER)?,
+        },
+        _ => {
+            let d = t.vec3("direction", None, MAX_COORD)?;
+            let direction = d.try_normalize().ok_or_else(|| t.err("direction", "must not be zero"))?;
+            Light::Directional { direction, irradiance: t.color("irradiance", None, MAX_POWER)? }
+        }
+    };
+    let _ = instance;
+    t.finish()?;
+    Ok((light, None))
+}
+
+/// The shape's placement: `scale`, then each `rotate` in order, then `translate`.
+fn transform(t: &Table) -> Result<Affine3A, SceneError> {
+    let scale = match t.get("scale") {
+        None => Vec3::ONE,
+        Some(Value::Integer(_) | Value::Float(_)) => Vec3::splat(t.positive("scale", None, MAX_COORD)? as f32),
+        Some(_) => {
+            let s = t.vec3("scale", None, MAX_COORD)?;
+            if s.min_element() <= 0.0 {
+                return Err(t.err("scale", format!("every component must be > 0, found {s}")));
+            }
+            s
+        }
+    };
+    let mut rotation = Quat::IDENTITY;
+    let rotations: Vec<Table> = match t.table.get("rotate") {
+        Some(Value::Table(_)) => t.table("rotate")?.into_iter().collect(),
+        Some(Value::Array(_)) => t.tables("rotate")?,
+        None => Vec::new(),
+        Some(other) => {
+            return Err(t.err(
+                "rotate",
+                format!(
+                    "expected {{ axis = [x, y, z], angle = degrees }} or an array of them, found {}",
+                    describe(other)
+                ),
+            ));
+        }
+    };
+    for r in &rotations {
+        let axis = r.vec3("axis", None, MAX_COORD)?;
+        let axis = axis.try_normalize().ok_or_else(|| r.err("axis", "must not be zero"))?;
+        let angle = r.number_in("angle", None, -360.0, 360.0)? as f32;
+        r.finish()?;
+        rotation = Quat::from_axis_angle(axis, angle.to_radians()) * rotation;
+    }
+    let translate = t.vec3("translate", Some(Vec3::ZERO), MAX_COORD)?;
+    Ok(Affine3A::from_scale_rotation_translation(scale, rotation, translate))
+}
