@@ -7,7 +7,7 @@
 
 pub mod reader;
 
-use crate::camera::Camera;
+use crate::camera::{Camera, CameraError};
 use crate::film::Filter;
 use crate::geometry::{Geometry, Instance, Shape};
 use crate::light::{Environment, Light};
@@ -237,7 +237,14 @@ fn camera(t: &Table, film: &FilmSettings) -> Result<Camera, SceneError> {
     let up = t.vec3("up", Some(Vec3::Y), MAX_COORD)?;
     let fov = t.number_in("fov", Some(40.0), 0.0, 180.0)? as f32;
     t.finish()?;
-    Camera::look_at(position, target, up, fov, film.width, film.height).map_err(|e| t.err("look_at", e.to_string()))
+    Camera::look_at(position, target, up, fov, film.width, film.height).map_err(|e| {
+        let field = match e {
+            CameraError::NoDirection => "look_at",
+            CameraError::UpParallel => "up",
+            CameraError::Fov(_) => "fov",
+        };
+        t.err(field, e.to_string())
+    })
 }
 
 /// A light, and for a quad the shape that makes it visible.

@@ -1,0 +1,137 @@
+//! Renders with known answers: furnace tests, a point-lit sphere, a closed room with an
+//! analytic interreflection solution, and determinism.
+
+use glam::Vec3;
+use lobes::envmap::EnvMap;
+use lobes_render::light::Environment;
+use lobes_render::render::{Rendered, render};
+use lobes_render::scene::Scene;
+use lobes_render::scene_file;
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+fn scene(text: &str) -> Scene {
+    scene_file::from_str(text, "test.toml", Path::new(".")).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn run(s: &Scene) -> Rendered {
+    render(s, &|_, _| {}, &AtomicBool::new(false))
+}
+
+/// A constant environment of radiance `l`.
+fn constant_env(l: f32) -> Environment {
+    Environment { map: EnvMap::from_rgb(8, 4, vec![Vec3::splat(l); 32], 0.0).unwrap(), scale: 1.0 }
+}
+
+/// Mean and standard error of the pixels `keep` selects (first channel).
+fn stats(r: &Rendered, keep: impl Fn(u32, u32) -> bool) -> (f64, f64, usize) {
+    let mut v = Vec::new();
+    for y in 0..r.image.height {
+        for x in 0..r.image.width {
+            if keep(x, y) {
+                v.push(r.image.get(x, y).x as f64);
+            }
+        }
+    }
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, (var / n).sqrt(), v.len())
+}
+
+const SPHERE_VIEW: &str = r#"
+[film]
+width = 48
+height = 48
+[camera]
+position = [0, 0, 4]
+look_at = [0, 0, 0]
+fov = 30
+"#;
+
+/// Pixels whose whole square lies on the unit sphere's image (the sphere subtends asin(1/4)).
+fn inside_disc(x: u32, y: u32) -> bool {
+    let c = |v: u32| (v as f32 + 0.5) / 48.0 * 2.0 - 1.0;
+    let tan_half = (15f32).to_radians().tan();
+    let r_img = (1.0f32 / 4.0).asin().tan() / tan_half;
+    let r = c(x).hypot(c(y));
+    r < r_img - 2.0 * std::f32::consts::SQRT_2 / 48.0
+}
+
+#[test]
+fn lambert_sphere_in_a_white_furnace_reflects_its_albedo() {
+    for integrator in ["direct", "path"] {
+        let mut s = scene(&format!(
+            "{SPHERE_VIEW}\n[render]\nspp = 16\nintegrator = \"{integrator}\"\n\
+             [[shapes]]\ntype = \"sphere\"\nmaterial = {{ model = \"lambert\", albedo = 0.6 }}\n"
+        ));
+        s.environment = Some(constant_env(1.5));
+        let r = run(&s);
+        let (mean, se, n) = stats(&r, inside_disc);
+        assert!(n > 900, "{n} pixels");
+        // Convex: no interreflection, so L = albedo * L_env exactly, up to Monte Carlo noise.
+        assert!((mean - 0.9).abs() < 4.0 * se + 1e-4, "{integrator}: mean {mean} +- {se}, expected 0.9");
+        // The background is the environment itself.
+        assert!((r.image.get(0, 0).x - 1.5).abs() < 1e-6);
+        assert_eq!(r.stats.bad_samples, 0);
+    }
+}
+
+#[test]
+fn point_light_at_the_camera_gives_the_inverse_square_answer() {
+    // Lambert albedo 0.5, light of intensity 9 W/sr at the camera, 3 units from the sphere's
+    // nearest point: L = (0.5 / pi) * 9 / 3^2 * cos 0 at the centre pixel.
+    let s = scene(&format!(
+        "{SPHERE_VIEW}\n[render]\nspp = 4\n[[lights]]\ntype = \"point\"\nposition = [0, 0, 4]\nintensity = 9\n\
+         [[shapes]]\ntype = \"sphere\"\nmaterial = {{ model = \"lambert\", albedo = 0.5 }}\n"
+    ));
+    let r = run(&s);
+    let expected = 0.5 / std::f32::consts::PI;
+    // The centre pixels cover directions within 0.3 degrees of the axis, where the answer
+    // changes by < 0.2%.
+    for (x, y) in [(23, 23), (24, 24), (23, 24), (24, 23)] {
+        let v = r.image.get(x, y);
+        assert!((v.x - expected).abs() < 2e-3 * expected, "pixel ({x}, {y}) = {v}, expected {expected}");
+        assert_eq!(v.x, v.y);
+    }
+    assert_eq!(r.image.get(0, 0), Vec3::ZERO, "no environment: the background is black");
+}
+
+#[test]
+fn closed_lambert_room_matches_the_interreflection_series() {
+    // Inside a sphere of radius R with Lambert walls of albedo rho, every point sees every other
+    // with the same form factor dA / A, so with a point light of intensity I at the centre the
+    // wall radiance is rho I / (pi R^2 (1 - rho)) everywhere: the direct term rho I / (pi R^2)
+    // plus all interreflections, a geometric series in rho.
+    let (rho, i, r) = (0.5f64, 2.0f64, 2.0f64);
+    let s = scene(&format!(
+        "[film]\nwidth = 24\nheight = 24\n[camera]\nposition = [0.3, 0.2, 0.1]\nlook_at = [1, 0.5, 0]\nfov = 90\n\
+         [render]\nspp = 256\nintegrator = \"path\"\nmax_depth = 64\n\
+         [[lights]]\ntype = \"point\"\nposition = [0, 0, 0]\nintensity = {i}\n\
+         [[shapes]]\ntype = \"sphere\"\nradius = {r}\nmaterial = {{ model = \"lambert\", albedo = {rho} }}\n"
+    ));
+    let out = run(&s);
+    let (mean, se, _) = stats(&out, |_, _| true);
+    let expected = rho * i / (std::f64::consts::PI * r * r * (1.0 - rho));
+    assert!((mean - expected).abs() < 4.0 * se + 1e-4, "mean {mean} +- {se}, expected {expected}");
+    // Direct lighting alone gives half of it (rho = 0.5).
+    let mut direct = s.clone();
+    direct.integrator = lobes_render::scene::Integrator::Direct;
+    let (mean_d, se_d, _) = stats(&run(&direct), |_, _| true);
+    let expected_d = rho * i / (std::f64::consts::PI * r * r);
+    assert!((mean_d - expected_d).abs() < 4.0 * se_d + 1e-4, "direct {mean_d} +- {se_d}, expected {expected_d}");
+}
+
+#[test]
+fn images_depend_on_the_seed_not_on_the_thread_count() {
+    let mut s = scene(&format!(
+        "{SPHERE_VIEW}\n[render]\nspp = 2\nseed = 7\n\
+         [[shapes]]\ntype = \"sphere\"\nmaterial = \"brushed_aluminium\"\n"
+    ));
+    s.environment = Some(constant_env(1.0));
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| run(&s));
+    let three = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap().install(|| run(&s));
+    assert_eq!(one.image, three.image);
+    s.seed = 8;
+    assert_ne!(run(&s).image, one.image);
+}
