@@ -1,2 +1,5 @@
 //! lobes-render: a CPU renderer for the lobes models (scenes, geometry, tangent fields, lights,
 //! integrators, film).
+
+pub mod tangent;
+pub mod texture;
