@@ -151,8 +151,9 @@ impl fmt::Display for TangentFieldError {
 
 impl std::error::Error for TangentFieldError {}
 
-/// `v` projected onto the plane perpendicular to the unit normal `n` and normalised; `None` when
-/// `v` is zero, not finite, or within [`MIN_TANGENT_SIN`] of the normal (module docs).
+/// `v` projected onto the plane perpendicular to the unit normal `n` (Gram-Schmidt, applied twice)
+/// and normalised; `None` when `v` is zero, not finite, or within [`MIN_TANGENT_SIN`] of the
+/// normal (module docs).
 #[inline]
 pub fn project_to_tangent_plane(n: Vec3, v: Vec3) -> Option<Vec3> {
     let len = v.length();
@@ -161,7 +162,13 @@ pub fn project_to_tangent_plane(n: Vec3, v: Vec3) -> Option<Vec3> {
     }
     let t = v - n * n.dot(v);
     let t_len = t.length();
-    (t_len >= MIN_TANGENT_SIN * len).then(|| t / t_len)
+    if !(t_len >= MIN_TANGENT_SIN * len) {
+        return None;
+    }
+    // A second pass: when `v` is close to the normal, the first leaves a normal component of
+    // the rounding error of `n.v` (about 1e-7 |v|), which is large next to a short `t`.
+    let t = t - n * n.dot(t);
+    Some(t / t.length())
 }
 
 impl TangentSource {
