@@ -162,7 +162,8 @@ pub fn project_to_tangent_plane(n: Vec3, v: Vec3) -> Option<Vec3> {
     }
     let t = v - n * n.dot(v);
     let t_len = t.length();
-    if !(t_len >= MIN_TANGENT_SIN * len) {
+    // NaN when the normal is not finite.
+    if t_len.is_nan() || t_len < MIN_TANGENT_SIN * len {
         return None;
     }
     // A second pass: when `v` is close to the normal, the first leaves a normal component of
@@ -193,8 +194,8 @@ impl TangentSource {
                 let texel = tex.eval(sp.uv);
                 let (x, y) = (2.0 * texel.x - 1.0, 2.0 * texel.y - 1.0);
                 let len = x.hypot(y);
-                // `!(len >= ...)` also refuses a NaN lookup.
-                if !(len >= MAP_DEAD_ZONE) {
+                // NaN for a NaN texture coordinate.
+                if len.is_nan() || len < MAP_DEAD_ZONE {
                     return None;
                 }
                 // T0 and B0 are orthonormal, so this is already unit length.

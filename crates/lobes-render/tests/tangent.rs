@@ -28,7 +28,7 @@ fn transformed(sp: SurfacePoint, xf: Affine3A) -> SurfacePoint {
     let normal_matrix = xf.matrix3.inverse().transpose();
     SurfacePoint {
         p: xf.transform_point3(sp.p_object),
-        n: Vec3::from(normal_matrix * sp.n).normalize(),
+        n: (normal_matrix * sp.n).normalize(),
         dpdu: xf.transform_vector3(sp.dpdu),
         object_to_world: xf,
         ..sp
@@ -189,7 +189,11 @@ fn tangent_map_encodes_directions_in_the_uv_frame() {
     assert_close(map.tangent(&sp), Vec3::Y);
     sp.uv = Vec2::new(0.75, 0.25);
     assert_close(map.tangent(&sp), -Vec3::X);
+    // A NaN texture coordinate: undefined, not NaN.
+    sp.uv = Vec2::new(f32::NAN, 0.5);
+    assert_eq!(map.tangent(&sp), None);
     // No dp/du: undefined.
+    sp.uv = Vec2::new(0.25, 0.25);
     sp.dpdu = Vec3::ZERO;
     assert_eq!(map.tangent(&sp), None);
 }
@@ -287,6 +291,8 @@ fn projection_helper() {
     assert_eq!(project_to_tangent_plane(Vec3::Z, Vec3::new(3.0, 4.0, 7.0)), Some(Vec3::new(0.6, 0.8, 0.0)));
     assert_eq!(project_to_tangent_plane(Vec3::Z, Vec3::ZERO), None);
     assert_eq!(project_to_tangent_plane(Vec3::Z, Vec3::Z), None);
+    assert_eq!(project_to_tangent_plane(Vec3::NAN, Vec3::X), None);
+    assert_eq!(project_to_tangent_plane(Vec3::Z, Vec3::new(1.0, f32::INFINITY, 0.0)), None);
 }
 
 /// A unit vector from three numbers in [-1, 1], or `None` when they are too short to normalise well.
