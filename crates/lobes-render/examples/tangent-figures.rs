@@ -60,6 +60,7 @@ impl Canvas {
         for y in lo.y.floor() as i64..=hi.y.ceil() as i64 {
             for x in lo.x.floor() as i64..=hi.x.ceil() as i64 {
                 let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                // The floor keeps a zero-length segment (a dot) from dividing by zero.
                 let s = ((p - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
                 let d = (p - (a + ab * s)).length();
                 self.blend(x, y, c, (0.5 * width + 0.5 - d).clamp(0.0, 1.0));
