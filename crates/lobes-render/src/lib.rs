@@ -1,7 +1,9 @@
 //! lobes-render: a CPU renderer for the lobes models.
 //!
 //! - [`scene`]: a scene ready to render; [`camera`], [`film`], [`light`]: its parts.
+//! - [`scene_file`]: the TOML scene format, validated.
 //! - [`geometry`]: rays, shapes, meshes and their acceleration structure.
+//! - [`tangent`]: tangent fields; [`texture`]: image textures for parameters.
 //! - [`integrator`]: path tracing with next-event estimation and MIS.
 //! - [`render`]: the parallel render loop.
 
@@ -13,3 +15,5 @@ pub mod light;
 pub mod render;
 pub mod scene;
 pub mod scene_file;
+pub mod tangent;
+pub mod texture;
