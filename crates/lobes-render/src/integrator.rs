@@ -15,7 +15,8 @@
 use crate::geometry::{Hit, Ray};
 use crate::light::Light;
 use crate::scene::Scene;
-use glam::Vec3;
+use crate::tangent::{SurfacePoint, TangentField};
+use glam::{Affine3A, Vec3};
 use lobes::bsdf::{Bsdf, MIN_COS};
 use lobes::lighting::power_heuristic;
 use lobes::rng::Rng;
@@ -81,7 +82,8 @@ pub fn radiance(scene: &Scene, mut ray: Ray, rng: &mut Rng, stats: &mut Stats) -
             break;
         }
         let wo_world = -ray.d;
-        let Some(shading) = Shading::new(&hit, wo_world, stats) else { break };
+        let inst = &scene.geometry.instances()[hit.instance as usize];
+        let Some(shading) = Shading::new(&hit, &object.tangent, &inst.to_world, wo_world, stats) else { break };
         let material = &object.material;
         let wo = shading.frame.to_local(wo_world);
         if wo.z <= MIN_COS {
@@ -126,11 +128,21 @@ struct Shading {
 }
 
 impl Shading {
-    fn new(hit: &Hit, wo_world: Vec3, stats: &mut Stats) -> Option<Shading> {
+    fn new(hit: &Hit, field: &TangentField, to_world: &Affine3A, wo_world: Vec3, stats: &mut Stats) -> Option<Shading> {
         let (n, ng) = if wo_world.dot(hit.ng) < 0.0 { (-hit.n, -hit.ng) } else { (hit.n, hit.ng) };
-        let frame = match Frame::from_normal_tangent(n, hit.dpdu) {
-            Ok(f) => f,
-            Err(_) => {
+        let sp = SurfacePoint {
+            p: hit.p,
+            p_object: hit.p_object,
+            n,
+            dpdu: hit.dpdu,
+            uv: hit.uv,
+            vertex_tangent: hit.vertex_tangent,
+            object_to_world: *to_world,
+        };
+        // The field's tangent is unit and perpendicular to n, so the frame needs no checks.
+        let frame = match field.tangent(&sp) {
+            Some(t) => Frame { t, b: n.cross(t), n },
+            None => {
                 stats.tangent_fallbacks += 1;
                 Frame::from_normal(n).ok()?
             }

@@ -5,6 +5,7 @@ use crate::camera::Camera;
 use crate::film::Filter;
 use crate::geometry::Geometry;
 use crate::light::{Environment, Light};
+use crate::tangent::TangentField;
 use lobes::Material;
 
 /// Largest image side accepted, and largest pixel count: far beyond any preview, and small enough
@@ -42,6 +43,8 @@ impl Integrator {
 pub struct Object {
     pub name: String,
     pub material: Material,
+    /// Where the shading frame's tangent comes from.
+    pub tangent: TangentField,
     /// The light this instance is (a quad area light), if any.
     pub emitter: Option<u32>,
 }

@@ -12,11 +12,14 @@ use crate::film::Filter;
 use crate::geometry::{Geometry, Instance, Shape};
 use crate::light::{Environment, Light};
 use crate::scene::{FilmSettings, Integrator, MAX_DEPTH, MAX_PIXELS, MAX_SIDE, MAX_SPP, Object, Scene};
+use crate::tangent::{DEFAULT_ROTATION_SCALE_DEGREES, Rotation, TangentField, TangentSource};
+use crate::texture::{Channel, Encoding, Texture};
 use glam::{Affine3A, Quat, Vec3};
 use lobes::Material;
 use lobes::envmap::EnvMap;
 use reader::{Doc, Path as FieldPath, SceneError, Table, describe};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use toml::Value;
 
 /// Largest coordinate magnitude accepted anywhere in a scene: far beyond any scene's extent, and
@@ -86,6 +89,7 @@ impl<'d, 't> Reader<'d, 't> {
                 objects.push(Object {
                     name: format!("{}", t.path),
                     material: black(),
+                    tangent: TangentField { source: TangentSource::Uv, rotation: Rotation::None },
                     emitter: Some(lights.len() as u32),
                 });
             }
@@ -162,6 +166,90 @@ impl<'d, 't> Reader<'d, 't> {
         }
     }
 
+    /// An image texture named by `key` of `t`, relative to the scene's folder.
+    fn texture(&self, t: &Table, key: &'static str, encoding: Encoding) -> Result<Arc<Texture>, SceneError> {
+        let file = t.string(key)?.ok_or_else(|| t.err(key, "missing; an image file (.png, .jpg, .exr, .hdr)"))?;
+        let tex = Texture::load(&self.resolve(file), encoding).map_err(|e| t.err(key, e.to_string()))?;
+        Ok(Arc::new(tex))
+    }
+
+    /// `tangent` (a source: a name, or a table with `type` and its parameters) and
+    /// `tangent_rotation` (degrees, or a table naming a map) of a shape.
+    fn tangent_field(&self, t: &Table) -> Result<TangentField, SceneError> {
+        const SOURCES: &[&str] = &["uv", "mikktspace", "radial", "concentric", "axis", "map"];
+        let source = match t.get("tangent") {
+            None => TangentSource::Uv,
+            Some(Value::String(_)) => match t.choice("tangent", SOURCES)? {
+                "uv" => TangentSource::Uv,
+                "mikktspace" => TangentSource::Mikktspace,
+                other => {
+                    return Err(t.err(
+                        "tangent",
+                        format!("{other:?} needs parameters: write tangent = {{ type = \"{other}\", ... }}"),
+                    ));
+                }
+            },
+            Some(Value::Table(_)) => {
+                let s = t.table("tangent")?.expect("the key holds a table");
+                let source = match s.choice("type", SOURCES)? {
+                    "uv" => TangentSource::Uv,
+                    "mikktspace" => TangentSource::Mikktspace,
+                    kind @ ("radial" | "concentric") => {
+                        let axis = s.vec3("axis", Some(Vec3::Z), MAX_COORD)?;
+                        if axis == Vec3::ZERO {
+                            return Err(s.err("axis", "must not be zero"));
+                        }
+                        let centre = s.vec3("centre", Some(Vec3::ZERO), MAX_COORD)?;
+                        if kind == "radial" {
+                            TangentSource::Radial { axis, centre }
+                        } else {
+                            TangentSource::Concentric { axis, centre }
+                        }
+                    }
+                    "axis" => {
+                        let d = s.vec3("direction", None, MAX_COORD)?;
+                        if d == Vec3::ZERO {
+                            return Err(s.err("direction", "must not be zero"));
+                        }
+                        TangentSource::Axis(d)
+                    }
+                    _ => TangentSource::Map(self.texture(&s, "file", Encoding::Linear)?),
+                };
+                s.finish()?;
+                source
+            }
+            Some(other) => {
+                return Err(t.err("tangent", format!("expected a source name or table, found {}", describe(other))));
+            }
+        };
+        let rotation = match t.get("tangent_rotation") {
+            None => Rotation::None,
+            Some(Value::Integer(_) | Value::Float(_)) => {
+                Rotation::Constant((t.number_in("tangent_rotation", None, -360.0, 360.0)? as f32).to_radians())
+            }
+            Some(Value::Table(_)) => {
+                let r = t.table("tangent_rotation")?.expect("the key holds a table");
+                let tex = self.texture(&r, "file", Encoding::Linear)?;
+                let name = r.string("channel")?.unwrap_or("r");
+                let channel = Channel::from_name(name)
+                    .ok_or_else(|| r.err("channel", format!("must be r, g, b or a, found {name:?}")))?;
+                let scale = r.number_in("scale", Some(DEFAULT_ROTATION_SCALE_DEGREES as f64), -3600.0, 3600.0)? as f32;
+                r.finish()?;
+                Rotation::Map { tex, channel, scale_degrees: scale }
+            }
+            Some(other) => {
+                return Err(t.err(
+                    "tangent_rotation",
+                    format!(
+                        "expected degrees or {{ file = ..., channel = ..., scale = ... }}, found {}",
+                        describe(other)
+                    ),
+                ));
+            }
+        };
+        TangentField::new(source, rotation).map_err(|e| t.err("tangent", e.to_string()))
+    }
+
     fn named_material(&self, m: &Table, name: &str) -> Result<Material, SceneError> {
         let at = m.path.key(name);
         match &m.table[name] {
@@ -182,9 +270,10 @@ impl<'d, 't> Reader<'d, 't> {
         };
         let to_world = transform(t)?;
         let material = self.material(t, "material")?;
+        let tangent = self.tangent_field(t)?;
         let name = t.string("name")?.map_or_else(|| format!("{} ({kind})", t.path), str::to_string);
         t.finish()?;
-        Ok((shape, to_world, Object { name, material, emitter: None }))
+        Ok((shape, to_world, Object { name, material, tangent, emitter: None }))
     }
 }
 
