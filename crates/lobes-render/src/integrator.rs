@@ -14,13 +14,13 @@
 
 use crate::geometry::{Hit, Ray};
 use crate::light::Light;
-use crate::scene::Scene;
+use crate::scene::{Scene, Shader};
 use crate::tangent::{SurfacePoint, TangentField};
 use glam::{Affine3A, Vec3};
+use lobes::Frame;
 use lobes::bsdf::{Bsdf, MIN_COS};
 use lobes::lighting::power_heuristic;
 use lobes::rng::Rng;
-use lobes::{Frame, Material};
 
 /// Counts of events worth reporting after a render.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -84,12 +84,12 @@ pub fn radiance(scene: &Scene, mut ray: Ray, rng: &mut Rng, stats: &mut Stats) -
         let wo_world = -ray.d;
         let inst = &scene.geometry.instances()[hit.instance as usize];
         let Some(shading) = Shading::new(&hit, &object.tangent, &inst.to_world, wo_world, stats) else { break };
-        let material = &object.material;
+        let material = object.shader(hit.uv);
         let wo = shading.frame.to_local(wo_world);
         if wo.z <= MIN_COS {
             break;
         }
-        l += throughput * direct(scene, &hit, &shading, material, wo, rng);
+        l += throughput * direct(scene, &hit, &shading, &material, wo, rng);
 
         let u = [rng.uniform(), rng.uniform(), rng.uniform()];
         let Some(s) = material.sample(wo, u) else { break };
@@ -153,7 +153,7 @@ impl Shading {
 
 /// Light sampling at a hit: every light once, and the environment once.
 #[inline]
-fn direct(scene: &Scene, hit: &Hit, shading: &Shading, material: &Material, wo: Vec3, rng: &mut Rng) -> Vec3 {
+fn direct(scene: &Scene, hit: &Hit, shading: &Shading, material: &Shader, wo: Vec3, rng: &mut Rng) -> Vec3 {
     let mut l = Vec3::ZERO;
     for light in &scene.lights {
         let u = [rng.uniform(), rng.uniform()];

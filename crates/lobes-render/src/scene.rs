@@ -6,7 +6,10 @@ use crate::film::Filter;
 use crate::geometry::Geometry;
 use crate::light::{Environment, Light};
 use crate::tangent::TangentField;
+use crate::texture::Scalar;
+use glam::Vec2;
 use lobes::Material;
+use lobes::models::fakefur::{FurAt, HairLayer, HairSizes};
 
 /// Largest image side accepted, and largest pixel count: far beyond any preview, and small enough
 /// that the film's buffers (12 bytes a pixel) stay under a gigabyte.
@@ -45,6 +48,8 @@ pub struct Object {
     pub material: Material,
     /// Where the shading frame's tangent comes from.
     pub tangent: TangentField,
+    /// Textured hair sizes for a `fakefur` material.
+    pub fur: Option<FurMaps>,
     /// The light this instance is (a quad area light), if any.
     pub emitter: Option<u32>,
 }
@@ -72,4 +77,70 @@ pub struct Scene {
     pub objects: Vec<Object>,
     pub lights: Vec<Light>,
     pub environment: Option<Environment>,
+}
+
+/// A fur's hair density, length and radii as constants or textures over the shape's uv.
+#[derive(Debug, Clone)]
+pub struct FurMaps {
+    pub density: Scalar,
+    pub hair_length: Scalar,
+    pub radius_base: Scalar,
+    pub radius_top: Scalar,
+}
+
+impl FurMaps {
+    /// `hair` with the coverage of the hairs at `uv`.
+    #[inline]
+    pub fn layer(&self, hair: HairLayer, uv: Vec2) -> HairLayer {
+        hair.with_coverage(HairSizes {
+            density: self.density.eval(uv),
+            hair_length: self.hair_length.eval(uv),
+            radius_base: self.radius_base.eval(uv),
+            radius_top: self.radius_top.eval(uv),
+        })
+    }
+}
+
+/// The material at one shading point: the object's own, or its fur with textured hair sizes.
+#[derive(Debug, Clone, Copy)]
+pub enum Shader<'a> {
+    Plain(&'a Material),
+    Fur(FurAt<'a>),
+}
+
+impl Object {
+    /// The material at texture coordinates `uv`.
+    #[inline]
+    pub fn shader(&self, uv: Vec2) -> Shader<'_> {
+        match (&self.fur, &self.material) {
+            (Some(maps), Material::Fakefur(f)) => Shader::Fur(f.at(maps.layer(f.hair, uv))),
+            _ => Shader::Plain(&self.material),
+        }
+    }
+}
+
+impl lobes::Bsdf for Shader<'_> {
+    #[inline]
+    fn eval(&self, wi: glam::Vec3, wo: glam::Vec3) -> glam::Vec3 {
+        match self {
+            Shader::Plain(m) => m.eval(wi, wo),
+            Shader::Fur(f) => f.eval(wi, wo),
+        }
+    }
+
+    #[inline]
+    fn sample(&self, wo: glam::Vec3, u: [f32; 3]) -> Option<lobes::bsdf::Sample> {
+        match self {
+            Shader::Plain(m) => m.sample(wo, u),
+            Shader::Fur(f) => f.sample(wo, u),
+        }
+    }
+
+    #[inline]
+    fn pdf(&self, wo: glam::Vec3, wi: glam::Vec3) -> f32 {
+        match self {
+            Shader::Plain(m) => m.pdf(wo, wi),
+            Shader::Fur(f) => f.pdf(wo, wi),
+        }
+    }
 }

@@ -135,3 +135,53 @@ fn images_depend_on_the_seed_not_on_the_thread_count() {
     s.seed = 8;
     assert_ne!(run(&s).image, one.image);
 }
+
+/// A folder of scratch files for one test.
+fn scratch(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("lobes-render-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn fur_textures_set_the_hair_per_point() {
+    let dir = scratch("fur");
+    // A 2x1 grey map: left half 0, right half 255 (linear data), nearest-clamped at the ends.
+    let img = image::GrayImage::from_raw(2, 1, vec![0, 255]).unwrap();
+    img.save(dir.join("density.png")).unwrap();
+    let base = format!(
+        "{SPHERE_VIEW}\n[render]\nspp = 4\n[[lights]]\ntype = \"point\"\nposition = [0, 2, 4]\nintensity = 20\n\
+         [[shapes]]\ntype = \"sphere\"\nmaterial = \"brown_fur\"\n"
+    );
+    let render_text = |extra: &str| {
+        let s = scene_file::from_str(&format!("{base}{extra}"), "fur.toml", &dir).unwrap_or_else(|e| panic!("{e}"));
+        run(&s).image
+    };
+    let plain = render_text("");
+    // The material's own sizes as constants: the same image, bit for bit.
+    let lobes::Material::Fakefur(f) = lobes::Material::preset("brown_fur").unwrap() else { panic!() };
+    let same = render_text(&format!(
+        "fur = {{ density = {}, hair_length = {}, radius_base = {}, radius_top = {} }}\n",
+        f.sizes.density, f.sizes.hair_length, f.sizes.radius_base, f.sizes.radius_top
+    ));
+    assert_eq!(plain, same);
+    // Density 0 everywhere: the bare skin.
+    let bare = render_text("fur = { density = 0 }\n");
+    let skin = scene_file::from_str(&base.replace("\"brown_fur\"", "\"skin\""), "skin.toml", &dir).unwrap();
+    assert_eq!(bare, run(&skin).image);
+    assert_ne!(bare, plain);
+    // The map: u < 0.25 of the sphere (texel 0, density 0) looks like skin, u > 0.75 like fur.
+    let mapped =
+        render_text(&format!("fur = {{ density = {{ file = \"density.png\", scale = {} }} }}\n", f.sizes.density));
+    assert_ne!(mapped, plain);
+    assert_ne!(mapped, bare);
+    // A fur table on a material without fur is refused.
+    let e = scene_file::from_str(
+        &format!("{}fur = {{ density = 1 }}\n", base.replace("\"brown_fur\"", "\"skin\"")),
+        "x.toml",
+        &dir,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("needs a fakefur material"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -11,9 +11,9 @@ use crate::camera::{Camera, CameraError};
 use crate::film::Filter;
 use crate::geometry::{Geometry, Instance, Shape};
 use crate::light::{Environment, Light};
-use crate::scene::{FilmSettings, Integrator, MAX_DEPTH, MAX_PIXELS, MAX_SIDE, MAX_SPP, Object, Scene};
+use crate::scene::{FilmSettings, FurMaps, Integrator, MAX_DEPTH, MAX_PIXELS, MAX_SIDE, MAX_SPP, Object, Scene};
 use crate::tangent::{DEFAULT_ROTATION_SCALE_DEGREES, Rotation, TangentField, TangentSource};
-use crate::texture::{Channel, Encoding, Texture};
+use crate::texture::{Channel, Encoding, Scalar, Texture};
 use glam::{Affine3A, Quat, Vec3};
 use lobes::Material;
 use lobes::envmap::EnvMap;
@@ -90,6 +90,7 @@ impl<'d, 't> Reader<'d, 't> {
                     name: format!("{}", t.path),
                     material: black(),
                     tangent: TangentField { source: TangentSource::Uv, rotation: Rotation::None },
+                    fur: None,
                     emitter: Some(lights.len() as u32),
                 });
             }
@@ -171,6 +172,54 @@ impl<'d, 't> Reader<'d, 't> {
         let file = t.string(key)?.ok_or_else(|| t.err(key, "missing; an image file (.png, .jpg, .exr, .hdr)"))?;
         let tex = Texture::load(&self.resolve(file), encoding).map_err(|e| t.err(key, e.to_string()))?;
         Ok(Arc::new(tex))
+    }
+
+    /// A shape's `fur` table: the hair density, length and radii of its `fakefur` material, each a
+    /// number or `{ file = ..., channel = ..., scale = ... }` (texel value x scale); those it
+    /// leaves out keep the material's values.
+    fn fur_maps(&self, t: &Table, material: &Material) -> Result<FurMaps, SceneError> {
+        let Material::Fakefur(fur) = material else {
+            return Err(t.doc.error(&t.path, "a fur table needs a fakefur material (see docs/fur.md)"));
+        };
+        let value = |key: &'static str, own: f32| -> Result<Scalar, SceneError> {
+            let max = lobes::models::fakefur::MAX_SIZE;
+            match t.get(key) {
+                None => Ok(Scalar::Constant(own)),
+                Some(Value::Integer(_) | Value::Float(_)) => {
+                    Ok(Scalar::Constant(t.number_in(key, None, 0.0, max)? as f32))
+                }
+                Some(Value::Table(_)) => {
+                    let m = t.table(key)?.expect("the key holds a table");
+                    let tex = self.texture(&m, "file", Encoding::Linear)?;
+                    let name = m.string("channel")?.unwrap_or("r");
+                    let channel = Channel::from_name(name)
+                        .ok_or_else(|| m.err("channel", format!("must be r, g, b or a, found {name:?}")))?;
+                    let scale = m.number_in("scale", Some(1.0), 0.0, max)? as f32;
+                    m.finish()?;
+                    let s = Scalar::Texture { tex, channel, scale };
+                    let (lo, hi) = s.range();
+                    if !(lo >= 0.0 && hi as f64 <= max) {
+                        return Err(m.err(
+                            "file",
+                            format!("texel values x scale span [{lo}, {hi}]; {key} must stay in [0, {max}]"),
+                        ));
+                    }
+                    Ok(s)
+                }
+                Some(other) => {
+                    Err(t.err(key, format!("expected a number or a texture table, found {}", describe(other))))
+                }
+            }
+        };
+        let own = fur.sizes;
+        let maps = FurMaps {
+            density: value("density", own.density)?,
+            hair_length: value("hair_length", own.hair_length)?,
+            radius_base: value("radius_base", own.radius_base)?,
+            radius_top: value("radius_top", own.radius_top)?,
+        };
+        t.finish()?;
+        Ok(maps)
     }
 
     /// `tangent` (a source: a name, or a table with `type` and its parameters) and
@@ -271,9 +320,13 @@ impl<'d, 't> Reader<'d, 't> {
         let to_world = transform(t)?;
         let material = self.material(t, "material")?;
         let tangent = self.tangent_field(t)?;
+        let fur = match t.table("fur")? {
+            Some(f) => Some(self.fur_maps(&f, &material)?),
+            None => None,
+        };
         let name = t.string("name")?.map_or_else(|| format!("{} ({kind})", t.path), str::to_string);
         t.finish()?;
-        Ok((shape, to_world, Object { name, material, tangent, emitter: None }))
+        Ok((shape, to_world, Object { name, material, tangent, fur, emitter: None }))
     }
 }
 

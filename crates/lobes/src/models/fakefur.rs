@@ -129,6 +129,17 @@ pub struct Fakefur {
     pub skin: Box<Material>,
     /// The hair layer's parameters.
     pub hair: HairLayer,
+    /// The hair sizes the layer's coverage was computed from.
+    pub sizes: HairSizes,
+}
+
+/// Hair density (per unit area), length and radii: the coverage D A_h of Goldman's opacity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HairSizes {
+    pub density: f32,
+    pub hair_length: f32,
+    pub radius_base: f32,
+    pub radius_top: f32,
 }
 
 /// The hair layer: everything of the model but the skin.
@@ -166,7 +177,6 @@ impl Fakefur {
                 f.err("radius_top", format!("hairs taper: radius_top ({rt}) must not exceed radius_base ({rb})"))
             );
         }
-        let area = f.number("hair_length")? * (rb + rt) / 2.0;
         let e = f.number("hair_elevation")?.to_radians();
         let hair = HairLayer {
             kd: f.rgb("kd")?,
@@ -177,11 +187,17 @@ impl Fakefur {
             rho_surface: f.number("rho_surface")?,
             cos_theta_max: theta_max.to_radians().cos(),
             cos_theta_min: theta_min.to_radians().cos(),
-            coverage: f.number("density")? * area,
+            coverage: 0.0,
             hair_shadow: f.number("hair_shadow")?,
             hair_tangent: Vec3::new(e.cos(), 0.0, e.sin()),
         };
-        Ok(Fakefur { skin: Box::new(skin), hair })
+        let sizes = HairSizes {
+            density: f.number("density")?,
+            hair_length: f.number("hair_length")?,
+            radius_base: rb,
+            radius_top: rt,
+        };
+        Ok(Fakefur { skin: Box::new(skin), hair: hair.with_coverage(sizes), sizes })
     }
 }
 
@@ -255,7 +271,36 @@ impl HairLayer {
     }
 }
 
+/// A fur layer over a borrowed skin: what [`Fakefur`] evaluates, and what a renderer builds per
+/// shading point when the hair's density, length or radii come from textures (a
+/// [`HairLayer`] with its own `coverage`), without copying the skin.
+#[derive(Debug, Clone, Copy)]
+pub struct FurAt<'a> {
+    pub skin: &'a Material,
+    pub hair: HairLayer,
+}
+
 impl Fakefur {
+    /// This fur with `hair` in place of its own hair layer (same skin).
+    pub fn at(&self, hair: HairLayer) -> FurAt<'_> {
+        FurAt { skin: &self.skin, hair }
+    }
+
+    fn view(&self) -> FurAt<'_> {
+        self.at(self.hair)
+    }
+}
+
+impl HairLayer {
+    /// The layer with the coverage D A_h = D l (r_base + r_top) / 2 of hairs of these sizes (all
+    /// non-negative).
+    pub fn with_coverage(mut self, s: HairSizes) -> HairLayer {
+        self.coverage = s.density * (s.hair_length * (s.radius_base + s.radius_top) / 2.0);
+        self
+    }
+}
+
+impl FurAt<'_> {
     /// The mixture density at `wi` (both directions above the horizon).
     fn mixture_pdf(&self, mix: &FurMixture, wo: Vec3, wi: Vec3) -> f32 {
         let [p_skin, p_u, p_b] = mix.probs;
@@ -273,7 +318,7 @@ impl Fakefur {
     }
 }
 
-impl Bsdf for Fakefur {
+impl Bsdf for FurAt<'_> {
     fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
         let (hair, skin_weight) = self.hair.eval(wi, wo);
         // Skip the skin where the hair hides it completely (and below the horizons).
@@ -306,5 +351,19 @@ impl Bsdf for Fakefur {
             return 0.0;
         }
         self.mixture_pdf(&self.hair.mixture(wo), wo, wi)
+    }
+}
+
+impl Bsdf for Fakefur {
+    fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
+        self.view().eval(wi, wo)
+    }
+
+    fn sample(&self, wo: Vec3, u: [f32; 3]) -> Option<Sample> {
+        self.view().sample(wo, u)
+    }
+
+    fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        self.view().pdf(wo, wi)
     }
 }
