@@ -3,11 +3,69 @@
 //! Every shape is defined in its own object space and placed in the world by an affine
 //! transform. A ray is intersected in object space (its direction is transformed, not
 //! renormalised, so the hit distance `t` is the same in both spaces); the hit is carried back to
-//! world space with normals transformed by the inverse transpose.
+//! world space with normals transformed by the inverse transpose. Meshes are intersected in
+//! object space too, so one [`MeshAccel`] (triangles and BVH) can be placed many times.
+//!
+//! # Shapes and their parameterisations
+//!
+//! | shape | object space | normal `ng` | uv | dp/du |
+//! |---|---|---|---|---|
+//! | [`Shape::Sphere`] | centre at the origin | outward | (phi / 2 pi, theta / pi), theta from +z | azimuthal, 2 pi (-y, x, 0) |
+//! | [`Shape::Disc`] | z = 0, rho <= radius | +z | (rho / radius, phi / 2 pi) (Mitsuba's `disk`) | radial, radius (cos phi, sin phi, 0); +x at the centre |
+//! | [`Shape::Quad`] | z = 0, centred, \|x\| <= w/2, \|y\| <= h/2 | +z | (x / w + 1/2, y / h + 1/2) (Mitsuba's `rectangle`) | (w, 0, 0) |
+//! | [`Shape::Cylinder`] | axis +z, 0 <= z <= height, open | outward | (phi / 2 pi, z / height) (Mitsuba's `cylinder`) | azimuthal, 2 pi (-y, x, 0) |
+//! | [`Shape::Torus`] | axis +z, ring in z = 0 | outward | (phi / 2 pi, psi / 2 pi) | azimuthal, 2 pi (R + r cos psi) (-sin phi, cos phi, 0) |
+//! | [`Shape::Mesh`] | the mesh's coordinates | from the winding (counter-clockwise is the front) | interpolated | from the triangle's uv derivatives |
+//!
+//! phi is the azimuth about +z measured from +x, in [0, 2 pi). On the torus psi is the angle
+//! around the tube, 0 on the outer equator, pi / 2 on top (+z). Planar shapes are hit from both
+//! sides; their `ng` is +z (carried to the world) either way. Every `ng` faces "outside" as the
+//! table says, whichever side the ray came from.
+//!
+//! # Meshes: shading normals
+//!
+//! A mesh's `ng` is the normalised cross product of its edges in winding order
+//! (`(p1 - p0) x (p2 - p0)`). The shading normal `n` is the barycentric interpolation of the
+//! vertex normals (or `ng` when the mesh has none or the interpolation vanishes). Where `n`
+//! falls below `ng`'s tangent plane (possible at silhouettes of coarse meshes, or for a whole
+//! triangle whose winding disagrees with its normals) it is mirrored across that plane
+//! (`n - 2 (n . ng) ng`), which keeps its tangential part and is continuous where `n . ng`
+//! crosses zero. So `ng` always keeps the winding's meaning, and `n . ng >= 0`.
+//!
+//! # Acceleration
+//!
+//! Meshes carry a BVH ([`bvh`]), and the instances of a [`Geometry`] sit under a second one built
+//! over their world bounds. See the `bvh` module for why it is written here rather than taken
+//! from a crate.
+//!
+//! # Robust spawning
+//!
+//! Every shape computes its hit point on the surface (reprojected onto curved shapes,
+//! barycentric on triangles, z = 0 exactly on planar ones) together with a bound on its
+//! rounding error; the transform's own rounding is added when the point is carried to the
+//! world ([`Hit::p_error`]). [`Hit::spawn`] pushes new rays off by twice that bound along `ng`,
+//! so they start strictly on the side they leave on.
 
+mod aabb;
+mod bvh;
+mod cylinder;
+mod disc;
+mod error;
+mod mesh;
+mod mesh_gltf;
+mod mesh_obj;
+mod quad;
 mod sphere;
+mod tangents;
+mod torus;
+mod triangle;
+
+pub use aabb::Aabb;
+pub use error::GeometryError;
+pub use mesh::{MAX_TRIANGLES, Mesh, MeshAccel};
 
 use glam::{Affine3A, Mat3A, Vec2, Vec3, Vec3A, Vec4};
+use std::sync::Arc;
 
 /// A ray `o + t d`, `d` of unit length.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -24,28 +82,110 @@ pub struct Hit {
     /// World position.
     pub p: Vec3,
     /// Unit geometric normal, facing the shape's outside (the side the normal of the shape's
-    /// parameterisation points to).
+    /// parameterisation points to; for meshes, the front of the winding).
     pub ng: Vec3,
     /// Unit shading normal (interpolated for meshes), on the same side as `ng`.
     pub n: Vec3,
     /// Surface parameters.
     pub uv: Vec2,
-    /// dp/du in world space (not normalised); zero where the parameterisation degenerates.
+    /// dp/du in world space (not normalised); zero where the parameterisation degenerates
+    /// (and on meshes without UVs).
     pub dpdu: Vec3,
-    /// The interpolated per-vertex tangent of a mesh (xyz world, w handedness), if it has one.
+    /// The interpolated per-vertex tangent of a mesh (xyz world and unit, w = +-1 the
+    /// handedness: bitangent = w n x t), if it has one.
     pub vertex_tangent: Option<Vec4>,
     /// The hit point in the shape's object space.
     pub p_object: Vec3,
     /// Index of the instance that was hit.
     pub instance: u32,
+    /// Index of the triangle that was hit, in the mesh's `indices` (0 for analytic shapes).
+    pub prim: u32,
+    /// A bound on the absolute rounding error of `p` in each coordinate (world units).
+    pub p_error: f32,
 }
 
-/// A shape in its own object space.
+/// A shape in its own object space (see the module documentation for each one's
+/// parameterisation). Parameters are checked by [`Shape::validate`].
 #[derive(Debug, Clone, PartialEq)]
 pub enum Shape {
     /// Sphere of `radius` about the origin, parameterised as Mitsuba's: u = phi / 2 pi with phi
     /// the azimuth about +z measured from +x, v = theta / pi from +z; dp/du is azimuthal.
     Sphere { radius: f32 },
+    /// Disc of `radius` in z = 0 about the origin, normal +z, parameterised as Mitsuba's
+    /// `disk`: u = rho / radius, v = phi / 2 pi; dp/du is radial.
+    Disc { radius: f32 },
+    /// Rectangle `width` (along x) by `height` (along y) in z = 0, centred at the origin,
+    /// normal +z, uv in [0, 1]^2 with u along +x (Mitsuba's `rectangle`).
+    Quad { width: f32, height: f32 },
+    /// Open tube of `radius` about +z from z = 0 to z = `height`, no caps, normal outward;
+    /// u = phi / 2 pi, v = z / height (Mitsuba's `cylinder`); dp/du is azimuthal.
+    Cylinder { radius: f32, height: f32 },
+    /// Torus about +z: a tube of radius `minor` around a ring of radius `major` in z = 0;
+    /// u = phi / 2 pi, v = psi / 2 pi; dp/du is azimuthal.
+    Torus { major: f32, minor: f32 },
+    /// A triangle mesh with its BVH, in the mesh's own coordinates.
+    Mesh(Arc<MeshAccel>),
+}
+
+impl Shape {
+    /// Checks the parameters: lengths finite and positive, a torus's tube thinner than its
+    /// ring (`minor < major`, so that the hole stays open and psi is defined everywhere).
+    pub fn validate(&self) -> Result<(), GeometryError> {
+        let positive = |shape: &'static str, field: &'static str, value: f32| {
+            if value.is_finite() && value > 0.0 {
+                Ok(())
+            } else {
+                Err(GeometryError::Parameter { shape, field, value, allowed: "finite and > 0" })
+            }
+        };
+        match self {
+            Shape::Sphere { radius } => positive("sphere", "radius", *radius),
+            Shape::Disc { radius } => positive("disc", "radius", *radius),
+            Shape::Quad { width, height } => {
+                positive("quad", "width", *width)?;
+                positive("quad", "height", *height)
+            }
+            Shape::Cylinder { radius, height } => {
+                positive("cylinder", "radius", *radius)?;
+                positive("cylinder", "height", *height)
+            }
+            Shape::Torus { major, minor } => {
+                positive("torus", "major", *major)?;
+                positive("torus", "minor", *minor)?;
+                if minor < major {
+                    Ok(())
+                } else {
+                    Err(GeometryError::Parameter {
+                        shape: "torus",
+                        field: "minor",
+                        value: *minor,
+                        allowed: "< major (a ring torus)",
+                    })
+                }
+            }
+            Shape::Mesh(_) => Ok(()),
+        }
+    }
+
+    /// The shape's bounds in object space.
+    pub fn bounds(&self) -> Aabb {
+        match self {
+            Shape::Sphere { radius } => Aabb::new(Vec3::splat(-radius), Vec3::splat(*radius)),
+            Shape::Disc { radius } => Aabb::new(Vec3::new(-radius, -radius, 0.0), Vec3::new(*radius, *radius, 0.0)),
+            Shape::Quad { width, height } => {
+                let h = Vec3::new(0.5 * width, 0.5 * height, 0.0);
+                Aabb::new(-h, h)
+            }
+            Shape::Cylinder { radius, height } => {
+                Aabb::new(Vec3::new(-radius, -radius, 0.0), Vec3::new(*radius, *radius, *height))
+            }
+            Shape::Torus { major, minor } => {
+                let e = major + minor;
+                Aabb::new(Vec3::new(-e, -e, -minor), Vec3::new(e, e, *minor))
+            }
+            Shape::Mesh(accel) => accel.bounds(),
+        }
+    }
 }
 
 /// A shape placed in the world.
@@ -56,94 +196,214 @@ pub struct Instance {
     to_object: Affine3A,
     /// Inverse transpose of the linear part, for normals.
     normal_to_world: Mat3A,
+    /// Whether `to_world` mirrors (negative determinant): tangent handedness flips.
+    mirrors: bool,
 }
 
-impl Instance {
-    /// Places `shape` with `to_world`, which must be invertible (checked by the scene reader).
-    pub fn new(shape: Shape, to_world: Affine3A) -> Instance {
-        let to_object = to_world.inverse();
-        Instance { shape, to_world, to_object, normal_to_world: to_object.matrix3.transpose() }
-    }
-
-    /// The transformed ray's intersection in (`t_min`, `t_max`), in world space.
-    fn intersect(&self, ray: &Ray, t_max: f32, instance: u32) -> Option<Hit> {
-        let o = self.to_object.transform_point3a(Vec3A::from(ray.o));
-        let d = self.to_object.transform_vector3a(Vec3A::from(ray.d));
-        let local = match &self.shape {
-            Shape::Sphere { radius } => sphere::intersect(*radius, o.into(), d.into(), t_max)?,
-        };
-        let ng = Vec3::from(self.normal_to_world * Vec3A::from(local.n)).normalize();
-        Some(Hit {
-            t: local.t,
-            p: ray.o + ray.d * local.t,
-            ng,
-            n: ng,
-            uv: local.uv,
-            dpdu: self.to_world.transform_vector3(local.dpdu),
-            vertex_tangent: None,
-            p_object: local.p,
-            instance,
-        })
-    }
+/// What a shape reports about a hit before its surface data are computed: enough to pick the
+/// nearest hit among instances and to compute the rest once.
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    t: f32,
+    /// Triangle index (meshes) or 0.
+    prim: u32,
+    /// Barycentric coordinates of vertices 1 and 2 (meshes) or zero.
+    bary: Vec2,
 }
 
 /// An intersection in object space, before it is carried to the world.
 #[derive(Debug, Clone, Copy)]
 struct LocalHit {
-    t: f32,
+    /// The hit point, on the surface.
     p: Vec3,
-    /// Outward normal (need not be unit length).
+    /// Bound on the absolute rounding error of `p` in each coordinate.
+    p_error: f32,
+    /// Outward (geometric) normal, need not be unit length.
     n: Vec3,
+    /// Shading normal where it differs from `n` (meshes with vertex normals).
+    ns: Option<Vec3>,
     uv: Vec2,
     dpdu: Vec3,
+    /// Interpolated vertex tangent (object space), meshes only.
+    tangent: Option<Vec4>,
 }
 
-/// All shapes of a scene.
+/// Relative rounding error allowed for a computed coordinate: 2^-20, about 8 ulps of f32. The
+/// hit-point computations (reprojection, barycentric interpolation, an affine transform) each
+/// take 3 to 7 rounded operations, each off by at most half an ulp.
+const REL_ERROR: f32 = 1.0 / 1048576.0;
+
+impl Instance {
+    /// Places `shape` with `to_world`, which must be invertible (checked by the scene reader).
+    pub fn new(shape: Shape, to_world: Affine3A) -> Instance {
+        let to_object = to_world.inverse();
+        Instance {
+            shape,
+            to_world,
+            to_object,
+            normal_to_world: to_object.matrix3.transpose(),
+            mirrors: to_world.matrix3.determinant() < 0.0,
+        }
+    }
+
+    /// The shape's bounds carried to the world (the box around its transformed corners).
+    pub fn world_bounds(&self) -> Aabb {
+        self.shape.bounds().transformed(&self.to_world)
+    }
+
+    fn object_ray(&self, ray: &Ray) -> (Vec3A, Vec3A) {
+        (self.to_object.transform_point3a(Vec3A::from(ray.o)), self.to_object.transform_vector3a(Vec3A::from(ray.d)))
+    }
+
+    /// The nearest hit in (0, `t_max`), without its surface data.
+    fn candidate(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
+        let (o, d) = self.object_ray(ray);
+        let analytic = |t: Option<f32>| t.map(|t| Candidate { t, prim: 0, bary: Vec2::ZERO });
+        match &self.shape {
+            Shape::Sphere { radius } => analytic(sphere::hit_t(*radius, o.into(), d.into(), t_max)),
+            Shape::Disc { radius } => analytic(disc::hit_t(*radius, o.into(), d.into(), t_max)),
+            Shape::Quad { width, height } => analytic(quad::hit_t(*width, *height, o.into(), d.into(), t_max)),
+            Shape::Cylinder { radius, height } => {
+                analytic(cylinder::hit_t(*radius, *height, o.into(), d.into(), t_max))
+            }
+            Shape::Torus { major, minor } => analytic(torus::hit_t(*major, *minor, o.into(), d.into(), t_max)),
+            Shape::Mesh(accel) => accel.intersect(o, d, t_max),
+        }
+    }
+
+    /// Whether anything of this instance lies in (0, `t_max`).
+    fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
+        match &self.shape {
+            Shape::Mesh(accel) => {
+                let (o, d) = self.object_ray(ray);
+                accel.occluded(o, d, t_max)
+            }
+            _ => self.candidate(ray, t_max).is_some(),
+        }
+    }
+
+    /// The hit's surface data, in world space.
+    fn finish(&self, ray: &Ray, c: Candidate, instance: u32) -> Hit {
+        let (o, d) = self.object_ray(ray);
+        let (o, d) = (Vec3::from(o), Vec3::from(d));
+        let local = match &self.shape {
+            Shape::Sphere { radius } => sphere::local_hit(*radius, o, d, c.t),
+            Shape::Disc { radius } => disc::local_hit(*radius, o, d, c.t),
+            Shape::Quad { width, height } => quad::local_hit(*width, *height, o, d, c.t),
+            Shape::Cylinder { radius, height } => cylinder::local_hit(*radius, *height, o, d, c.t),
+            Shape::Torus { major, minor } => torus::local_hit(*major, *minor, o, d, c.t),
+            Shape::Mesh(accel) => accel.local_hit(c.prim, c.bary),
+        };
+        let to_normal = |v: Vec3| Vec3::from(self.normal_to_world * Vec3A::from(v)).normalize();
+        let ng = to_normal(local.n);
+        let n = match local.ns {
+            Some(ns) => {
+                let n = to_normal(ns);
+                let cos = n.dot(ng);
+                if !n.is_finite() {
+                    ng
+                } else if cos < 0.0 {
+                    // Mirrored across ng's tangent plane (see the module documentation).
+                    n - ng * (2.0 * cos)
+                } else {
+                    n
+                }
+            }
+            None => ng,
+        };
+        let p = self.to_world.transform_point3(local.p);
+        let m = self.to_world.matrix3;
+        let abs_m = Mat3A::from_cols(m.x_axis.abs(), m.y_axis.abs(), m.z_axis.abs());
+        // Rounding of the transform itself (each output coordinate sums three products and the
+        // translation), plus the object-space error amplified by the linear part.
+        let magnitude = abs_m * Vec3A::from(local.p.abs()) + self.to_world.translation.abs();
+        let p_error = REL_ERROR * magnitude.max_element() + local.p_error * (abs_m * Vec3A::ONE).max_element();
+        let vertex_tangent = local.tangent.and_then(|t| {
+            let xyz = self.to_world.transform_vector3(t.truncate()).normalize_or_zero();
+            let w = if (t.w < 0.0) != self.mirrors { -1.0 } else { 1.0 };
+            (xyz != Vec3::ZERO).then(|| xyz.extend(w))
+        });
+        Hit {
+            t: c.t,
+            p,
+            ng,
+            n,
+            uv: local.uv,
+            dpdu: self.to_world.transform_vector3(local.dpdu),
+            vertex_tangent,
+            p_object: local.p,
+            instance,
+            prim: c.prim,
+            p_error,
+        }
+    }
+}
+
+/// All shapes of a scene, under a BVH over their world bounds.
 #[derive(Debug, Clone, Default)]
 pub struct Geometry {
     instances: Vec<Instance>,
+    top: bvh::Bvh,
 }
 
 impl Geometry {
     pub fn new(instances: Vec<Instance>) -> Geometry {
-        Geometry { instances }
+        let bounds: Vec<Aabb> = instances.iter().map(Instance::world_bounds).collect();
+        let top = bvh::Bvh::build(&bounds);
+        Geometry { instances, top }
     }
 
     pub fn instances(&self) -> &[Instance] {
         &self.instances
     }
 
-    /// The nearest hit along `ray` closer than `t_max`.
-    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
-        let mut best: Option<Hit> = None;
-        for (i, inst) in self.instances.iter().enumerate() {
-            let limit = best.map_or(t_max, |h| h.t);
-            if let Some(h) = inst.intersect(ray, limit, i as u32) {
-                best = Some(h);
-            }
-        }
-        best
+    /// The bounds of everything, or `None` when there is nothing.
+    pub fn bounds(&self) -> Option<Aabb> {
+        self.top.bounds()
     }
 
-    /// Whether anything lies along `ray` closer than `t_max`.
+    /// The nearest hit along `ray` closer than `t_max` (and farther than 0). A ray with a
+    /// non-finite origin or direction hits nothing.
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
+        if !(ray.o.is_finite() && ray.d.is_finite()) {
+            return None;
+        }
+        let mut best: Option<(u32, Candidate)> = None;
+        self.top.traverse(Vec3A::from(ray.o), Vec3A::from(ray.d), t_max, |i, limit| {
+            let c = self.instances[i as usize].candidate(ray, limit)?;
+            best = Some((i, c));
+            Some(c.t)
+        });
+        best.map(|(i, c)| self.instances[i as usize].finish(ray, c, i))
+    }
+
+    /// Whether anything lies along `ray` closer than `t_max` (and farther than 0).
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
-        self.instances.iter().enumerate().any(|(i, inst)| inst.intersect(ray, t_max, i as u32).is_some())
+        if !(ray.o.is_finite() && ray.d.is_finite()) {
+            return false;
+        }
+        self.top.any(Vec3A::from(ray.o), Vec3A::from(ray.d), t_max, |i| self.instances[i as usize].occluded(ray, t_max))
     }
 }
 
 impl Hit {
     /// A ray leaving the surface toward `d` (unit), its origin pushed off the surface along the
-    /// geometric normal, to the side `d` leaves on, so that it does not hit the surface it
-    /// starts on through rounding. The push scales with the point's magnitude: f32 positions
-    /// carry a relative error of about 2^-23 per operation, and the intersection routines do
-    /// a few dozen, hence 2^-17 (about 8e-6) relative, with a floor for points near the origin.
+    /// geometric normal, to the side `d` leaves on, by twice the bound on the hit point's
+    /// rounding error ([`Hit::p_error`]) and then one more ulp per coordinate, so that it starts
+    /// strictly on that side and does not hit the surface it leaves through rounding.
     pub fn spawn(&self, d: Vec3) -> Ray {
-        let scale = self.p.abs().max_element().max(1.0);
-        let offset = self.ng * (scale * SPAWN_EPSILON);
-        let o = if d.dot(self.ng) >= 0.0 { self.p + offset } else { self.p - offset };
+        let away = if d.dot(self.ng) >= 0.0 { self.ng } else { -self.ng };
+        let o = self.p + away * (2.0 * self.p_error);
+        let push = |x: f32, dir: f32| {
+            if dir > 0.0 {
+                x.next_up()
+            } else if dir < 0.0 {
+                x.next_down()
+            } else {
+                x
+            }
+        };
+        let o = Vec3::new(push(o.x, away.x), push(o.y, away.y), push(o.z, away.z));
         Ray { o, d }
     }
 }
-
-/// Relative offset of a spawned ray's origin (see [`Hit::spawn`]).
-const SPAWN_EPSILON: f32 = 1.0 / 131072.0;

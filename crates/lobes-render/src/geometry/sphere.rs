@@ -1,33 +1,37 @@
 //! Ray-sphere intersection in object space.
 
-use super::LocalHit;
+use super::{LocalHit, REL_ERROR};
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
-/// The nearest intersection of `o + t d` (d not necessarily unit) with the sphere of `radius`
-/// about the origin, for 0 < t < t_max. The discriminant is formed from the distance of the
-/// centre to the ray's line (Haines et al., "Precision improvements for ray/sphere
-/// intersection", Ray Tracing Gems 2019, ch. 7), which keeps its precision for distant spheres.
-pub(super) fn intersect(radius: f32, o: Vec3, d: Vec3, t_max: f32) -> Option<LocalHit> {
+/// The nearest intersection distance of `o + t d` (d not necessarily unit) with the sphere of
+/// `radius` about the origin, for 0 < t < t_max. The discriminant is formed from the distance
+/// of the centre to the ray's line (Haines et al., "Precision improvements for ray/sphere
+/// intersection", Ray Tracing Gems 2019, ch. 7), which keeps its precision for distant
+/// spheres; the near root is c / q, which does not cancel.
+#[inline]
+pub(super) fn hit_t(radius: f32, o: Vec3, d: Vec3, t_max: f32) -> Option<f32> {
     let a = d.length_squared();
     let b = -o.dot(d);
     let r2 = radius * radius;
     let l = o + d * (b / a);
     let disc = a * (r2 - l.length_squared());
-    if disc < 0.0 {
+    if !(disc >= 0.0) {
         return None;
     }
     let c = o.length_squared() - r2;
     let q = b + b.signum() * disc.sqrt();
     let (t0, t1) = if q == 0.0 { (0.0, 0.0) } else { (c / q, q / a) };
     let (t0, t1) = if t0 <= t1 { (t0, t1) } else { (t1, t0) };
-    let t = if t0 > T_MIN * radius { t0 } else { t1 };
-    if !(t > T_MIN * radius && t < t_max) {
-        return None;
-    }
+    let t = if t0 > 0.0 { t0 } else { t1 };
+    (t > 0.0 && t < t_max).then_some(t)
+}
+
+/// The surface data of the hit at distance `t`.
+pub(super) fn local_hit(radius: f32, o: Vec3, d: Vec3, t: f32) -> LocalHit {
     let mut p = o + d * t;
-    // Project the point back onto the sphere: the line-distance form leaves it off by a few
-    // ulps, and everything derived from it (uv, normal) is cleaner exactly on the surface.
+    // Project the point back onto the sphere: o + t d is off by rounding, and everything
+    // derived from it (uv, normal, the spawn offset) is cleaner exactly on the surface.
     p *= radius / p.length();
     let mut phi = p.y.atan2(p.x);
     if phi < 0.0 {
@@ -36,9 +40,5 @@ pub(super) fn intersect(radius: f32, o: Vec3, d: Vec3, t_max: f32) -> Option<Loc
     let cos_theta = (p.z / radius).clamp(-1.0, 1.0);
     let uv = Vec2::new(phi / (2.0 * PI), cos_theta.acos() / PI);
     let dpdu = Vec3::new(-p.y, p.x, 0.0) * (2.0 * PI);
-    Some(LocalHit { t, p, n: p, uv, dpdu })
+    LocalHit { p, p_error: REL_ERROR * radius, n: p, ns: None, uv, dpdu, tangent: None }
 }
-
-/// Hits closer than this fraction of the radius are ignored: rays spawned on the surface start
-/// within rounding of it (see `Hit::spawn`), and this keeps them from re-hitting it at t ~ 0.
-const T_MIN: f32 = 1e-5;
