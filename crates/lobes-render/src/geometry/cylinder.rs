@@ -13,14 +13,14 @@ use std::f32::consts::PI;
 pub(super) fn hit_t(radius: f32, height: f32, o: Vec3, d: Vec3, t_max: f32) -> Option<f32> {
     let (ox, oy, dx, dy) = (o.x, o.y, d.x, d.y);
     let a = dx * dx + dy * dy;
-    if !(a > 0.0) {
+    if a.is_nan() || a <= 0.0 {
         return None;
     }
     let b = -(ox * dx + oy * dy);
     let r2 = radius * radius;
     let (lx, ly) = (ox + dx * (b / a), oy + dy * (b / a));
     let disc = a * (r2 - (lx * lx + ly * ly));
-    if !(disc >= 0.0) {
+    if disc.is_nan() || disc < 0.0 {
         return None;
     }
     let c = ox * ox + oy * oy - r2;

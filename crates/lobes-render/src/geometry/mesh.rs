@@ -244,7 +244,7 @@ fn dpdu_of(p0: Vec3, p1: Vec3, p2: Vec3, t0: Vec2, t1: Vec2, t2: Vec2) -> Vec3 {
     // The cross product's rounding is about 2^-23 of the squared edge lengths; a uv triangle
     // whose doubled area is below 1e-6 of them (8 times that) is treated as degenerate.
     let scale = d02.length_squared().max(d12.length_squared());
-    if !(det.abs() > 1e-6 * scale) {
+    if det.is_nan() || det.abs() <= 1e-6 * scale {
         return Vec3::ZERO;
     }
     let dpdu = ((p0 - p2) * d12.y - (p1 - p2) * d02.y) / det;

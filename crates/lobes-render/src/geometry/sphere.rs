@@ -16,7 +16,7 @@ pub(super) fn hit_t(radius: f32, o: Vec3, d: Vec3, t_max: f32) -> Option<f32> {
     let r2 = radius * radius;
     let l = o + d * (b / a);
     let disc = a * (r2 - l.length_squared());
-    if !(disc >= 0.0) {
+    if disc.is_nan() || disc < 0.0 {
         return None;
     }
     let c = o.length_squared() - r2;

@@ -59,7 +59,7 @@ fn clip(big_r: f64, r: f64, o: DVec3, d: DVec3, t_max: f64) -> Option<(f64, f64)
     let b = -o.dot(d);
     let l = o + d * (b / a);
     let disc = a * (rb * rb - l.length_squared());
-    if !(disc >= 0.0) {
+    if disc.is_nan() || disc < 0.0 {
         return None;
     }
     let c = o.length_squared() - rb * rb;
@@ -106,11 +106,12 @@ fn first_root(c: &[f64; 5], lo: f64, hi: f64, tol: f64) -> Option<f64> {
     let mut np = 1;
     pieces[0] = lo;
     for w in breaks[..nb].windows(2) {
-        if let Some(x) = bracketed_root(&d1, &d2, w[0], w[1], tol) {
-            if x > pieces[np - 1] && x < hi {
-                pieces[np] = x;
-                np += 1;
-            }
+        if let Some(x) = bracketed_root(&d1, &d2, w[0], w[1], tol)
+            && x > pieces[np - 1]
+            && x < hi
+        {
+            pieces[np] = x;
+            np += 1;
         }
     }
     pieces[np] = hi;
@@ -135,7 +136,7 @@ fn quadratic_roots(c0: f64, c1: f64, c2: f64) -> [Option<f64>; 2] {
         return [(c1 != 0.0).then(|| -c0 / c1), None];
     }
     let disc = c1 * c1 - 4.0 * c2 * c0;
-    if !(disc >= 0.0) {
+    if disc.is_nan() || disc < 0.0 {
         return [None, None];
     }
     let q = -0.5 * (c1 + c1.signum() * disc.sqrt());
