@@ -11,7 +11,7 @@
 //! origin (a shadow ray leaving a crease of a small or finely modelled mesh) is culled and boxes
 //! can shrink by an ulp; the `bvh` crate is built on nalgebra. Shadow rays here start within a
 //! few ulps of surfaces at any scene scale, so the slab test must be conservative
-//! ([`Aabb::hit`] widens the exit distance by the rounding bound), and that is simplest to
+//! (`Aabb::hit` widens the exit distance by the rounding bound), and that is simplest to
 //! guarantee in code of our own.
 
 use super::aabb::{Aabb, SlabRay};

@@ -34,7 +34,7 @@
 //!
 //! # Acceleration
 //!
-//! Meshes carry a BVH ([`bvh`]), and the instances of a [`Geometry`] sit under a second one built
+//! Meshes carry a BVH (module `bvh`), and the instances of a [`Geometry`] sit under a second one built
 //! over their world bounds. See the `bvh` module for why it is written here rather than taken
 //! from a crate.
 //!
