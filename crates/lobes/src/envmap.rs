@@ -1,35 +1,41 @@
-//! Equirectangular environment maps: loading, lookup and importance sampling.
+//! Equirectangular environment maps: loading, lookup, importance sampling, and the generated maps
+//! of `scenes/env/`.
 //!
-//! Full description, with the diagram and citations: `docs/envmap.md`.
+//! Full description, with the diagrams and citations: `docs/envmap.md`.
 //!
 //! # Mapping (Mitsuba 3's `envmap`)
 //! World space is +y up. A direction `d` in the map's own frame has the texture coordinates
 //!
 //! ```text
-//! u = atan2(d.x, -d.z) / (2 pi)  mod 1      (column: x = floor(u W))
-//! v = acos(d.y) / pi                          (row:    y = floor(v H); row 0 is straight up)
+//! u = atan2(d.x, -d.z) / (2 pi)  mod 1      (u = 0 when d.x = d.z = 0, as in Mitsuba)
+//! v = acos(d.y / |d|) / pi                   (v = 0 straight up)
 //! ```
 //!
 //! and the inverse, with phi = 2 pi u and theta = pi v, is
 //! `d = (sin theta sin phi, cos theta, -sin theta cos phi)`: u = 0 looks along -z, u = 1/4 along
 //! +x, u = 1/2 along +z, u = 3/4 along -x.
 //!
-//! # Rotation
+//! # Lookup
+//! [`EnvMap::eval`] interpolates bilinearly exactly as Mitsuba 3's `envmap` does: texel (x, y) of a
+//! W x H map sits at `u = (x + 1/2) / W` (periodic: column W - 1 blends into column 0 across
+//! u = 0) and at `v = y / (H - 1)` (row 0 on the zenith, the last row on the nadir; v is clamped,
+//! not wrapped). Checked against Mitsuba's own `emitter.eval` in `tests/envmap.rs`.
+//!
+//! # Rotation and scale
 //! [`EnvMap::rotation_deg`] turns the map about +y: a direction `m` of the map's frame is seen in
 //! the world at `R_y(angle) m`, where a positive angle turns counter-clockwise seen from above
 //! (from +y looking down; the right-hand rule about +y, so +z turns toward +x). A feature at map
 //! coordinate u appears at world coordinate `u - angle / 360`. This is Mitsuba's
-//! `to_world = rotate([0, 1, 0], angle)`.
-//!
-//! # Lookup
-//! [`EnvMap::eval`] is piecewise constant: the radiance of the texel a direction falls in (no
-//! filtering), the same function the sampler's density is built from.
+//! `to_world = rotate([0, 1, 0], angle)`. [`EnvMap::scale`] multiplies the radiance, like
+//! Mitsuba's `scale`; the sampling density does not depend on either.
 //!
 //! # Sampling
-//! A piecewise-constant 2D distribution over texels with weight `luminance x sin(theta_row)`
-//! (marginal over rows, then conditional over the columns of the row, cumulative tables in `f64`),
-//! uniform in (u, v) inside the chosen texel (Pharr, Jakob & Humphreys, PBR 3rd ed., 13.6.7 and
-//! 14.2.4). The solid-angle density is `pdf_uv / (2 pi^2 sin theta)`.
+//! The bilinear lookup is made of W x (H - 1) patches, one between each four neighbouring texel
+//! positions. The sampler is piecewise constant over the patches, with weight (mean luminance of
+//! the four corners) x (mean of sin theta over the patch's rows) (marginal over patch rows, then
+//! conditional over the patches of the row, cumulative tables in `f64`), uniform in (u, v) inside
+//! the chosen patch (Pharr, Jakob & Humphreys, PBR 3rd ed., 13.6.7 and 14.2.4). The density is
+//! positive wherever the lookup is, and its solid-angle value is `pdf_uv / (2 pi^2 sin theta)`.
 //!
 //! # Bad input
 //! Every loading error is an [`EnvMapError`] naming the file. NaN, infinite or negative texel
@@ -92,8 +98,12 @@ pub enum EnvMapErrorKind {
     BadTexels { non_finite: usize, negative: usize, total: usize, first: (usize, usize, [f32; 3]) },
     /// Total luminance zero: the map lights nothing and cannot be importance-sampled.
     AllBlack,
+    /// Fewer than 2 rows (the bilinear lookup needs a row on each pole).
+    TooSmall { width: u64, height: u64 },
     /// The rotation angle is NaN or infinite.
     BadRotation { degrees: f32 },
+    /// The radiance scale is NaN, infinite or negative.
+    BadScale { scale: f32 },
 }
 
 impl fmt::Display for EnvMapError {
@@ -152,8 +162,16 @@ impl fmt::Display for EnvMapError {
                 "environment map {o} is black everywhere (total luminance 0): it lights nothing and cannot be \
                  importance-sampled"
             ),
+            EnvMapErrorKind::TooSmall { width, height } => write!(
+                f,
+                "environment map {o} is {width} x {height} texels; it needs at least 2 rows (4 x 2 texels): the \
+                 lookup puts the first row on the zenith and the last on the nadir"
+            ),
             EnvMapErrorKind::BadRotation { degrees } => {
                 write!(f, "environment map {o}: rotation {degrees} degrees is not a finite angle")
+            }
+            EnvMapErrorKind::BadScale { scale } => {
+                write!(f, "environment map {o}: scale {scale} is not a finite number >= 0")
             }
         }
     }
@@ -172,36 +190,47 @@ pub struct EnvMap {
     rotation_deg: f32,
     /// cos and sin of the rotation angle.
     rot: (f32, f32),
-    /// Marginal cumulative distribution over rows: `height + 1` entries from 0 to 1.
+    /// Radiance multiplier (Mitsuba's `scale`).
+    scale: f32,
+    /// Marginal cumulative distribution over the `height - 1` patch rows: `height` entries from 0
+    /// to 1.
     marginal: Vec<f64>,
-    /// Per row, the conditional cumulative distribution over its columns: `width + 1` entries each.
+    /// Per patch row, the conditional cumulative distribution over its `width` patches:
+    /// `width + 1` entries each.
     conditional: Vec<f64>,
-    /// Sum of luminance x sin(theta_row) x texel area in (u, v); total luminous power up to a
-    /// constant, for diagnostics.
-    total_weight: f64,
     /// What was repaired while loading (texels set to 0), one line each.
     pub warnings: Vec<String>,
 }
 
-/// Texture coordinates (u, v) in [0, 1)^2 x [0, 1] of a direction in the map's own frame
+/// Texture coordinates (u, v) in [0, 1) x [0, 1] of a direction in the map's own frame
 /// (Mitsuba's mapping, see the module docs). The direction need not be unit length; `None` for a
 /// zero or non-finite vector.
 pub fn direction_to_uv(d: Vec3) -> Option<[f32; 2]> {
-    let d = d.as_dvec3();
+    let (u, v) = uv_f64(d.as_dvec3())?;
+    // Rounding u just below 1 to f32 can give 1.0; that is u = 0 again.
+    let u = u as f32;
+    Some([if u >= 1.0 { 0.0 } else { u }, v as f32])
+}
+
+/// [`direction_to_uv`] in `f64`: u in [0, 1), v in [0, 1].
+fn uv_f64(d: DVec3) -> Option<(f64, f64)> {
     let len = d.length();
     if !(len.is_finite() && len > 0.0) {
         return None;
     }
-    let mut u = d.x.atan2(-d.z) / (2.0 * PI);
-    if u < 0.0 {
-        u += 1.0;
-    }
-    let mut u = u as f32;
-    if u >= 1.0 {
-        u = 0.0;
-    }
-    let v = ((d.y / len).clamp(-1.0, 1.0).acos() / PI) as f32;
-    Some([u, v])
+    // On the poles the azimuth is undefined; Mitsuba's atan2 gives 0 for (0, 0) whatever the signs
+    // of the zeros (IEEE atan2 would give pi for (+0, -0)), so u = 0 there.
+    let u = if d.x == 0.0 && d.z == 0.0 {
+        0.0
+    } else {
+        let u = d.x.atan2(-d.z) / (2.0 * PI);
+        let u = u - u.floor();
+        // u - floor(u) rounds to 1.0 for u a little below 0; that is u = 0.
+        if u >= 1.0 { 0.0 } else { u }
+    };
+    // The clamp absorbs rounding of d.y / |d| past +-1.
+    let v = (d.y / len).clamp(-1.0, 1.0).acos() / PI;
+    Some((u, v))
 }
 
 /// The unit direction, in the map's own frame, of texture coordinates (u, v) (inverse of
@@ -225,6 +254,16 @@ fn luminance(c: Vec3) -> f64 {
 fn find_interval(cdf: &[f64], u: f64) -> usize {
     let n = cdf.len() - 1;
     cdf.partition_point(|&c| c <= u).saturating_sub(1).min(n - 1)
+}
+
+/// A point of the bilinear lookup: patch (x, y) spans the texels (x, y), (x + 1 mod W, y),
+/// (x, y + 1) and (x + 1 mod W, y + 1); (fx, fy) in [0, 1]^2 is the position inside it.
+#[derive(Debug, Clone, Copy)]
+struct PatchPoint {
+    x: usize,
+    y: usize,
+    fx: f64,
+    fy: f64,
 }
 
 impl EnvMap {
@@ -362,15 +401,19 @@ impl EnvMap {
             ));
         }
 
-        // Sampling distribution: weight luminance x sin(theta) per texel, rows then columns.
-        let mut conditional = vec![0.0f64; height * (width + 1)];
-        let mut marginal = vec![0.0f64; height + 1];
-        for y in 0..height {
-            let row = &data[y * width..(y + 1) * width];
+        // Sampling distribution over the W x (H - 1) patches: mean luminance of the four corners
+        // times the mean of sin(theta) over the patch's rows; patch rows, then patches in a row.
+        let lum: Vec<f64> = data.iter().map(|&t| luminance(t)).collect();
+        let rows = height - 1;
+        let mut conditional = vec![0.0f64; rows * (width + 1)];
+        let mut marginal = vec![0.0f64; rows + 1];
+        for y in 0..rows {
             let cdf = &mut conditional[y * (width + 1)..(y + 1) * (width + 1)];
             let mut sum = 0.0;
-            for (x, t) in row.iter().enumerate() {
-                sum += luminance(*t);
+            for x in 0..width {
+                let x1 = (x + 1) % width;
+                sum += 0.25
+                    * (lum[y * width + x] + lum[y * width + x1] + lum[(y + 1) * width + x] + lum[(y + 1) * width + x1]);
                 cdf[x + 1] = sum;
             }
             if sum > 0.0 {
@@ -380,10 +423,11 @@ impl EnvMap {
                 cdf.iter_mut().enumerate().for_each(|(x, c)| *c = x as f64 / width as f64);
             }
             cdf[width] = 1.0;
-            let sin_theta = (PI * (y as f64 + 0.5) / height as f64).sin();
-            marginal[y + 1] = marginal[y] + sum * sin_theta;
+            let (t0, t1) = (PI * y as f64 / rows as f64, PI * (y + 1) as f64 / rows as f64);
+            let mean_sin = (t0.cos() - t1.cos()) / (t1 - t0);
+            marginal[y + 1] = marginal[y] + sum * mean_sin;
         }
-        let total_sum = marginal[height];
+        let total_sum = marginal[rows];
         if total_sum.is_nan() || total_sum <= 0.0 {
             return Err(err(EnvMapErrorKind::AllBlack));
         }
@@ -395,8 +439,7 @@ impl EnvMap {
             }));
         }
         marginal.iter_mut().for_each(|c| *c /= total_sum);
-        marginal[height] = 1.0;
-        let total_weight = total_sum / (width * height) as f64;
+        marginal[rows] = 1.0;
 
         let r = (rotation_deg as f64).to_radians();
         Ok(EnvMap {
@@ -406,9 +449,9 @@ impl EnvMap {
             data,
             rotation_deg,
             rot: (r.cos() as f32, r.sin() as f32),
+            scale: 1.0,
             marginal,
             conditional,
-            total_weight,
             warnings,
         })
     }
@@ -445,15 +488,24 @@ impl EnvMap {
         Ok(())
     }
 
-    /// The radiance of texel (column `x`, row `y`), after repairs.
-    pub fn texel(&self, x: usize, y: usize) -> Vec3 {
-        self.data[y * self.width + x]
+    /// The radiance multiplier (1 unless set), Mitsuba's `scale`.
+    pub fn scale(&self) -> f32 {
+        self.scale
     }
 
-    /// Mean of luminance x sin(theta_row) over the texels (the normalisation of the sampling
-    /// weights).
-    pub fn mean_weight(&self) -> f64 {
-        self.total_weight
+    /// Multiplies every radiance [`EnvMap::eval`] and [`EnvMap::sample`] return by `scale`
+    /// (finite, at least 0); the sampling density does not change.
+    pub fn set_scale(&mut self, scale: f32) -> Result<(), EnvMapError> {
+        if !(scale.is_finite() && scale >= 0.0) {
+            return Err(EnvMapError { origin: self.origin.clone(), kind: EnvMapErrorKind::BadScale { scale } });
+        }
+        self.scale = scale;
+        Ok(())
+    }
+
+    /// The radiance of texel (column `x`, row `y`), after repairs, without the scale.
+    pub fn texel(&self, x: usize, y: usize) -> Vec3 {
+        self.data[y * self.width + x]
     }
 
     /// A world direction in the map's own frame (undoes the rotation).
@@ -482,58 +534,66 @@ impl EnvMap {
         self.map_to_world(uv_to_direction(u, v))
     }
 
-    /// The texel (column, row) holding texture coordinates (u, v).
-    #[inline]
-    pub fn texel_of_uv(&self, uv: [f32; 2]) -> (usize, usize) {
-        let x = ((uv[0] * self.width as f32) as usize).min(self.width - 1);
-        let y = ((uv[1] * self.height as f32) as usize).min(self.height - 1);
-        (x, y)
-    }
-
-    /// The world direction through the centre of texel (column `x`, row `y`).
+    /// The world direction at which texel (column `x`, row `y`) is looked up unblended:
+    /// `u = (x + 1/2) / W`, `v = y / (H - 1)` (rows 0 and H - 1 lie on the poles).
     pub fn texel_direction(&self, x: usize, y: usize) -> Vec3 {
         let u = (x as f64 + 0.5) / self.width as f64;
-        let v = (y as f64 + 0.5) / self.height as f64;
+        let v = y as f64 / (self.height - 1) as f64;
         self.map_to_world(uv_to_direction_f64(u, v).as_vec3())
     }
 
-    /// The solid angle of a texel of row `y` (sr): `(2 pi / W) (cos theta_0 - cos theta_1)`.
-    pub fn texel_solid_angle(&self, y: usize) -> f64 {
-        let t0 = PI * y as f64 / self.height as f64;
-        let t1 = PI * (y + 1) as f64 / self.height as f64;
-        2.0 * PI / self.width as f64 * (t0.cos() - t1.cos())
+    /// Where (u, v) in [0, 1) x [0, 1] (as [`uv_f64`] gives them) falls in the bilinear grid
+    /// (Mitsuba's convention, see the module docs).
+    #[inline]
+    fn patch_point(&self, u: f64, v: f64) -> PatchPoint {
+        let (w, rows) = (self.width, self.height - 1);
+        // Texel centres at u = (x + 1/2) / W: the grid coordinate is u W - 1/2, periodic in W
+        // (u below 1/(2W) lies in the patch from column W - 1 to column 0).
+        let gx = u * w as f64 - 0.5;
+        let fl = gx.floor();
+        let x = (fl as i64).rem_euclid(w as i64) as usize;
+        // Rows at v = y / (H - 1); v = 1 is the far edge of the last patch row.
+        let gy = v * rows as f64;
+        let y = (gy.floor() as usize).min(rows - 1);
+        PatchPoint { x, y, fx: gx - fl, fy: gy - y as f64 }
+    }
+
+    /// The bilinear blend of the four texels around `p`, without the scale.
+    #[inline]
+    fn blend(&self, p: PatchPoint) -> Vec3 {
+        let w = self.width;
+        let (x1, r0, r1) = ((p.x + 1) % w, p.y * w, (p.y + 1) * w);
+        let (fx, fy) = (p.fx as f32, p.fy as f32);
+        let top = self.data[r0 + p.x] * (1.0 - fx) + self.data[r0 + x1] * fx;
+        let bottom = self.data[r1 + p.x] * (1.0 - fx) + self.data[r1 + x1] * fx;
+        top * (1.0 - fy) + bottom * fy
     }
 
     /// The radiance arriving from world direction `d` (toward the map; need not be unit length):
-    /// the texel it falls in, piecewise constant. Zero for a zero or non-finite vector.
+    /// the bilinear blend of the four nearest texels in Mitsuba's convention, times the scale.
+    /// Zero for a zero or non-finite vector.
     pub fn eval(&self, d: Vec3) -> Vec3 {
-        match self.world_to_uv(d) {
-            Some(uv) => {
-                let (x, y) = self.texel_of_uv(uv);
-                self.data[y * self.width + x]
-            }
+        match uv_f64(self.world_to_map(d).as_dvec3()) {
+            Some((u, v)) => self.blend(self.patch_point(u, v)) * self.scale,
             None => Vec3::ZERO,
         }
     }
 
-    /// Probability of choosing texel (x, y) in the discrete 2D distribution.
+    /// Probability that [`EnvMap::sample`] picks patch (`x` in 0..W, `y` in 0..H - 1), the cell
+    /// between texels (x, y), (x + 1 mod W, y), (x, y + 1) and (x + 1 mod W, y + 1), spanning
+    /// `u` in [(x + 1/2) / W, (x + 3/2) / W] (mod 1) and `v` in [y / (H - 1), (y + 1) / (H - 1)].
     #[inline]
-    fn texel_probability(&self, x: usize, y: usize) -> f64 {
+    pub fn patch_probability(&self, x: usize, y: usize) -> f64 {
         let p_row = self.marginal[y + 1] - self.marginal[y];
         let c = &self.conditional[y * (self.width + 1)..];
         p_row * (c[x + 1] - c[x])
     }
 
-    /// Probability that [`EnvMap::sample`] picks texel (column `x`, row `y`).
-    pub fn texel_pdf(&self, x: usize, y: usize) -> f64 {
-        self.texel_probability(x, y)
-    }
-
     /// Draws a direction toward the environment from `u` in [0, 1)^2: returns the world direction
-    /// (unit), the radiance from it and its solid-angle density (1/sr). `None` only where the
-    /// density would be infinite or zero (u exactly on a pole, or rounding).
+    /// (unit), the radiance [`EnvMap::eval`] gives for it and its solid-angle density (1/sr).
+    /// `None` only where the density would be infinite or zero (u exactly on a pole, or rounding).
     pub fn sample(&self, u: [f32; 2]) -> Option<(Vec3, Vec3, f32)> {
-        let (w, h) = (self.width, self.height);
+        let (w, rows) = (self.width, self.height - 1);
         let u0 = (u[0] as f64).clamp(0.0, 1.0);
         let u1 = (u[1] as f64).clamp(0.0, 1.0);
         let y = find_interval(&self.marginal, u0);
@@ -544,50 +604,51 @@ impl EnvMap {
         if !(p_row > 0.0 && p_col > 0.0) {
             return None;
         }
-        // The position inside the texel, reusing what is left of each number.
-        let dv = ((u0 - self.marginal[y]) / p_row).clamp(0.0, 1.0);
-        let du = ((u1 - c[x]) / p_col).clamp(0.0, 1.0);
-        let uu = (x as f64 + du) / w as f64;
-        let vv = (y as f64 + dv) / h as f64;
+        // The position inside the patch, reusing what is left of each number.
+        let fy = ((u0 - self.marginal[y]) / p_row).clamp(0.0, 1.0);
+        let fx = ((u1 - c[x]) / p_col).clamp(0.0, 1.0);
+        let uu = (x as f64 + 0.5 + fx) / w as f64;
+        let vv = (y as f64 + fy) / rows as f64;
         let sin_theta = (PI * vv).sin();
         if sin_theta.is_nan() || sin_theta <= 0.0 {
             return None;
         }
-        let pdf_uv = p_row * p_col * (w * h) as f64;
+        let pdf_uv = p_row * p_col * (w * rows) as f64;
         let pdf = (pdf_uv / (2.0 * PI * PI * sin_theta)) as f32;
         if !(pdf.is_finite() && pdf > 0.0) {
             return None;
         }
         let d = self.map_to_world(uv_to_direction_f64(uu, vv).as_vec3()).normalize();
-        Some((d, self.data[y * w + x], pdf))
+        let radiance = self.blend(PatchPoint { x, y, fx, fy }) * self.scale;
+        Some((d, radiance, pdf))
     }
 
     /// The solid-angle density (1/sr) with which [`EnvMap::sample`] draws world direction `d`:
     /// `pdf_uv / (2 pi^2 sin theta)`, 0 on the poles and for zero or non-finite vectors.
     pub fn pdf(&self, d: Vec3) -> f32 {
         let m = self.world_to_map(d).as_dvec3();
-        let len = m.length();
-        if !(len.is_finite() && len > 0.0) {
-            return 0.0;
-        }
-        let sin_theta = m.x.hypot(m.z) / len;
+        let Some((u, v)) = uv_f64(m) else { return 0.0 };
+        let sin_theta = m.x.hypot(m.z) / m.length();
         if sin_theta.is_nan() || sin_theta <= 0.0 {
             return 0.0;
         }
-        let Some(uv) = direction_to_uv(m.as_vec3()) else { return 0.0 };
-        let (x, y) = self.texel_of_uv(uv);
-        let pdf_uv = self.texel_probability(x, y) * (self.width * self.height) as f64;
+        let p = self.patch_point(u, v);
+        let pdf_uv = self.patch_probability(p.x, p.y) * (self.width * (self.height - 1)) as f64;
         (pdf_uv / (2.0 * PI * PI * sin_theta)) as f32
     }
 }
 
-/// The size rules: both sides at least 1, no larger than the maximum, width = 2 x height.
+/// The size rules: no larger than the maximum, width = 2 x height, at least 2 rows (the lookup puts
+/// row 0 on the zenith and the last row on the nadir).
 fn check_size(width: u64, height: u64) -> Result<(), EnvMapErrorKind> {
     if width > MAX_WIDTH as u64 || height > MAX_HEIGHT as u64 {
         return Err(EnvMapErrorKind::TooLarge { width, height });
     }
     if height == 0 || width != 2 * height {
         return Err(EnvMapErrorKind::WrongAspect { width, height });
+    }
+    if height < 2 {
+        return Err(EnvMapErrorKind::TooSmall { width, height });
     }
     Ok(())
 }
@@ -630,4 +691,144 @@ fn describe_start(bytes: &[u8]) -> String {
         let hex: Vec<String> = bytes.iter().take(8).map(|b| format!("{b:02x}")).collect();
         format!("it starts with the bytes {}", hex.join(" "))
     }
+}
+
+/// The benchmark sky that `write_env()` of `shared/anchors/mitsuba_render.py` writes (Mitsuba's
+/// bench scene reads it from `/tmp/lobes-bench-env.exr`), texel for texel: row-major, `height`
+/// rows of `width` texels. Texel (x, y) holds the radiance of the direction with
+/// `u = (x + 1/2) / W`, `theta = pi (y + 1/2) / H`: a gradient `0.3 + 0.7 max(d.y, 0)` times
+/// (0.6, 0.8, 1.0), plus 200 inside 3 degrees of the sun direction (0.5, 0.7, 0.5) / |.|. The
+/// arithmetic follows the NumPy script operation by operation in `f64`, then rounds to `f32`, so
+/// the texels are bit-identical to the file Mitsuba writes (checked in `tests/envmap.rs`).
+pub fn bench_sky(width: usize, height: usize) -> Vec<Vec3> {
+    let s = DVec3::new(0.5, 0.7, 0.5);
+    let sun = s / (s.x * s.x + s.y * s.y + s.z * s.z).sqrt();
+    let cos_sun = 3f64.to_radians().cos();
+    let mut out = Vec::with_capacity(width * height);
+    for y in 0..height {
+        let theta = (y as f64 + 0.5) / height as f64 * PI;
+        let (st, ct) = (theta.sin(), theta.cos());
+        for x in 0..width {
+            let phi = 2.0 * PI * ((x as f64 + 0.5) / width as f64);
+            let d = DVec3::new(st * phi.sin(), ct, -st * phi.cos());
+            let sky = 0.3 + 0.7 * d.y.clamp(0.0, 1.0);
+            let mut c = DVec3::new(sky * 0.6, sky * 0.8, sky);
+            if d.x * sun.x + d.y * sun.y + d.z * sun.z > cos_sun {
+                c += DVec3::splat(200.0);
+            }
+            out.push(c.as_vec3());
+        }
+    }
+    out
+}
+
+/// A rectangular light of [`studio`], centred on the direction at `azimuth` (degrees from -z
+/// toward +x, i.e. 360 u) and `elevation` (degrees above the horizon), spanning `width` x
+/// `height` degrees seen from the centre, with edges that fade over `soft` degrees.
+struct Softbox {
+    azimuth: f64,
+    elevation: f64,
+    width: f64,
+    height: f64,
+    soft: f64,
+    radiance: [f64; 3],
+}
+
+/// The direction at `azimuth` and `elevation` (degrees), and the unit vectors toward increasing
+/// azimuth and elevation there.
+fn azimuth_elevation_frame(azimuth: f64, elevation: f64) -> (DVec3, DVec3, DVec3) {
+    let (sp, cp) = azimuth.to_radians().sin_cos();
+    let (se, ce) = elevation.to_radians().sin_cos();
+    (DVec3::new(ce * sp, se, -ce * cp), DVec3::new(cp, 0.0, sp), DVec3::new(-se * sp, ce, se * cp))
+}
+
+/// 0 below `-width / 2`, 1 above `width / 2`, smooth (cubic) in between.
+fn smooth_edge(x: f64, width: f64) -> f64 {
+    let t = (x / width + 0.5).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+/// The gallery's studio environment, row-major, `height` rows of `width` texels: a soft sky (warm
+/// grey at the horizon to blue-grey at the zenith), a dark floor below the horizon, three
+/// softboxes (a large warm key light, a tall cool fill strip and a small orange rim light, at
+/// different azimuths and elevations) and a small sun, all in linear RGB radiance. Texel (x, y)
+/// holds the radiance of the direction [`EnvMap::texel_direction`] gives it in an unrotated map
+/// (`u = (x + 1/2) / W`, `v = y / (H - 1)`), so the lookup reproduces the formula at every texel.
+/// The file `scenes/env/studio.exr` is `studio(512, 256)`.
+pub fn studio(width: usize, height: usize) -> Vec<Vec3> {
+    let boxes = [
+        // Key: large, warm, up and to the +x side of +z (behind a camera on +z looking at the origin).
+        Softbox { azimuth: 145.0, elevation: 30.0, width: 34.0, height: 22.0, soft: 2.0, radiance: [14.0, 12.0, 9.5] },
+        // Fill: a tall cool strip on the -x side of +z, low.
+        Softbox { azimuth: 235.0, elevation: 12.0, width: 9.0, height: 40.0, soft: 1.5, radiance: [2.5, 3.8, 6.5] },
+        // Rim: small and orange, high behind the subject (toward -z).
+        Softbox { azimuth: 20.0, elevation: 50.0, width: 14.0, height: 8.0, soft: 1.0, radiance: [24.0, 9.0, 3.0] },
+    ];
+    let (sun, _, _) = azimuth_elevation_frame(100.0, 62.0);
+    let (sun_radius, sun_soft) = (0.8f64.to_radians(), 0.3f64.to_radians());
+    let frames: Vec<_> = boxes.iter().map(|b| azimuth_elevation_frame(b.azimuth, b.elevation)).collect();
+    let (horizon, zenith, floor) =
+        (DVec3::new(0.42, 0.40, 0.37), DVec3::new(0.20, 0.27, 0.40), DVec3::new(0.05, 0.045, 0.04));
+    // Row spacings; a single row (not a loadable map, but a valid call) lies on the zenith.
+    let rows = height.saturating_sub(1).max(1) as f64;
+    let mut out = Vec::with_capacity(width * height);
+    for y in 0..height {
+        for x in 0..width {
+            let d = uv_to_direction_f64((x as f64 + 0.5) / width as f64, y as f64 / rows);
+            let elevation = d.y.clamp(-1.0, 1.0).asin().to_degrees();
+            let sky = horizon.lerp(zenith, (elevation.max(0.0) / 90.0).sqrt());
+            // The floor meets the sky over 4 degrees around the horizon.
+            let mut c = floor.lerp(sky, smooth_edge(elevation, 4.0));
+            for (b, (centre, right, up)) in boxes.iter().zip(&frames) {
+                let k = d.dot(*centre);
+                if k <= 0.0 {
+                    continue;
+                }
+                let a = (d.dot(*right) / k).atan().to_degrees().abs();
+                let e = (d.dot(*up) / k).atan().to_degrees().abs();
+                let inside = smooth_edge(0.5 * b.width - a, b.soft) * smooth_edge(0.5 * b.height - e, b.soft);
+                c += DVec3::from_array(b.radiance) * inside;
+            }
+            let angle = d.dot(sun).clamp(-1.0, 1.0).acos();
+            c += DVec3::new(320.0, 300.0, 270.0) * smooth_edge(sun_radius - angle, sun_soft);
+            out.push(c.as_vec3());
+        }
+    }
+    out
+}
+
+/// Writes linear RGB texels (row-major, `height` rows of `width`) as an OpenEXR file of 32-bit
+/// float R, G, B channels, atomically ([`crate::io::write_bytes_atomic`]). Errors name the path:
+/// a size that does not match the data, a non-finite or negative value, or the file system's own.
+pub fn write_exr(path: impl AsRef<Path>, width: usize, height: usize, data: &[Vec3]) -> std::io::Result<()> {
+    let path = path.as_ref();
+    let invalid = |msg: String| {
+        std::io::Error::new(std::io::ErrorKind::InvalidInput, format!("cannot write {}: {msg}", path.display()))
+    };
+    if width == 0 || height == 0 || data.len() != width * height {
+        return Err(invalid(format!(
+            "{width} x {height} texels need {} RGB values, got {}",
+            width * height,
+            data.len()
+        )));
+    }
+    if let Some(i) = data.iter().position(|c| !(c.is_finite() && c.min_element() >= 0.0)) {
+        return Err(invalid(format!(
+            "texel at column {}, row {} is {} (radiance must be finite and >= 0)",
+            i % width,
+            i / width,
+            data[i]
+        )));
+    }
+    let (w, h) = match (u32::try_from(width), u32::try_from(height)) {
+        (Ok(w), Ok(h)) => (w, h),
+        _ => return Err(invalid(format!("{width} x {height} texels is too large for an image"))),
+    };
+    let flat: Vec<f32> = data.iter().flat_map(|c| c.to_array()).collect();
+    let img = image::Rgb32FImage::from_raw(w, h, flat)
+        .ok_or_else(|| invalid("the texel buffer does not match the size".into()))?;
+    let mut bytes = Cursor::new(Vec::new());
+    img.write_to(&mut bytes, ImageFormat::OpenExr)
+        .map_err(|e| std::io::Error::other(format!("cannot encode {} as OpenEXR: {e}", path.display())))?;
+    crate::io::write_bytes_atomic(path, bytes.get_ref())
 }

@@ -1,9 +1,10 @@
-//! Environment maps: Mitsuba's mapping, the rotation, the importance sampler against its density,
-//! the MIS estimator (white furnace and a single bright texel) and bad input.
+//! Environment maps: Mitsuba's mapping and bilinear lookup (against Mitsuba's own emitter), the
+//! rotation and scale, the importance sampler against its density, the MIS estimator (white
+//! furnace and a single bright texel), the generated maps of `scenes/env/`, and bad input.
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use lobes::bsdf::Bsdf;
-use lobes::envmap::{EnvMap, EnvMapErrorKind, direction_to_uv, uv_to_direction};
+use lobes::envmap::{EnvMap, EnvMapErrorKind, bench_sky, direction_to_uv, studio, uv_to_direction, write_exr};
 use lobes::lighting::{power_heuristic, reflected_radiance_env, reflected_radiance_env_visible};
 use lobes::rng::Rng;
 use lobes::{Frame, Material};
@@ -15,9 +16,9 @@ use std::path::PathBuf;
 
 /// Mitsuba's inverse mapping, as `write_env()` in shared/anchors/mitsuba_render.py writes it:
 /// phi = 2 pi u, d = (sin T sin phi, cos T, -sin T cos phi), theta = pi v.
-fn mitsuba_direction(u: f64, v: f64) -> glam::DVec3 {
+fn mitsuba_direction(u: f64, v: f64) -> DVec3 {
     let (t, phi) = (PI * v, 2.0 * PI * u);
-    glam::DVec3::new(t.sin() * phi.sin(), t.cos(), -t.sin() * phi.cos())
+    DVec3::new(t.sin() * phi.sin(), t.cos(), -t.sin() * phi.cos())
 }
 
 /// The same, for a map turned `deg` degrees counter-clockwise about +y seen from above: a feature
@@ -26,9 +27,10 @@ fn mitsuba_direction_rotated(u: f64, v: f64, deg: f64) -> Vec3 {
     mitsuba_direction(u - deg / 360.0, v).as_vec3()
 }
 
-/// Solid angle of a texel of row `y` of an H-row map of width W.
-fn texel_solid_angle(w: usize, h: usize, y: usize) -> f64 {
-    2.0 * PI / w as f64 * ((PI * y as f64 / h as f64).cos() - (PI * (y + 1) as f64 / h as f64).cos())
+/// Where Mitsuba's lookup reads texel (x, y) of a W x H map unblended: u = (x + 1/2) / W,
+/// v = y / (H - 1).
+fn texel_uv(w: usize, h: usize, x: usize, y: usize) -> (f64, f64) {
+    ((x as f64 + 0.5) / w as f64, y as f64 / (h - 1) as f64)
 }
 
 fn lum(c: Vec3) -> f64 {
@@ -87,7 +89,8 @@ fn sky(w: usize, h: usize, sun: Vec3, sun_cos: f64, sun_radiance: f32) -> Vec<Ve
     let mut out = Vec::with_capacity(w * h);
     for y in 0..h {
         for x in 0..w {
-            let d = mitsuba_direction((x as f64 + 0.5) / w as f64, (y as f64 + 0.5) / h as f64);
+            let (u, v) = texel_uv(w, h, x, y);
+            let d = mitsuba_direction(u, v);
             let s = (0.3 + 0.7 * d.y.max(0.0)) as f32;
             let mut c = Vec3::new(0.6, 0.8, 1.0) * s;
             if d.y < 0.0 {
@@ -102,8 +105,25 @@ fn sky(w: usize, h: usize, sun: Vec3, sun_cos: f64, sun_radiance: f32) -> Vec<Ve
     out
 }
 
+fn data_file(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+}
+
+fn scenes_env(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes/env").join(name)
+}
+
+/// A float64 .npy file with `cols` columns (or the given trailing shape), as a flat vector.
+fn read_npy(name: &str, shape_tail: &[u64]) -> (Vec<u64>, Vec<f64>) {
+    let bytes = std::fs::read(data_file(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
+    let shape = npy.shape().to_vec();
+    assert!(shape.ends_with(shape_tail), "{name}: shape {shape:?}, expected ... x {shape_tail:?}");
+    (shape, npy.into_vec::<f64>().unwrap())
+}
+
 // ---------------------------------------------------------------------------------------------
-// 1. The mapping
+// 1. The mapping and the lookup
 
 #[test]
 fn mapping_round_trips() {
@@ -145,27 +165,79 @@ fn directions_land_where_mitsuba_puts_them() {
     assert!(close(uv(Vec3::X), [0.25, 0.5]), "+x is u = 1/4");
     assert!(close(uv(Vec3::Z), [0.5, 0.5]), "+z is u = 1/2");
     assert!(close(uv(-Vec3::X), [0.75, 0.5]), "-x is u = 3/4");
-    assert!(uv(Vec3::Y)[1].abs() < 1e-6, "+y is v = 0 (row 0)");
-    assert!((uv(-Vec3::Y)[1] - 1.0).abs() < 1e-6, "-y is v = 1 (last row)");
+    // On the poles u = 0 whatever the signs of the zero components (Mitsuba's atan2(0, 0) = 0).
+    for d in [Vec3::Y, Vec3::new(-0.0, 1.0, -0.0), Vec3::new(0.0, 1.0, -0.0), Vec3::new(-0.0, 1.0, 0.0)] {
+        assert_eq!(uv(d), [0.0, 0.0], "{d:?} is (0, 0)");
+        assert_eq!(uv(-d), [0.0, 1.0], "{:?} is (0, 1)", -d);
+    }
     let s = std::f32::consts::FRAC_1_SQRT_2;
     assert!(close(uv(Vec3::new(s, s, 0.0)), [0.25, 0.25]), "45 degrees up toward +x");
 
-    // Every texel centre of Mitsuba's mapping looks up that texel.
+    // Every texel's position (Mitsuba's u = (x + 1/2) / W, v = y / (H - 1)) looks up that texel.
+    // Row 0's positions are all the zenith, where u is lost (u = 0 there), so that row is looked
+    // up a hair below it.
     let (w, h) = (16, 8);
     let data: Vec<Vec3> = (0..w * h).map(|i| Vec3::new((i % w) as f32, (i / w) as f32, 1.0)).collect();
     let env = EnvMap::from_rgb(w, h, data, 0.0).unwrap();
     for y in 0..h {
         for x in 0..w {
-            let d = mitsuba_direction((x as f64 + 0.5) / w as f64, (y as f64 + 0.5) / h as f64).as_vec3();
-            assert_eq!(env.eval(d), Vec3::new(x as f32, y as f32, 1.0), "texel ({x}, {y}) from {d}");
+            let (u, v) = texel_uv(w, h, x, y);
+            let d = mitsuba_direction(u, if y == 0 { 1e-9 } else { v }).as_vec3();
+            let got = env.eval(d);
+            // Rounding of the direction to f32 moves the lookup by ~1e-6 texel.
+            assert!((got - Vec3::new(x as f32, y as f32, 1.0)).abs().max_element() < 1e-4, "texel ({x}, {y}): {got}");
             assert!((env.texel_direction(x, y) - d).length() < 1e-6);
         }
     }
-    // Row 0 holds the zenith, the last row the nadir; directions need not be unit length.
-    assert_eq!(env.eval(Vec3::new(0.01, 1.0, 0.0)).y, 0.0);
-    assert_eq!(env.eval(Vec3::new(0.01, -1.0, 0.0)).y, (h - 1) as f32);
-    assert_eq!(env.eval(Vec3::new(0.0, 0.0, -5.0) + Vec3::new(0.01, 0.01, 0.0)), Vec3::new(0.0, 3.0, 1.0));
     assert_eq!(env.eval(Vec3::ZERO), Vec3::ZERO);
+}
+
+/// Values worked by hand for an 8 x 4 map whose texel (x, y) holds (x, y, 1); all but the one off
+/// the nadir are also what Mitsuba 3.9.1's `envmap` returned for the same map and direction (to
+/// 1e-6).
+#[test]
+fn bilinear_lookup_by_hand() {
+    let (w, h) = (8, 4);
+    let data: Vec<Vec3> = (0..w * h).map(|i| Vec3::new((i % w) as f32, (i / w) as f32, 1.0)).collect();
+    let env = EnvMap::from_rgb(w, h, data, 0.0).unwrap();
+    let at = |u: f64, v: f64| env.eval(mitsuba_direction(u, v).as_vec3());
+    let near = |a: Vec3, b: [f32; 3]| (a - Vec3::from_array(b)).abs().max_element() < 2e-5;
+    // Along the equator (v = 1/2: halfway between rows 1 and 2, so G = 1.5).
+    for (u, r) in [
+        (0.0, 3.5),         // the seam: halfway between column 7 (R = 7) and column 0 (R = 0)
+        (1.0 / 32.0, 1.75), // a quarter texel right of the seam: 7 x 1/4 + 0 x 3/4
+        (1.0 / 16.0, 0.0),  // column 0's centre
+        (0.1, 0.3),         // grid 0.8 - 0.5 = 0.3 between columns 0 and 1
+        (0.125, 0.5),       // halfway between the centres of columns 0 and 1
+        (0.9375, 7.0),      // column 7's centre
+        (0.96875, 5.25),    // a quarter texel right of it: 7 x 3/4 + 0 x 1/4
+    ] {
+        assert!(near(at(u, 0.5), [r, 1.5, 1.0]), "u = {u}: {}", at(u, 0.5));
+    }
+    // Down column 0 (u = 1/16): rows at v = 0, 1/3, 2/3, 1; v clamps, never wraps.
+    for (v, g) in [
+        (1e-9, 0.0),
+        (0.01, 0.03),
+        (1.0 / 6.0, 0.5),
+        (0.25, 0.75),
+        (1.0 / 3.0, 1.0),
+        (0.75, 2.25),
+        (0.99, 2.97),
+        (1.0, 3.0),
+    ] {
+        assert!(near(at(1.0 / 16.0, v), [0.0, g, 1.0]), "v = {v}: {}", at(1.0 / 16.0, v));
+    }
+    // The exact poles have u = 0: the seam blend of row 0 or row 3 (v = 0 above is the pole).
+    assert!(near(at(1.0 / 16.0, 0.0), [3.5, 0.0, 1.0]), "{}", at(1.0 / 16.0, 0.0));
+    assert!(near(env.eval(Vec3::Y), [3.5, 0.0, 1.0]), "{}", env.eval(Vec3::Y));
+    assert!(near(env.eval(-Vec3::Y), [3.5, 3.0, 1.0]), "{}", env.eval(-Vec3::Y));
+    // 1e-4 radians off the nadir toward +x: u = 1/4 (grid 1.5) and theta = pi - 1e-4, so
+    // G = 3 - 3e-4 / pi. (Mitsuba gives G = 3 here: in f32 its d.y rounds to -1 and acos(d.y) to
+    // pi; lobes takes the angle of the vector itself.)
+    let off_nadir = env.eval(Vec3::new(1e-4, -1.0, 0.0));
+    assert!(near(off_nadir, [1.5, 3.0 - 3e-4 / std::f32::consts::PI, 1.0]), "{off_nadir}");
+    // Directions need not be unit length.
+    assert_eq!(env.eval(Vec3::new(0.0, 0.0, -5.0)), env.eval(Vec3::new(0.0, 0.0, -1.0)));
 }
 
 #[test]
@@ -174,13 +246,15 @@ fn rotation_moves_a_bright_texel_counter_clockwise_seen_from_above() {
     let (x0, y0) = (40, 11);
     let mut data = vec![Vec3::ZERO; w * h];
     data[y0 * w + x0] = Vec3::splat(100.0);
-    let centre_u = (x0 as f64 + 0.5) / w as f64;
-    let centre_v = (y0 as f64 + 0.5) / h as f64;
+    let (centre_u, centre_v) = texel_uv(w, h, x0, y0);
+    // The lookup is nonzero only within one texel spacing of the texel's position.
+    let reach = ((2.0 * PI / w as f64).powi(2) + (PI / (h - 1) as f64).powi(2)).sqrt();
     for deg in [0.0f32, 90.0, -30.0, 137.5, 360.0] {
         let env = EnvMap::from_rgb(w, h, data.clone(), deg).unwrap();
         assert_eq!(env.rotation_deg(), deg);
         let seen = mitsuba_direction_rotated(centre_u, centre_v, deg as f64);
-        assert_eq!(env.eval(seen), Vec3::splat(100.0), "rotation {deg}: the texel is seen at {seen}");
+        let peak = env.eval(seen);
+        assert!((peak - Vec3::splat(100.0)).abs().max_element() < 0.01, "rotation {deg}: {peak} at {seen}");
         assert!((env.texel_direction(x0, y0) - seen).length() < 1e-5);
         // Its world u moved by -deg/360.
         let [u, _] = env.world_to_uv(seen).unwrap();
@@ -188,13 +262,14 @@ fn rotation_moves_a_bright_texel_counter_clockwise_seen_from_above() {
         let [uw, _] = direction_to_uv(seen).unwrap();
         let expect = (centre_u - deg as f64 / 360.0).rem_euclid(1.0);
         assert!((uw as f64 - expect).abs() < 1e-5, "rotation {deg}: world u {uw}, expected {expect}");
-        // Every sample of this one-texel map comes from the turned texel.
+        // Every sample of this one-texel map comes from around the turned texel, with the
+        // radiance eval gives there.
         let mut rng = Rng::new(7);
         for _ in 0..2000 {
             let (d, l, pdf) = env.sample([rng.uniform(), rng.uniform()]).unwrap();
-            assert_eq!(l, Vec3::splat(100.0));
-            assert!(d.dot(seen) > (2.0 * PI / w as f64).cos() as f32, "rotation {deg}: sample {d} far from {seen}");
-            assert!(pdf > 0.0);
+            assert!((l - env.eval(d)).abs().max_element() < 0.01, "rotation {deg}: sample {l}, eval {}", env.eval(d));
+            assert!(d.dot(seen) > reach.cos() as f32, "rotation {deg}: sample {d} far from {seen}");
+            assert!(pdf > 0.0 && l.max_element() > 0.0);
         }
         if deg == 90.0 {
             // The turn is counter-clockwise seen from above: +z goes to +x, +x to -z.
@@ -207,15 +282,143 @@ fn rotation_moves_a_bright_texel_counter_clockwise_seen_from_above() {
     }
     let mut env = EnvMap::from_rgb(w, h, data, 0.0).unwrap();
     env.set_rotation_deg(90.0).unwrap();
-    assert_eq!(env.eval(mitsuba_direction_rotated(centre_u, centre_v, 90.0)), Vec3::splat(100.0));
+    let peak = env.eval(mitsuba_direction_rotated(centre_u, centre_v, 90.0));
+    assert!((peak - Vec3::splat(100.0)).abs().max_element() < 0.01, "{peak}");
     assert!(env.set_rotation_deg(f32::NAN).is_err());
 }
 
+#[test]
+fn scale_multiplies_the_radiance_and_not_the_density() {
+    let (w, h) = (64, 32);
+    let data = sky(w, h, Vec3::new(0.3, 0.8, -0.2), 0.995, 40.0);
+    let plain = EnvMap::from_rgb(w, h, data.clone(), 20.0).unwrap();
+    let mut scaled = EnvMap::from_rgb(w, h, data, 20.0).unwrap();
+    assert_eq!(scaled.scale(), 1.0);
+    scaled.set_scale(2.5).unwrap();
+    assert_eq!(scaled.scale(), 2.5);
+    let mut rng = Rng::new(21);
+    for _ in 0..2000 {
+        let d = uniform_sphere(&mut rng);
+        assert!((scaled.eval(d) - 2.5 * plain.eval(d)).abs().max_element() <= 1e-6 * plain.eval(d).max_element());
+        assert_eq!(scaled.pdf(d), plain.pdf(d));
+        let u = [rng.uniform(), rng.uniform()];
+        let (a, b) = (plain.sample(u).unwrap(), scaled.sample(u).unwrap());
+        assert_eq!((a.0, a.2), (b.0, b.2));
+        assert!((b.1 - 2.5 * a.1).abs().max_element() <= 1e-6 * a.1.max_element());
+    }
+    scaled.set_scale(0.0).unwrap();
+    assert_eq!(scaled.eval(Vec3::Y), Vec3::ZERO);
+    for bad in [-1.0, f32::NAN, f32::INFINITY] {
+        let e = scaled.set_scale(bad).unwrap_err();
+        assert!(matches!(e.kind, EnvMapErrorKind::BadScale { .. }), "{e}");
+        assert!(e.to_string().contains("scale") && e.to_string().contains("generated map"), "{e}");
+    }
+    assert_eq!(scaled.scale(), 0.0, "a refused scale leaves the old one");
+}
+
 // ---------------------------------------------------------------------------------------------
-// 2. The sampler against its density
+// 2. Against Mitsuba 3's envmap emitter
+
+/// Mitsuba's (u, v) of a direction, as its `envmap` computes them: u = atan2(x, -z) / (2 pi)
+/// mod 1 (0 when x = z = 0), v = acos(y) / pi (the direction is taken as unit length).
+fn mitsuba_uv(d: DVec3) -> (f64, f64) {
+    let u = if d.x == 0.0 && d.z == 0.0 { 0.0 } else { (d.x.atan2(-d.z) / (2.0 * PI)).rem_euclid(1.0) };
+    (u, d.y.clamp(-1.0, 1.0).acos() / PI)
+}
+
+/// Compares `env` with one column block of the reference table: row by row, for each channel,
+/// |lobes - Mitsuba| <= 1e-5 x the largest value of that channel among the texels within one
+/// texel of the direction (at least the four that enter the blend). Returns the largest error in
+/// those units and the largest error relative to Mitsuba's value itself.
+fn check_against_mitsuba(env: &EnvMap, map: &[Vec3], table: &[f64], col: usize, deg: f64, scale: f32) -> (f64, f64) {
+    let (w, h) = (env.width(), env.height());
+    let (mut worst_local, mut worst_rel) = (0.0f64, 0.0f64);
+    for (i, row) in table.chunks_exact(9).enumerate() {
+        let d = DVec3::new(row[0], row[1], row[2]);
+        // Mitsuba reads a float32 direction as if it were unit length: its polar angle is
+        // acos(y) even where |d| differs from 1 by float32 rounding, which near a pole moves v by
+        // far more than the rounding of the lookup itself (1e-7 / sin theta). The unit vector
+        // with Mitsuba's own u and v is the direction it looked up; lobes is given that one.
+        // Exact poles stay as they are (their u comes from the signs of zeros).
+        let (u, v) = mitsuba_uv(d);
+        let seen = if d.x == 0.0 && d.z == 0.0 { d } else { mitsuba_direction(u, v) };
+        let got = env.eval(seen.as_vec3());
+        let want = Vec3::new(row[col] as f32, row[col + 1] as f32, row[col + 2] as f32);
+        // The texels around the direction, in the map's frame (map u = world u + deg / 360).
+        let gx = ((u + deg / 360.0) * w as f64 - 0.5).round() as i64;
+        let gy = (v * (h - 1) as f64).round() as i64;
+        let mut local = Vec3::ZERO;
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                let y = (gy + dy).clamp(0, h as i64 - 1) as usize;
+                let x = (gx + dx).rem_euclid(w as i64) as usize;
+                local = local.max(map[y * w + x] * scale);
+            }
+        }
+        for c in 0..3 {
+            let err = (got[c] - want[c]).abs() as f64;
+            let bound = 1e-5 * local[c] as f64;
+            assert!(
+                err <= bound,
+                "row {i}, direction {d} (rotation {deg}, scale {scale}), channel {c}: lobes {} vs Mitsuba {} \
+                 (error {err:e}, allowed {bound:e})",
+                got[c],
+                want[c]
+            );
+            if local[c] > 0.0 {
+                worst_local = worst_local.max(err / local[c] as f64);
+            }
+            if want[c] > 0.0 {
+                worst_rel = worst_rel.max(err / want[c] as f64);
+            }
+        }
+    }
+    (worst_local, worst_rel)
+}
+
+/// `scripts/mitsuba-envmap-table.py` evaluated Mitsuba 3.9.1's `envmap` emitter (scalar_rgb) on a
+/// 32 x 16 map with sharp features at 2133 directions: 2000 uniform, the poles and directions near
+/// them, the u = 0 seam and either side of it, texel positions; once as loaded and once with
+/// scale 2.5 and to_world = rotate([0, 1, 0], 37.5).
+#[test]
+fn eval_matches_mitsuba_envmap() {
+    let (shape, texels) = read_npy("mitsuba_env_map.npy", &[3]);
+    let (h, w) = (shape[0] as usize, shape[1] as usize);
+    let map: Vec<Vec3> = texels.chunks_exact(3).map(|c| Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)).collect();
+    assert!(map.iter().zip(texels.chunks_exact(3)).all(|(a, b)| a.as_dvec3() == DVec3::from_slice(b)), "f32 texels");
+    let (_, table) = read_npy("mitsuba_env_eval.npy", &[9]);
+    assert!(table.len() / 9 >= 2000, "{} rows", table.len() / 9);
+    let poles = table.chunks_exact(9).filter(|r| r[0] == 0.0 && r[2] == 0.0).count();
+    assert!(poles >= 4, "the table holds the exact poles ({poles} rows)");
+
+    let mut env = EnvMap::from_rgb(w, h, map.clone(), 0.0).unwrap();
+    let (local, rel) = check_against_mitsuba(&env, &map, &table, 3, 0.0, 1.0);
+    eprintln!("as loaded: largest error {local:.2e} of the local texel scale, {rel:.2e} of the value");
+
+    env.set_rotation_deg(37.5).unwrap();
+    env.set_scale(2.5).unwrap();
+    let (local, rel) = check_against_mitsuba(&env, &map, &table, 6, 37.5, 2.5);
+    eprintln!("rotated 37.5, scale 2.5: largest error {local:.2e} of the local texel scale, {rel:.2e} of the value");
+
+    // The table tells conventions apart: the nearest-texel lookup lobes had before (texel
+    // floor(u W), floor(v H)) misses it by far more than the tolerance on most rows.
+    let misses = table
+        .chunks_exact(9)
+        .filter(|r| {
+            let (u, v) = mitsuba_uv(DVec3::new(r[0], r[1], r[2]));
+            let x = ((u * w as f64) as usize).min(w - 1);
+            let y = ((v * h as f64) as usize).min(h - 1);
+            (0..3).any(|c| (map[y * w + x][c] as f64 - r[3 + c]).abs() > 1e-3 * r[3 + c])
+        })
+        .count();
+    assert!(misses > table.len() / 9 / 2, "only {misses} rows tell nearest-texel from bilinear");
+}
+
+// ---------------------------------------------------------------------------------------------
+// 3. The sampler against its density
 
 /// The chi-square harness's grid is in theta about +z and phi = atan2(y, x); this orthogonal map
-/// sends the environment's +y to +z and its Mitsuba azimuth atan2(d.x, -d.z) to phi, so texel
+/// sends the environment's +y to +z and its Mitsuba azimuth atan2(d.x, -d.z) to phi, so patch
 /// columns fall on sector edges.
 fn to_chi2(d: Vec3) -> Vec3 {
     Vec3::new(-d.z, d.x, d.y)
@@ -227,27 +430,22 @@ fn from_chi2(w: Vec3) -> Vec3 {
 
 #[test]
 fn sampler_passes_the_chi_square_harness() {
-    // 12 x 6 texels, all lit, luminance over three decades, turned 30 degrees (a whole column, so
-    // the column edges stay on the harness's 24 sectors). The harness integrates the density with
-    // adaptive quadrature, which is exact where pdf sin(theta) is constant (inside a texel) and
-    // on cell edges, but converges slowly across a jump inside a cell. Row edges at 60, 90 and 120
-    // degrees fall on ring edges of a 20-ring grid (cos = 0.5, 0, -0.5); those at 30 and 150
-    // degrees cannot, so the polar rows are scaled to make pdf continuous there
-    // (L_0 sin 15 = L_1 sin 45, likewise rows 5 and 4): every other texel is free.
-    let (w, h) = (12, 6);
+    // 8 x 4 texels, all lit, luminance over three decades. The sampler is piecewise constant over
+    // the 8 x 3 patches between texel positions: u from (x + 1/2) / 8, v = 0, 1/3, 2/3, 1. Turned
+    // 22.5 degrees (half a column), the patch columns start at world u = x / 8, on the edges of
+    // the harness's 24 sectors; the patch rows end at 60 and 120 degrees, on ring edges of a
+    // 20-ring grid (cos = 0.5, -0.5). The harness integrates the density with adaptive quadrature,
+    // exact where pdf sin(theta) is constant (inside a patch), so every cell edge of the density
+    // lies on a grid edge.
+    let (w, h) = (8, 4);
     let mut rng = Rng::new(11);
-    let mut data: Vec<Vec3> = (0..w * h)
+    let data: Vec<Vec3> = (0..w * h)
         .map(|_| {
             let s = 10f32.powf(3.0 * rng.uniform() - 1.5);
             Vec3::new(s * (0.5 + rng.uniform()), s * (0.5 + rng.uniform()), s * (0.5 + rng.uniform()))
         })
         .collect();
-    let ratio = 45f32.to_radians().sin() / 15f32.to_radians().sin();
-    for x in 0..w {
-        data[x] = data[w + x] * ratio;
-        data[5 * w + x] = data[4 * w + x] * ratio;
-    }
-    let env = EnvMap::from_rgb(w, h, data, 30.0).unwrap();
+    let env = EnvMap::from_rgb(w, h, data, 22.5).unwrap();
     let cfg = lobes::chi2::Chi2Config::new(1_000_000, 20, 24, 0xe11);
     let r = lobes::chi2::chi2_test(
         |u| env.sample([u[0], u[1]]).map(|(d, _, _)| to_chi2(d)),
@@ -259,11 +457,22 @@ fn sampler_passes_the_chi_square_harness() {
     assert!((r.pdf_integral - 1.0).abs() < 1e-6, "{}", r.report);
 }
 
+/// The sampling weight of patch (x, y) as docs/envmap.md defines it: the mean luminance of its
+/// four corner texels times the mean of sin(theta) over its rows.
+fn patch_weight(data: &[Vec3], w: usize, h: usize, x: usize, y: usize) -> f64 {
+    let x1 = (x + 1) % w;
+    let corners =
+        lum(data[y * w + x]) + lum(data[y * w + x1]) + lum(data[(y + 1) * w + x]) + lum(data[(y + 1) * w + x1]);
+    let (t0, t1) = (PI * y as f64 / (h - 1) as f64, PI * (y + 1) as f64 / (h - 1) as f64);
+    0.25 * corners * (t0.cos() - t1.cos()) / (t1 - t0)
+}
+
 #[test]
-fn sampler_matches_the_texel_distribution() {
-    // A 64 x 32 sky with a sun and a black band: counts per quarter texel against the exact
-    // probabilities luminance x sin(theta_row) / total (uniform in (u, v) inside the texel).
+fn sampler_matches_the_patch_distribution() {
+    // A 64 x 32 sky with a sun and a black band: counts per quarter patch against the exact
+    // probabilities from the patch weights (uniform in (u, v) inside the patch).
     let (w, h) = (64, 32);
+    let rows = h - 1;
     let mut data = sky(w, h, Vec3::new(0.5, 0.7, 0.5), (4.0f64).to_radians().cos(), 50.0);
     for y in 20..24 {
         for x in 0..w {
@@ -271,49 +480,58 @@ fn sampler_matches_the_texel_distribution() {
         }
     }
     let env = EnvMap::from_rgb(w, h, data.clone(), 0.0).unwrap();
-    let weights: Vec<f64> = (0..w * h).map(|i| lum(data[i]) * (PI * ((i / w) as f64 + 0.5) / h as f64).sin()).collect();
+    let weights: Vec<f64> = (0..w * rows).map(|i| patch_weight(&data, w, h, i % w, i / w)).collect();
     let total: f64 = weights.iter().sum();
-    let sub = 2; // sub-bins per texel side
-    let (bw, bh) = (w * sub, h * sub);
+    let sub = 2; // sub-bins per patch side
+    let (bw, bh) = (w * sub, rows * sub);
+    // Sub-bin (bx, by) spans u in [(bx / sub + 1/2) / W, ...], v in [by / (sub (H - 1)), ...].
+    let bin_centre =
+        |bx: usize, by: usize| (((bx as f64 + 0.5) / sub as f64 + 0.5) / w as f64, (by as f64 + 0.5) / bh as f64);
     let mut expected = vec![0.0f64; bw * bh];
     for by in 0..bh {
         for bx in 0..bw {
             let p = weights[(by / sub) * w + bx / sub] / total / (sub * sub) as f64;
             expected[by * bw + bx] = p;
             // The density integrates to the same over the sub-bin: pdf sin(theta) is constant in
-            // a texel, so the integral is pdf(centre) sin(theta_centre) dtheta dphi.
-            let (u, v) = ((bx as f64 + 0.5) / bw as f64, (by as f64 + 0.5) / bh as f64);
+            // a patch, so the integral is pdf(centre) sin(theta_centre) dtheta dphi.
+            let (u, v) = bin_centre(bx, by);
             let d = mitsuba_direction(u, v).as_vec3();
             let integral = env.pdf(d) as f64 * (PI * v).sin() * (PI / bh as f64) * (2.0 * PI / bw as f64);
             assert!(
                 (integral - p).abs() <= 1e-5 * p + 1e-12,
-                "sub-bin ({bx}, {by}): pdf integrates to {integral:e}, the texel weights give {p:e}"
+                "sub-bin ({bx}, {by}): pdf integrates to {integral:e}, the patch weights give {p:e}"
             );
         }
     }
-    for y in 0..h {
+    for y in 0..rows {
         for x in 0..w {
             let p = weights[y * w + x] / total;
-            assert!((env.texel_pdf(x, y) - p).abs() <= 1e-12 + 1e-9 * p);
+            assert!((env.patch_probability(x, y) - p).abs() <= 1e-12 + 1e-9 * p);
         }
     }
 
     let n = 2_000_000usize;
     let mut observed = vec![0u64; bw * bh];
     let mut rng = Rng::new(0x5a);
-    let mut worst_pdf = 0.0f64;
+    let (mut worst_pdf, mut worst_radiance) = (0.0f64, 0.0f64);
     for _ in 0..n {
         let (d, l, pdf) = env.sample([rng.uniform(), rng.uniform()]).expect("a lit map always samples");
         let [u, v] = direction_to_uv(d).unwrap();
-        let (bx, by) = (((u * bw as f32) as usize).min(bw - 1), ((v * bh as f32) as usize).min(bh - 1));
+        let gx = (u as f64 * w as f64 - 0.5).rem_euclid(w as f64);
+        let gy = v as f64 * rows as f64;
+        let (bx, by) = (((gx * sub as f64) as usize).min(bw - 1), ((gy * sub as f64) as usize).min(bh - 1));
         observed[by * bw + bx] += 1;
-        // The returned pdf and radiance are the ones pdf() and eval() give for the direction.
-        let rel = (env.pdf(d) as f64 / pdf as f64 - 1.0).abs();
-        if env.eval(d) == l {
-            worst_pdf = worst_pdf.max(rel);
+        // The returned pdf and radiance are the ones pdf() and eval() give for the direction, to
+        // rounding: the direction is rounded to f32 and looked up again.
+        // The density jumps at patch edges, where that rounding can cross into the neighbour.
+        let on_edge = (gx - gx.round()).abs() < 1e-4 || (gy - gy.round()).abs() < 1e-4;
+        if !on_edge {
+            worst_pdf = worst_pdf.max((env.pdf(d) as f64 / pdf as f64 - 1.0).abs());
         }
+        worst_radiance = worst_radiance.max((env.eval(d) - l).abs().max_element() as f64 / 50.0);
     }
     assert!(worst_pdf < 1e-3, "sample's pdf differs from pdf() by {worst_pdf:e}");
+    assert!(worst_radiance < 1e-4, "sample's radiance differs from eval() by {worst_radiance:e} of the sun");
 
     // Pooled chi-square, referred to the chi-square distribution through Wilson-Hilferty.
     let (mut stat, mut dof, mut pool_o, mut pool_e, mut in_zero) = (0.0, 0usize, 0.0, 0.0, 0u64);
@@ -334,31 +552,47 @@ fn sampler_matches_the_texel_distribution() {
         dof += 1;
     }
     dof -= 1;
-    // Black texels get no samples (a few may round across an edge from a lit neighbour).
-    assert!(in_zero <= 10, "{in_zero} samples in black texels");
+    // Black patches get no samples (a few may round across an edge from a lit neighbour).
+    assert!(in_zero <= 10, "{in_zero} samples in black patches");
     let k = dof as f64;
     let z = ((stat / k).powf(1.0 / 3.0) - (1.0 - 2.0 / (9.0 * k))) / (2.0 / (9.0 * k)).sqrt();
-    assert!(z < 3.7, "chi2 = {stat:.1} on {dof} dof (z = {z:.2}): the sampler does not follow the texel weights");
+    assert!(z < 3.7, "chi2 = {stat:.1} on {dof} dof (z = {z:.2}): the sampler does not follow the patch weights");
 }
 
 #[test]
-fn pdf_is_zero_on_black_texels_and_at_the_poles() {
+fn pdf_is_zero_only_where_the_lookup_is_and_at_the_poles() {
     let (w, h) = (16, 8);
     let mut data = vec![Vec3::ONE; w * h];
-    data[3 * w + 5] = Vec3::ZERO;
+    // A black 2 x 2 block: the patch between its texels is black throughout.
+    for (x, y) in [(5, 3), (6, 3), (5, 4), (6, 4)] {
+        data[y * w + x] = Vec3::ZERO;
+    }
+    // A single black texel: the lookup rises from 0 at its position into lit neighbours.
+    data[2 * w + 11] = Vec3::ZERO;
     let env = EnvMap::from_rgb(w, h, data, 0.0).unwrap();
-    assert_eq!(env.pdf(env.texel_direction(5, 3)), 0.0);
-    assert!(env.pdf(env.texel_direction(6, 3)) > 0.0);
+    let patch_centre = mitsuba_direction(6.0 / w as f64, 3.5 / (h - 1) as f64).as_vec3();
+    assert_eq!(env.patch_probability(5, 3), 0.0);
+    assert_eq!(env.pdf(patch_centre), 0.0);
+    assert_eq!(env.eval(patch_centre), Vec3::ZERO);
+    // Next to the block, and at the lone black texel, the lookup and the density are both > 0.
+    let beside = mitsuba_direction(6.0 / w as f64, 2.5 / (h - 1) as f64).as_vec3();
+    assert!(env.pdf(beside) > 0.0 && env.eval(beside).min_element() > 0.0);
+    let lone = env.texel_direction(11, 2);
+    assert!(env.eval(lone).max_element() < 1e-5 && env.pdf(lone) > 0.0);
+    let off = mitsuba_direction(11.8 / w as f64, 2.3 / (h - 1) as f64).as_vec3();
+    assert!(env.eval(off).min_element() > 0.1 && env.pdf(off) > 0.0);
     assert_eq!(env.pdf(Vec3::Y), 0.0);
+    assert_eq!(env.pdf(-Vec3::Y), 0.0);
     assert_eq!(env.pdf(Vec3::ZERO), 0.0);
-    // A uniform white map is close to uniform on the sphere, 1 / (4 pi), at the equator.
+    // A uniform white map is close to uniform on the sphere, 1 / (4 pi), at the equator (the
+    // middle of a patch row there).
     let white = EnvMap::from_rgb(w, h, vec![Vec3::ONE; w * h], 0.0).unwrap();
-    let p = white.pdf(white.texel_direction(0, h / 2)) as f64;
+    let p = white.pdf(white.uv_to_world(0.3, 0.5)) as f64;
     assert!((p * 4.0 * PI - 1.0).abs() < 0.01, "{p}");
 }
 
 // ---------------------------------------------------------------------------------------------
-// 3. The MIS estimator
+// 4. The MIS estimator
 
 /// sum over strata of f(wi, wo) cos_i, cosine-distributed jittered strata (Malley's method with
 /// the polar map): an estimate of the directional albedo independent of every sampler in the
@@ -454,9 +688,12 @@ fn a_single_bright_texel_acts_as_a_point_light() {
     data[y0 * w + x0] = radiance;
     let deg = 45.0;
     let env = EnvMap::from_rgb(w, h, data, deg as f32).unwrap();
-    let (uc, vc) = ((x0 as f64 + 0.5) / w as f64, (y0 as f64 + 0.5) / h as f64);
+    let (uc, vc) = texel_uv(w, h, x0, y0);
     let wi_world = mitsuba_direction_rotated(uc, vc, deg);
-    let omega = texel_solid_angle(w, h, y0);
+    // The lookup spreads the texel as a tent over one texel spacing each way (du = 1 / W,
+    // dv = 1 / (H - 1)); its solid angle is about that of one spacing around the texel.
+    let (du, dv) = (1.0 / w as f64, 1.0 / (h - 1) as f64);
+    let omega = 2.0 * PI * PI * (PI * vc).sin() * du * dv;
     // A normal about 40 degrees from the texel, and a viewer on the other side.
     let axis = wi_world.cross(Vec3::Y).normalize();
     let rot = |v: Vec3, a: f32| glam::Quat::from_axis_angle(axis, a) * v;
@@ -478,29 +715,30 @@ fn a_single_bright_texel_acts_as_a_point_light() {
         ),
     ] {
         let point = m.eval(wi, wo).as_dvec3() * wi.z as f64 * radiance.as_dvec3() * omega;
-        // The exact integral over the texel (midpoint rule, 32 x 32 nodes), for a tight check.
-        let mut exact = glam::DVec3::ZERO;
-        let k = 32;
+        // The exact integral over the tent (midpoint rule, 64 x 64 nodes), for a tight check.
+        let mut exact = DVec3::ZERO;
+        let k = 64;
         for a in 0..k {
             for b in 0..k {
-                let u = (x0 as f64 + (a as f64 + 0.5) / k as f64) / w as f64;
-                let v = (y0 as f64 + (b as f64 + 0.5) / k as f64) / h as f64;
+                let (su, sv) = (2.0 * (a as f64 + 0.5) / k as f64 - 1.0, 2.0 * (b as f64 + 0.5) / k as f64 - 1.0);
+                let tent = (1.0 - su.abs()) * (1.0 - sv.abs());
+                let (u, v) = (uc + su * du, vc + sv * dv);
                 let d = mitsuba_direction_rotated(u, v, deg);
                 let l = frame.to_local(d);
-                let dw = (PI * v).sin() * (PI / (h * k) as f64) * (2.0 * PI / (w * k) as f64);
-                exact += m.eval(l, wo).as_dvec3() * l.z as f64 * radiance.as_dvec3() * dw;
+                let dw = 2.0 * PI * PI * (PI * v).sin() * (2.0 * du / k as f64) * (2.0 * dv / k as f64);
+                exact += m.eval(l, wo).as_dvec3() * l.z as f64 * radiance.as_dvec3() * tent * dw;
             }
         }
         let mut rng = Rng::new(77);
         let est = reflected_radiance_env_visible(&m, &frame, wo_world, &env, &mut rng, 20_000, |_| true);
         for c in 0..3 {
             let (e, p, x) = (est.mean[c] as f64, point[c], exact[c]);
-            // The texel spans about 1.4 degrees: f cos_i varies by about a percent across it, and
-            // to first order that averages out.
+            // The tent spans about 2.8 degrees: f cos_i varies by a few percent across it, and to
+            // first order that averages out.
             assert!((e - p).abs() <= 0.01 * p + 4.0 * est.std_error[c] as f64, "{name} ch {c}: {e} vs point {p}");
             assert!(
                 (e - x).abs() <= 1e-3 * x + 4.0 * est.std_error[c] as f64,
-                "{name} ch {c}: {e} +- {} vs texel integral {x}",
+                "{name} ch {c}: {e} +- {} vs tent integral {x}",
                 est.std_error[c]
             );
         }
@@ -508,7 +746,7 @@ fn a_single_bright_texel_acts_as_a_point_light() {
         let mut rng = Rng::new(78);
         let dark = reflected_radiance_env_visible(&m, &frame, wo_world, &env, &mut rng, 500, |_| false);
         assert_eq!(dark.mean, Vec3::ZERO);
-        // Occluding only the texel's direction, too.
+        // Occluding only the texel's surroundings, too.
         let mut rng = Rng::new(79);
         let shadow =
             reflected_radiance_env_visible(&m, &frame, wo_world, &env, &mut rng, 500, |d| d.dot(wi_world) < 0.99);
@@ -535,7 +773,111 @@ fn power_heuristic_is_safe() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// 4. Bad input
+// 5. The generated maps
+
+/// FNV-1a, 64 bits, over the little-endian bytes of the f32 channels, row-major RGB (the checksum
+/// `scripts/mitsuba-envmap-table.py` records for Mitsuba's file).
+fn fnv1a64(data: &[Vec3]) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    for b in data.iter().flat_map(|c| c.to_array()).flat_map(f32::to_le_bytes) {
+        h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// `bench_sky` writes the texels `write_env()` of shared/anchors/mitsuba_render.py writes: the
+/// checksum, extremes and sun size of Mitsuba's file were recorded by
+/// `scripts/mitsuba-envmap-table.py` (the largest difference there was 0: the files are
+/// bit-identical), and the committed scenes/env/bench-sky.exr is that map.
+#[test]
+fn bench_sky_is_the_mitsuba_anchors_map() {
+    let text = std::fs::read_to_string(data_file("mitsuba_env_bench_sky.json")).unwrap();
+    let want: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let (w, h) = (want["width"].as_u64().unwrap() as usize, want["height"].as_u64().unwrap() as usize);
+    assert_eq!((w, h), (512, 256));
+    let sky = bench_sky(w, h);
+    assert_eq!(sky.len(), w * h);
+    let max = sky.iter().map(|c| c.max_element()).fold(0.0f32, f32::max);
+    let min = sky.iter().map(|c| c.min_element()).fold(f32::INFINITY, f32::min);
+    let sun = sky.iter().filter(|c| c.x > 100.0).count();
+    // The JSON holds the f32 values printed as f64; compare in f32.
+    assert_eq!(max, want["max"].as_f64().unwrap() as f32);
+    assert_eq!(min, want["min"].as_f64().unwrap() as f32);
+    assert_eq!(sun as u64, want["texels_in_sun"].as_u64().unwrap());
+    let sum = format!("{:016x}", fnv1a64(&sky));
+    assert_eq!(sum, want["fnv1a64_f32_le_rgb_row_major"].as_str().unwrap(), "texels differ from Mitsuba's file");
+    // A known texel by hand: row 0, column 0 looks almost straight up (theta = pi / 512), so the
+    // gradient is 0.3 + 0.7 cos(pi / 512) and there is no sun.
+    let g = 0.3 + 0.7 * (PI / 512.0).cos();
+    assert_eq!(sky[0], DVec3::new(0.6 * g, 0.8 * g, g).as_vec3());
+
+    let committed = EnvMap::from_file(scenes_env("bench-sky.exr"), 0.0).unwrap();
+    assert_eq!((committed.width(), committed.height()), (w, h));
+    for (i, c) in sky.iter().enumerate() {
+        assert_eq!(committed.texel(i % w, i / w), *c, "scenes/env/bench-sky.exr texel {i} (rerun make-envmaps)");
+    }
+}
+
+#[test]
+fn studio_map_is_current_and_lights_what_it_says() {
+    let (w, h) = (512, 256);
+    let studio_map = studio(w, h);
+    let committed = EnvMap::from_file(scenes_env("studio.exr"), 0.0).unwrap();
+    assert_eq!((committed.width(), committed.height()), (w, h));
+    for (i, c) in studio_map.iter().enumerate() {
+        let t = committed.texel(i % w, i / w);
+        // Equal up to the last bits the platform's libm may give sin / atan differently.
+        assert!((t - *c).abs().max_element() <= 1e-6 * c.max_element(), "scenes/env/studio.exr texel {i}: {t} vs {c}");
+    }
+    let env = EnvMap::from_rgb(w, h, studio_map, 0.0).unwrap();
+    let at = |azimuth: f64, elevation: f64| {
+        let (a, e) = (azimuth.to_radians(), elevation.to_radians());
+        env.eval(Vec3::new((e.cos() * a.sin()) as f32, e.sin() as f32, (-e.cos() * a.cos()) as f32))
+    };
+    // The floor is darker than the sky, the softboxes much brighter, the sun brightest.
+    let (floor, sky) = (at(70.0, -40.0), at(300.0, 20.0));
+    assert!(lum(floor) < 0.1 && lum(sky) > 0.25 && lum(sky) < 0.5, "floor {floor}, sky {sky}");
+    let key = at(145.0, 30.0);
+    let fill = at(235.0, 12.0);
+    let rim = at(20.0, 50.0);
+    let sun = at(100.0, 62.0);
+    assert!(lum(key) > 10.0 && key.x > key.z, "the key light is bright and warm: {key}");
+    assert!(lum(fill) > 3.0 && fill.z > fill.x, "the fill light is cool: {fill}");
+    assert!(rim.x > 2.0 * rim.y && lum(rim) > 10.0, "the rim light is orange: {rim}");
+    assert!(lum(sun) > 200.0, "the sun: {sun}");
+    // The softboxes have edges: a few degrees outside the key light is sky again.
+    assert!(lum(at(145.0 + 22.0, 30.0)) < 1.0 && lum(at(145.0, 30.0 + 15.0)) < 1.0);
+}
+
+#[test]
+fn write_exr_round_trips_and_refuses_bad_data() {
+    let dir = test_dir("write-exr");
+    let (w, h) = (64, 32);
+    let data = sky(w, h, Vec3::new(0.2, 0.9, 0.1), 0.995, 80.0);
+    let p = dir.join("sky.exr");
+    write_exr(&p, w, h, &data).unwrap();
+    let env = EnvMap::from_file(&p, 0.0).unwrap();
+    for (i, c) in data.iter().enumerate() {
+        assert_eq!(env.texel(i % w, i / w), *c, "32-bit float channels keep every texel");
+    }
+    let leftovers: Vec<_> = std::fs::read_dir(&*dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(leftovers.len(), 1, "no temporary file is left: {leftovers:?}");
+
+    let e = write_exr(dir.join("short.exr"), w, h, &data[1..]).unwrap_err();
+    assert!(e.to_string().contains("short.exr") && e.to_string().contains("2048 RGB values, got 2047"), "{e}");
+    let mut bad = data.clone();
+    bad[70] = Vec3::new(1.0, f32::NAN, 0.0);
+    let e = write_exr(dir.join("nan.exr"), w, h, &bad).unwrap_err();
+    assert!(e.to_string().contains("nan.exr") && e.to_string().contains("column 6, row 1"), "{e}");
+    bad[70] = Vec3::new(1.0, -1.0, 0.0);
+    assert!(write_exr(dir.join("negative.exr"), w, h, &bad).is_err());
+    let e = write_exr(dir.join("no-such-folder/sky.exr"), w, h, &data).unwrap_err();
+    assert!(e.to_string().contains("no-such-folder/sky.exr"), "{e}");
+    assert!(!dir.join("short.exr").exists() && !dir.join("nan.exr").exists());
+}
+
+// ---------------------------------------------------------------------------------------------
+// 6. Bad input
 
 fn load_err(path: &PathBuf) -> lobes::envmap::EnvMapError {
     match EnvMap::from_file(path, 0.0) {
@@ -672,6 +1014,10 @@ fn wrong_aspect_is_an_error_naming_the_size() {
     assert!(matches!(e.kind, EnvMapErrorKind::WrongAspect { .. }), "{e}");
     let e = EnvMap::from_rgb(0, 0, vec![], 0.0).unwrap_err();
     assert!(matches!(e.kind, EnvMapErrorKind::WrongAspect { .. }), "{e}");
+    let e = EnvMap::from_rgb(2, 1, vec![Vec3::ONE; 2], 0.0).unwrap_err();
+    assert_eq!(e.kind, EnvMapErrorKind::TooSmall { width: 2, height: 1 }, "{e}");
+    assert!(e.to_string().contains("2 x 1") && e.to_string().contains("at least 2 rows"), "{e}");
+    assert!(EnvMap::from_rgb(4, 2, vec![Vec3::ONE; 8], 0.0).is_ok(), "4 x 2 is the smallest map");
     let e = EnvMap::from_rgb(8, 4, vec![Vec3::ONE; 31], 0.0).unwrap_err();
     assert!(matches!(e.kind, EnvMapErrorKind::DataLength { found: 31, .. }), "{e}");
     let e = EnvMap::from_rgb(40000, 20000, vec![], 0.0).unwrap_err();
