@@ -113,10 +113,12 @@ impl Light {
         }
     }
 
-    /// The quad's placement: the unit square [0,1]^2 in z = 0 mapped onto the parallelogram.
+    /// The quad's placement: the unit square centred at the origin in z = 0 (`Shape::Quad` of
+    /// width and height 1) mapped onto the parallelogram, its +z onto the emitting side.
     pub fn quad_to_world(corner: Vec3, edge_u: Vec3, edge_v: Vec3) -> Affine3A {
         let (n, _) = Light::quad_frame(edge_u, edge_v);
-        Affine3A::from_cols(edge_u.into(), edge_v.into(), n.into(), corner.into())
+        let centre = corner + (edge_u + edge_v) * 0.5;
+        Affine3A::from_cols(edge_u.into(), edge_v.into(), n.into(), centre.into())
     }
 }
 

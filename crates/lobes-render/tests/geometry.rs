@@ -805,3 +805,23 @@ fn shape_parameters_are_checked() {
     }
     Shape::Torus { major: 1.0, minor: 0.99 }.validate().unwrap();
 }
+
+#[test]
+fn hits_name_the_instance_they_were_given_as() {
+    // Instances in an order the BVH's build reorders: hits and shadow tests must still report
+    // each one's own index.
+    let xs = [5.0f32, -3.0, 0.0, 9.0, -7.0, 2.0, -1.0, 12.0];
+    let instances = xs
+        .iter()
+        .map(|&x| Instance::new(Shape::Sphere { radius: 0.5 }, Affine3A::from_translation(Vec3::new(x, 0.0, 0.0))))
+        .collect();
+    let g = Geometry::new(instances);
+    for (i, &x) in xs.iter().enumerate() {
+        let ray = Ray { o: Vec3::new(x, 0.0, 5.0), d: Vec3::new(0.0, 0.0, -1.0) };
+        let hit = g.intersect(&ray, f32::INFINITY).expect("the ray hits the sphere below it");
+        assert_eq!(hit.instance, i as u32, "sphere at x = {x}");
+        assert!((hit.p - Vec3::new(x, 0.0, 0.5)).length() < 1e-5);
+        assert!(g.occluded(&ray, 10.0));
+        assert!(!g.occluded(&Ray { o: Vec3::new(x, 3.0, 5.0), d: ray.d }, 10.0));
+    }
+}

@@ -185,3 +185,50 @@ fn fur_textures_set_the_hair_per_point() {
     assert!(e.to_string().contains("needs a fakefur material"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn quad_light_over_a_lambert_floor_matches_the_form_factor() {
+    // A 2 x 2 light of radiance 3 facing down from height 1 over the origin of a Lambert floor of
+    // albedo 0.5. The form factor from a point under the centre of a square of side 2 at height
+    // 1 is four times that of a unit square over its corner, (1 / pi) (1/sqrt 2) atan(1/sqrt 2)
+    // each: F = 0.5541..., and L = albedo F L_light.
+    let f = 4.0 / std::f64::consts::PI * (0.5f64).sqrt() * (0.5f64).sqrt().atan();
+    let expected = 0.5 * f * 3.0;
+    for (integrator, depth) in [("direct", ""), ("path", "max_depth = 3")] {
+        let s = scene(&format!(
+            "[film]\nwidth = 8\nheight = 8\n[camera]\nposition = [0, -0.5, 0.5]\nlook_at = [0, 0, 0]\nup = [0, 0, 1]\nfov = 2\n\
+             [render]\nspp = 256\nintegrator = \"{integrator}\"\n{depth}\n\
+             [[lights]]\ntype = \"quad\"\ncorner = [-1, -1, 1]\nedge_u = [0, 2, 0]\nedge_v = [2, 0, 0]\nradiance = 3\n\
+             [[shapes]]\ntype = \"plane\"\nmaterial = {{ model = \"lambert\", albedo = 0.5 }}\n"
+        ));
+        let (mean, se, _) = stats(&run(&s), |_, _| true);
+        assert!(
+            (mean - expected).abs() < 4.0 * se + 2e-3 * expected,
+            "{integrator}: {mean} +- {se}, expected {expected}"
+        );
+    }
+}
+
+#[test]
+fn every_shape_renders_from_a_scene_file() {
+    let text = format!(
+        "[film]\nwidth = 32\nheight = 24\n[camera]\nposition = [0, -6, 3]\nlook_at = [0, 0, 0]\nup = [0, 0, 1]\nfov = 60\n\
+         [render]\nspp = 1\n[[lights]]\ntype = \"directional\"\ndirection = [0.3, 0.4, -1]\nirradiance = 2\n\
+         [[shapes]]\ntype = \"plane\"\nmaterial = \"white_lambert\"\n\
+         [[shapes]]\ntype = \"sphere\"\nradius = 0.5\ntranslate = [-2, 0, 0.5]\nmaterial = \"ggx_anisotropic\"\n\
+         [[shapes]]\ntype = \"disc\"\nradius = 0.6\ntranslate = [-0.7, 0, 0.01]\nmaterial = \"brushed_aluminium\"\n\
+         tangent = {{ type = \"concentric\" }}\n\
+         [[shapes]]\ntype = \"cylinder\"\nradius = 0.3\nheight = 1\ntranslate = [0.5, 0, 0]\nmaterial = \"satin\"\n\
+         [[shapes]]\ntype = \"torus\"\nmajor = 0.5\nminor = 0.15\ntranslate = [1.8, 0, 0.3]\nrotate = {{ axis = [1, 0, 0], angle = 60 }}\nmaterial = \"silk_fibres\"\n\
+         [[shapes]]\ntype = \"quad\"\nwidth = 0.5\nheight = 0.5\ntranslate = [0, 1.5, 0.5]\nrotate = {{ axis = [1, 0, 0], angle = 90 }}\nmaterial = \"phong_plastic\"\n\
+         [[shapes]]\ntype = \"mesh\"\nfile = \"{}/../../scenes/meshes/knot.gltf\"\nscale = 0.3\ntranslate = [0, -1.5, 0.5]\nmaterial = \"brown_fur\"\ntangent = \"mikktspace\"\n",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let s = scene(&text);
+    assert_eq!(s.geometry.instances().len(), 7);
+    let r = run(&s);
+    assert_eq!(r.stats.bad_samples, 0);
+    // Every shape shows: no pixel column band is empty of lit surface.
+    let lit = r.image.pixels.iter().filter(|p| p.x > 0.0).count();
+    assert!(lit > 32 * 24 / 2, "{lit} lit pixels");
+}

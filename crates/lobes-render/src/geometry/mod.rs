@@ -369,7 +369,9 @@ impl Geometry {
             return None;
         }
         let mut best: Option<(u32, Candidate)> = None;
-        self.top.traverse(Vec3A::from(ray.o), Vec3A::from(ray.d), t_max, |i, limit| {
+        self.top.traverse(Vec3A::from(ray.o), Vec3A::from(ray.d), t_max, |slot, limit| {
+            // The BVH names its leaves' boxes by slot; `order` maps a slot to the instance.
+            let i = self.top.order[slot as usize];
             let c = self.instances[i as usize].candidate(ray, limit)?;
             best = Some((i, c));
             Some(c.t)
@@ -382,7 +384,9 @@ impl Geometry {
         if !(ray.o.is_finite() && ray.d.is_finite()) {
             return false;
         }
-        self.top.any(Vec3A::from(ray.o), Vec3A::from(ray.d), t_max, |i| self.instances[i as usize].occluded(ray, t_max))
+        self.top.any(Vec3A::from(ray.o), Vec3A::from(ray.d), t_max, |slot| {
+            self.instances[self.top.order[slot as usize] as usize].occluded(ray, t_max)
+        })
     }
 }
 

@@ -9,7 +9,7 @@ pub mod reader;
 
 use crate::camera::{Camera, CameraError};
 use crate::film::Filter;
-use crate::geometry::{Geometry, Instance, Shape};
+use crate::geometry::{Geometry, Instance, Mesh, MeshAccel, Shape};
 use crate::light::{Environment, Light};
 use crate::scene::{FilmSettings, FurMaps, Integrator, MAX_DEPTH, MAX_PIXELS, MAX_SIDE, MAX_SPP, Object, Scene};
 use crate::tangent::{DEFAULT_ROTATION_SCALE_DEGREES, Rotation, TangentField, TangentSource};
@@ -25,6 +25,8 @@ use toml::Value;
 /// Largest coordinate magnitude accepted anywhere in a scene: far beyond any scene's extent, and
 /// small enough that squared distances stay finite in f32.
 const MAX_COORD: f64 = 1e9;
+/// Side of a `plane` shape by default: a floor that reaches the horizon of any preview scene.
+const PLANE_SIZE: f64 = 1000.0;
 /// Largest light intensity / radiance component accepted (f32 headroom for products with f).
 const MAX_POWER: f64 = 1e12;
 
@@ -174,6 +176,19 @@ impl<'d, 't> Reader<'d, 't> {
         Ok(Arc::new(tex))
     }
 
+    /// A mesh shape's `file` (OBJ or glTF 2.0), with MikkTSpace tangents generated when the
+    /// file has UVs but no tangents and the shape asks for them.
+    fn mesh(&self, t: &Table) -> Result<Arc<MeshAccel>, SceneError> {
+        let file = t.string("file")?.ok_or_else(|| t.err("file", "missing; an .obj, .gltf or .glb file"))?;
+        let mut mesh = Mesh::load(&self.resolve(file)).map_err(|e| t.err("file", e.to_string()))?;
+        let wants_tangents = matches!(t.table.get("tangent"), Some(Value::String(s)) if s == "mikktspace")
+            || matches!(t.table.get("tangent"), Some(Value::Table(m)) if m.get("type").and_then(Value::as_str) == Some("mikktspace"));
+        if wants_tangents && mesh.tangents.is_none() {
+            mesh.generate_mikktspace().map_err(|e| t.err("tangent", e.to_string()))?;
+        }
+        MeshAccel::new(mesh).map(Arc::new).map_err(|e| t.err("file", e.to_string()))
+    }
+
     /// A shape's `fur` table: the hair density, length and radii of its `fakefur` material, each a
     /// number or `{ file = ..., channel = ..., scale = ... }` (texel value x scale); those it
     /// leaves out keep the material's values.
@@ -312,14 +327,38 @@ impl<'d, 't> Reader<'d, 't> {
     }
 
     fn shape(&self, t: &Table) -> Result<(Shape, Affine3A, Object), SceneError> {
-        let kind = t.choice("type", &["sphere"])?;
-        let shape = match kind {
-            "sphere" => Shape::Sphere { radius: t.positive("radius", Some(1.0), MAX_COORD)? as f32 },
-            _ => unreachable!("choice() returns one of the listed types"),
+        let kind = t.choice("type", &["sphere", "disc", "quad", "plane", "cylinder", "torus", "mesh"])?;
+        let len = |key: &'static str, default: Option<f64>| -> Result<f32, SceneError> {
+            Ok(t.positive(key, default, MAX_COORD)? as f32)
         };
+        let shape = match kind {
+            "sphere" => Shape::Sphere { radius: len("radius", Some(1.0))? },
+            "disc" => Shape::Disc { radius: len("radius", Some(1.0))? },
+            "quad" => Shape::Quad { width: len("width", Some(1.0))?, height: len("height", Some(1.0))? },
+            "plane" => {
+                let size = len("size", Some(PLANE_SIZE))?;
+                Shape::Quad { width: size, height: size }
+            }
+            "cylinder" => Shape::Cylinder { radius: len("radius", Some(1.0))?, height: len("height", Some(1.0))? },
+            "torus" => Shape::Torus { major: len("major", Some(1.0))?, minor: len("minor", Some(0.25))? },
+            _ => Shape::Mesh(self.mesh(t)?),
+        };
+        shape.validate().map_err(|e| t.err("type", e.to_string()))?;
         let to_world = transform(t)?;
         let material = self.material(t, "material")?;
         let tangent = self.tangent_field(t)?;
+        if let Shape::Mesh(m) = &shape {
+            let mesh = m.mesh();
+            if tangent.needs_uv() && !mesh.has_uvs() {
+                return Err(t.err(
+                    "tangent",
+                    format!(
+                        "this tangent field reads uv coordinates, and {} has none; use radial, concentric or axis",
+                        mesh.name
+                    ),
+                ));
+            }
+        }
         let fur = match t.table("fur")? {
             Some(f) => Some(self.fur_maps(&f, &material)?),
             None => None,
@@ -389,23 +428,45 @@ fn camera(t: &Table, film: &FilmSettings) -> Result<Camera, SceneError> {
     })
 }
 
-/// A light, and for a quad the shape that makes it visible.
+/// A light, and for a quad the shape (a unit quad, placed) that makes it visible.
 fn light(t: &Table, instance: u32) -> Result<(Light, Option<(Shape, Affine3A)>), SceneError> {
-    let kind = t.choice("type", &["point", "directional"])?;
-    let light = match kind {
-        "point" => Light::Point {
-            position: t.vec3("position", None, MAX_COORD)?,
-            intensity: t.color("intensity", None, MAX_POWER)?,
-        },
-        _ => {
+    let kind = t.choice("type", &["point", "directional", "quad"])?;
+    let (light, shape) = match kind {
+        "point" => (
+            Light::Point {
+                position: t.vec3("position", None, MAX_COORD)?,
+                intensity: t.color("intensity", None, MAX_POWER)?,
+            },
+            None,
+        ),
+        "directional" => {
             let d = t.vec3("direction", None, MAX_COORD)?;
             let direction = d.try_normalize().ok_or_else(|| t.err("direction", "must not be zero"))?;
-            Light::Directional { direction, irradiance: t.color("irradiance", None, MAX_POWER)? }
+            (Light::Directional { direction, irradiance: t.color("irradiance", None, MAX_POWER)? }, None)
+        }
+        _ => {
+            let corner = t.vec3("corner", None, MAX_COORD)?;
+            let edge_u = t.vec3("edge_u", None, MAX_COORD)?;
+            let edge_v = t.vec3("edge_v", None, MAX_COORD)?;
+            // Edges this close to parallel (or zero) span no area that f32 can hold.
+            if edge_u.cross(edge_v).length() <= 1e-12 * edge_u.length_squared().max(edge_v.length_squared()).max(1e-30)
+            {
+                return Err(t.err("edge_v", "edge_u and edge_v must be non-zero and not parallel"));
+            }
+            let light = Light::Quad {
+                corner,
+                edge_u,
+                edge_v,
+                radiance: t.color("radiance", None, MAX_POWER)?,
+                two_sided: t.boolean("two_sided", false)?,
+                instance,
+            };
+            let to_world = Light::quad_to_world(corner, edge_u, edge_v);
+            (light, Some((Shape::Quad { width: 1.0, height: 1.0 }, to_world)))
         }
     };
-    let _ = instance;
     t.finish()?;
-    Ok((light, None))
+    Ok((light, shape))
 }
 
 /// The shape's placement: `scale`, then each `rotate` in order, then `translate`.
