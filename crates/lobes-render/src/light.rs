@@ -122,17 +122,6 @@ impl Light {
     }
 }
 
-/// The environment: a map of radiance at infinity, times `scale`.
-#[derive(Debug, Clone)]
-pub struct Environment {
-    pub map: EnvMap,
-    pub scale: f32,
-}
-
-impl Environment {
-    /// Radiance arriving along world direction `-d` (looking along `d`).
-    #[inline]
-    pub fn eval(&self, d: Vec3) -> Vec3 {
-        self.map.eval(d) * self.scale
-    }
-}
+/// The environment: a map of radiance at infinity (with its own scale,
+/// [`EnvMap::set_scale`]), and its importance sampler.
+pub type Environment = EnvMap;

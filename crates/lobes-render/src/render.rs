@@ -5,8 +5,9 @@
 //! take rows.
 
 use crate::film::Image;
-use crate::integrator::{Stats, radiance};
-use crate::scene::Scene;
+use crate::geometry::Ray;
+use crate::integrator::{CHUNK, Stats, direct_chunk, radiance};
+use crate::scene::{Integrator, Scene};
 use glam::Vec3;
 use lobes::rng::Rng;
 use rayon::prelude::*;
@@ -51,11 +52,23 @@ pub fn render(scene: &Scene, progress: &(dyn Fn(u64, u64) + Sync), cancel: &Atom
                 let index = y as u64 * w as u64 + x as u64;
                 let mut rng = Rng::new(pixel_seed(scene.seed, index));
                 let mut sum = Vec3::ZERO;
-                for _ in 0..spp {
-                    let [dx, dy] = scene.film.filter.offset([rng.uniform(), rng.uniform()]);
-                    let fx = (x as f32 + 0.5 + dx) / w as f32;
-                    let fy = (y as f32 + 0.5 + dy) / h as f32;
-                    sum += radiance(scene, scene.camera.ray(fx, fy), &mut rng, &mut stats);
+                let mut done = 0;
+                while done < spp {
+                    let n = (spp - done).min(CHUNK as u32) as usize;
+                    let mut rays = [Ray { o: Vec3::ZERO, d: Vec3::Z }; CHUNK];
+                    for ray in rays.iter_mut().take(n) {
+                        let [dx, dy] = scene.film.filter.offset([rng.uniform(), rng.uniform()]);
+                        let fx = (x as f32 + 0.5 + dx) / w as f32;
+                        let fy = (y as f32 + 0.5 + dy) / h as f32;
+                        *ray = scene.camera.ray(fx, fy);
+                    }
+                    sum += match scene.integrator {
+                        Integrator::Direct => direct_chunk(scene, &rays[..n], &mut rng, &mut stats),
+                        Integrator::Path { .. } => {
+                            rays[..n].iter().map(|r| radiance(scene, *r, &mut rng, &mut stats)).sum()
+                        }
+                    };
+                    done += n as u32;
                 }
                 *px = sum / spp as f32;
             }

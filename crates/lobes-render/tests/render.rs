@@ -20,7 +20,7 @@ fn run(s: &Scene) -> Rendered {
 
 /// A constant environment of radiance `l`.
 fn constant_env(l: f32) -> Environment {
-    Environment { map: EnvMap::from_rgb(8, 4, vec![Vec3::splat(l); 32], 0.0).unwrap(), scale: 1.0 }
+    EnvMap::from_rgb(8, 4, vec![Vec3::splat(l); 32], 0.0).unwrap()
 }
 
 /// Mean and standard error of the pixels `keep` selects (first channel).

@@ -196,8 +196,15 @@ pub struct EnvMap {
     /// to 1.
     marginal: Vec<f64>,
     /// Per patch row, the conditional cumulative distribution over its `width` patches:
-    /// `width + 1` entries each.
+    /// `width + 1` entries each (for [`EnvMap::patch_probability`]).
     conditional: Vec<f64>,
+    /// Per patch row, the same conditional distribution as an alias table (Walker 1977, "An
+    /// efficient method for generating discrete random variables with general distributions",
+    /// ACM TOMS 3(3); Vose's construction), `width` entries each: [`EnvMap::sample`] picks a
+    /// patch in a row with one lookup instead of a binary search.
+    alias: Vec<Alias>,
+    /// The density in (u, v) of each patch, `W (H - 1) P(patch)`, for [`EnvMap::pdf`].
+    patch_pdf_uv: Vec<f32>,
     /// What was repaired while loading (texels set to 0), one line each.
     pub warnings: Vec<String>,
 }
@@ -256,10 +263,58 @@ fn find_interval(cdf: &[f64], u: f64) -> usize {
     cdf.partition_point(|&c| c <= u).saturating_sub(1).min(n - 1)
 }
 
+/// A direction's place in the map ([`EnvMap::locate`]): its patch point and sin(theta), or
+/// nothing for a zero or non-finite direction.
+#[derive(Debug, Clone, Copy)]
+pub struct Location(Option<(PatchPoint, f64)>);
+
+/// A hint to load the cache line holding `v`; it changes no state a program can observe.
+#[inline(always)]
+fn prefetch<T>(v: &T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch of a valid reference's address cannot fault and has no effect beyond
+    // the cache.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>((v as *const T).cast());
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = v;
+}
+
+/// One column of an alias table: keep this column when the uniform fraction is below
+/// `threshold`, else take `alias`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Alias {
+    threshold: f32,
+    alias: u32,
+}
+
+/// The alias table of `p` (non-negative, summing to 1), by Vose's method.
+fn alias_table(p: &[f64]) -> Vec<Alias> {
+    let n = p.len();
+    let mut scaled: Vec<f64> = p.iter().map(|&x| x * n as f64).collect();
+    let mut table = vec![Alias { threshold: 1.0, alias: 0 }; n];
+    let (mut small, mut large): (Vec<usize>, Vec<usize>) = (0..n).partition(|&i| scaled[i] < 1.0);
+    while let (Some(&s), Some(&l)) = (small.last(), large.last()) {
+        small.pop();
+        table[s] = Alias { threshold: scaled[s] as f32, alias: l as u32 };
+        scaled[l] -= 1.0 - scaled[s];
+        if scaled[l] < 1.0 {
+            large.pop();
+            small.push(l);
+        }
+    }
+    // What is left holds (up to rounding) exactly one column's worth: keep it always.
+    for i in small.into_iter().chain(large) {
+        table[i] = Alias { threshold: 1.0, alias: i as u32 };
+    }
+    table
+}
+
 /// A point of the bilinear lookup: patch (x, y) spans the texels (x, y), (x + 1 mod W, y),
 /// (x, y + 1) and (x + 1 mod W, y + 1); (fx, fy) in [0, 1]^2 is the position inside it.
 #[derive(Debug, Clone, Copy)]
-struct PatchPoint {
+pub struct PatchPoint {
     x: usize,
     y: usize,
     fx: f64,
@@ -440,6 +495,15 @@ impl EnvMap {
         }
         marginal.iter_mut().for_each(|c| *c /= total_sum);
         marginal[rows] = 1.0;
+        let mut alias = Vec::with_capacity(rows * width);
+        let mut patch_pdf_uv = Vec::with_capacity(rows * width);
+        for y in 0..rows {
+            let cdf = &conditional[y * (width + 1)..(y + 1) * (width + 1)];
+            let p: Vec<f64> = cdf.windows(2).map(|c| c[1] - c[0]).collect();
+            alias.extend(alias_table(&p));
+            let p_row = marginal[y + 1] - marginal[y];
+            patch_pdf_uv.extend(p.iter().map(|&pc| (p_row * pc * (width * rows) as f64) as f32));
+        }
 
         let r = (rotation_deg as f64).to_radians();
         Ok(EnvMap {
@@ -452,6 +516,8 @@ impl EnvMap {
             scale: 1.0,
             marginal,
             conditional,
+            alias,
+            patch_pdf_uv,
             warnings,
         })
     }
@@ -572,6 +638,7 @@ impl EnvMap {
     /// The radiance arriving from world direction `d` (toward the map; need not be unit length):
     /// the bilinear blend of the four nearest texels in Mitsuba's convention, times the scale.
     /// Zero for a zero or non-finite vector.
+    #[inline]
     pub fn eval(&self, d: Vec3) -> Vec3 {
         match uv_f64(self.world_to_map(d).as_dvec3()) {
             Some((u, v)) => self.blend(self.patch_point(u, v)) * self.scale,
@@ -592,49 +659,104 @@ impl EnvMap {
     /// Draws a direction toward the environment from `u` in [0, 1)^2: returns the world direction
     /// (unit), the radiance [`EnvMap::eval`] gives for it and its solid-angle density (1/sr).
     /// `None` only where the density would be infinite or zero (u exactly on a pole, or rounding).
+    /// The patch row comes from `u[0]` by binary search in the marginal distribution (a small
+    /// table), the patch in the row from `u[1]` by its alias table; what is left of each number
+    /// places the point inside the patch.
+    #[inline]
     pub fn sample(&self, u: [f32; 2]) -> Option<(Vec3, Vec3, f32)> {
         let (w, rows) = (self.width, self.height - 1);
         let u0 = (u[0] as f64).clamp(0.0, 1.0);
-        let u1 = (u[1] as f64).clamp(0.0, 1.0);
         let y = find_interval(&self.marginal, u0);
         let p_row = self.marginal[y + 1] - self.marginal[y];
-        let c = &self.conditional[y * (w + 1)..(y + 1) * (w + 1)];
-        let x = find_interval(c, u1);
-        let p_col = c[x + 1] - c[x];
-        if !(p_row > 0.0 && p_col > 0.0) {
+        if p_row <= 0.0 {
             return None;
         }
-        // The position inside the patch, reusing what is left of each number.
         let fy = ((u0 - self.marginal[y]) / p_row).clamp(0.0, 1.0);
-        let fx = ((u1 - c[x]) / p_col).clamp(0.0, 1.0);
-        let uu = (x as f64 + 0.5 + fx) / w as f64;
+        let s = u[1].clamp(0.0, 1.0) * w as f32;
+        let column = (s as usize).min(w - 1);
+        let frac = (s - column as f32).clamp(0.0, 1.0);
+        let a = self.alias[y * w + column];
+        let (x, fx) = if frac < a.threshold {
+            (column, frac / a.threshold)
+        } else {
+            (a.alias as usize, ((frac - a.threshold) / (1.0 - a.threshold)).min(1.0))
+        };
+        let pdf_uv = self.patch_pdf_uv[y * w + x];
+        if pdf_uv <= 0.0 {
+            return None;
+        }
+        let uu = (x as f32 + 0.5 + fx) / w as f32;
         let vv = (y as f64 + fy) / rows as f64;
-        let sin_theta = (PI * vv).sin();
+        let sin_theta = (PI * vv).sin() as f32;
         if sin_theta.is_nan() || sin_theta <= 0.0 {
             return None;
         }
-        let pdf_uv = p_row * p_col * (w * rows) as f64;
-        let pdf = (pdf_uv / (2.0 * PI * PI * sin_theta)) as f32;
+        let pdf = pdf_uv / (2.0 * std::f32::consts::PI * std::f32::consts::PI * sin_theta);
         if !(pdf.is_finite() && pdf > 0.0) {
             return None;
         }
-        let d = self.map_to_world(uv_to_direction_f64(uu, vv).as_vec3()).normalize();
-        let radiance = self.blend(PatchPoint { x, y, fx, fy }) * self.scale;
+        let d = self.map_to_world(uv_to_direction_f64(uu as f64, vv).as_vec3()).normalize();
+        let radiance = self.blend(PatchPoint { x, y, fx: fx as f64, fy }) * self.scale;
         Some((d, radiance, pdf))
     }
 
     /// The solid-angle density (1/sr) with which [`EnvMap::sample`] draws world direction `d`:
     /// `pdf_uv / (2 pi^2 sin theta)`, 0 on the poles and for zero or non-finite vectors.
+    #[inline]
     pub fn pdf(&self, d: Vec3) -> f32 {
+        self.eval_pdf(d).1
+    }
+
+    /// [`EnvMap::eval`] and [`EnvMap::pdf`] of one direction, sharing its texture coordinates.
+    #[inline]
+    pub fn eval_pdf(&self, d: Vec3) -> (Vec3, f32) {
+        self.eval_pdf_at(&self.locate(d))
+    }
+
+    /// Where world direction `d` falls in the map, for [`EnvMap::eval_pdf_at`]: the trigonometry of
+    /// a lookup, without its memory accesses.
+    #[inline]
+    pub fn locate(&self, d: Vec3) -> Location {
         let m = self.world_to_map(d).as_dvec3();
-        let Some((u, v)) = uv_f64(m) else { return 0.0 };
+        let Some((u, v)) = uv_f64(m) else { return Location(None) };
         let sin_theta = m.x.hypot(m.z) / m.length();
+        Location(Some((self.patch_point(u, v), sin_theta)))
+    }
+
+    /// [`EnvMap::eval_pdf`] of a located direction.
+    #[inline]
+    pub fn eval_pdf_at(&self, loc: &Location) -> (Vec3, f32) {
+        let Some((p, sin_theta)) = loc.0 else { return (Vec3::ZERO, 0.0) };
+        let radiance = self.blend(p) * self.scale;
         if sin_theta.is_nan() || sin_theta <= 0.0 {
-            return 0.0;
+            return (radiance, 0.0);
         }
-        let p = self.patch_point(u, v);
-        let pdf_uv = self.patch_probability(p.x, p.y) * (self.width * (self.height - 1)) as f64;
-        (pdf_uv / (2.0 * PI * PI * sin_theta)) as f32
+        let pdf_uv = self.patch_pdf_uv[p.y * self.width + p.x] as f64;
+        (radiance, (pdf_uv / (2.0 * PI * PI * sin_theta)) as f32)
+    }
+
+    /// Asks the processor to start loading what [`EnvMap::eval_pdf_at`] will read for `loc`, so
+    /// that a caller with many lookups to make can overlap their cache misses.
+    #[inline]
+    pub fn prefetch_at(&self, loc: &Location) {
+        if let Some((p, _)) = loc.0 {
+            let w = self.width;
+            prefetch(&self.data[p.y * w + p.x]);
+            prefetch(&self.data[(p.y + 1) * w + p.x]);
+            prefetch(&self.patch_pdf_uv[p.y * w + p.x]);
+        }
+    }
+
+    /// Asks the processor to start loading the alias-table entry and the texels that
+    /// [`EnvMap::sample`] will most likely read for `u`.
+    #[inline]
+    pub fn prefetch_sample(&self, u: [f32; 2]) {
+        let w = self.width;
+        let y = find_interval(&self.marginal, (u[0] as f64).clamp(0.0, 1.0));
+        let column = ((u[1].clamp(0.0, 1.0) * w as f32) as usize).min(w - 1);
+        prefetch(&self.alias[y * w + column]);
+        prefetch(&self.data[y * w + column]);
+        prefetch(&self.data[(y + 1) * w + column]);
     }
 }
 

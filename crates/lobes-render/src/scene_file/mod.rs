@@ -128,12 +128,13 @@ impl<'d, 't> Reader<'d, 't> {
             t.string("file")?.ok_or_else(|| t.err("file", "missing; the environment map's .exr or .hdr file"))?;
         let rotation = t.number_in("rotation", Some(0.0), -360.0, 360.0)? as f32;
         let scale = t.number_in("scale", Some(1.0), 0.0, MAX_POWER)? as f32;
-        let map = EnvMap::from_file(self.resolve(file), rotation).map_err(|e| t.err("file", e.to_string()))?;
+        let mut map = EnvMap::from_file(self.resolve(file), rotation).map_err(|e| t.err("file", e.to_string()))?;
+        map.set_scale(scale).map_err(|e| t.err("scale", e.to_string()))?;
         for w in &map.warnings {
             eprintln!("warning: {}: {w}", t.path);
         }
         t.finish()?;
-        Ok(Environment { map, scale })
+        Ok(map)
     }
 
     /// The material of a shape: a named material of `[materials]`, a preset name, a `.toml` or
