@@ -17,6 +17,7 @@ pub mod bsdf;
 pub mod chi2;
 pub mod envmap;
 pub mod frame;
+pub mod glsl;
 pub mod io;
 pub mod lighting;
 pub mod material;

@@ -1,0 +1,27 @@
+// Banks' anisotropic reflection for surfaces with an embedded direction (brushed, scratched).
+//
+// Citation: D. C. Banks, 1994, "Illumination in diverse codimensions", SIGGRAPH 94, section 4:
+// I = kd (L.N') + ks max(0, V.R')^n with N' the projection of L onto the plane perpendicular to T,
+// so that L.N' = sqrt(1 - (L.T)^2) and V.R' = sqrt(1 - (L.T)^2) sqrt(1 - (V.T)^2) - (L.T)(V.T).
+// Banks' self-shadowing factor max(0, N.L) is the cosine the renderer applies, so f = I.
+// Mirrors crates/lobes/src/models/banks.rs. Needs common.glsl before it.
+
+#ifndef LOBES_BANKS_GLSL
+#define LOBES_BANKS_GLSL
+
+struct Banks {
+    vec3 kd;
+    vec3 ks;
+    float exponent;
+};
+
+vec3 banks_eval(Banks m, vec3 wi, vec3 wo) {
+    if (!lobes_above(wi, wo)) {
+        return vec3(0.0);
+    }
+    float l_n = lobes_safe_sqrt(1.0 - wi.x * wi.x);
+    float v_r = l_n * lobes_safe_sqrt(1.0 - wo.x * wo.x) - wi.x * wo.x;
+    return m.kd * l_n + m.ks * lobes_pow(max(v_r, 0.0), m.exponent);
+}
+
+#endif

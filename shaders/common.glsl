@@ -1,0 +1,243 @@
+// lobes GLSL library: constants and helpers shared by every model file.
+//
+// Mirrors crates/lobes/src/math.rs (the vectorisable f32 log2 / exp2 / exp / pow / pow5,
+// smoothstep, safe_sqrt), crates/lobes/src/bsdf.rs (MIN_COS, the horizon test, the half vector),
+// crates/lobes/src/frame.rs (shading frames) and the Fresnel terms of
+// crates/lobes/src/models/cook_torrance.rs and ashikhmin_shirley.rs. lobes_log2 and lobes_exp2 are
+// the same polynomial approximations as math.rs, operation for operation, so that the GPU gives
+// the CPU's values to float32 rounding even for lobes with exponents of 1e4 and more (the built-in
+// pow / exp2 / log2 of GPUs carry an absolute error near 1 that such exponents magnify).
+//
+// Frame contract (bsdf.rs): local frame x = tangent T, y = bitangent B = N x T, z = normal N; wi
+// toward the light, wo toward the viewer, both pointing away from the surface; every <model>_eval
+// returns f per RGB channel in 1/sr WITHOUT the cosine, exactly 0 when wi.z or wo.z is at most
+// LOBES_MIN_COS.
+//
+// Pure functions and constants only (no uniforms, bindings, textures, #version or #include), so a
+// target preamble (crates/lobes/src/glsl.rs, Target) turns it into OpenGL 3.3 core, OpenGL 4.5,
+// OpenGL ES 3.00 or Vulkan GLSL. Float constants are written with nine significant digits: each
+// is exactly the f32 value Rust uses.
+
+#ifndef LOBES_COMMON_GLSL
+#define LOBES_COMMON_GLSL
+
+const float LOBES_PI = 3.14159274;
+const float LOBES_FRAC_1_PI = 0.318309873;
+const float LOBES_LN_2 = 0.693147182;
+const float LOBES_LOG2_E = 1.44269502;
+const float LOBES_SQRT_2 = 1.41421354;
+// f32::MIN_POSITIVE, the smallest normal float.
+const float LOBES_MIN_POSITIVE = 1.17549435e-38;
+// f32::MAX.
+const float LOBES_FLOAT_MAX = 3.40282347e38;
+
+// Smallest cosine to the normal that counts as above the horizon (bsdf.rs MIN_COS): below it f32
+// cannot hold these models' values (powers of h.z underflow, 1 / cos overflows).
+const float LOBES_MIN_COS = 1e-8;
+
+// Smallest sine between tangent and normal that still gives a usable tangent direction
+// (frame.rs MIN_TANGENT_SIN): below it the Gram-Schmidt remainder is rounding noise.
+const float LOBES_MIN_TANGENT_SIN = 1e-4;
+
+float lobes_infinity() {
+    return uintBitsToFloat(0x7f800000u);
+}
+
+float lobes_nan() {
+    return uintBitsToFloat(0x7fc00000u);
+}
+
+// NaN and infinity tests on the bit pattern: unlike the built-in isnan / isinf they survive
+// fast-math compilers, and naga's GLSL front end accepts them.
+bool lobes_is_nan(float x) {
+    return (floatBitsToUint(x) & 0x7fffffffu) > 0x7f800000u;
+}
+
+bool lobes_is_inf(float x) {
+    return (floatBitsToUint(x) & 0x7fffffffu) == 0x7f800000u;
+}
+
+// Both directions above the horizon (bsdf.rs above).
+bool lobes_above(vec3 wi, vec3 wo) {
+    return wi.z > LOBES_MIN_COS && wo.z > LOBES_MIN_COS;
+}
+
+// |v| as glam computes it: sqrt of the dot product.
+float lobes_length(vec3 v) {
+    return sqrt(dot(v, v));
+}
+
+// v / |v| as glam computes it, v times 1 / |v| (the built-in normalize may use the less exact
+// inversesqrt).
+vec3 lobes_normalize(vec3 v) {
+    return v * (1.0 / lobes_length(v));
+}
+
+// log2(x) for finite x > 0; -inf for x = 0 and NaN for x < 0 (math.rs log2).
+float lobes_log2(float x) {
+    // Subnormal inputs would decode with the wrong exponent: scale them up by 2^23 first.
+    bool sub = x < LOBES_MIN_POSITIVE;
+    float xs = sub ? x * 8388608.0 : x;
+    uint bits = floatBitsToUint(xs);
+    int e = int((bits >> 23u) & 0xffu) - 127;
+    float m = uintBitsToFloat((bits & 0x007fffffu) | 0x3f800000u);
+    // Centre the mantissa on 1 (range [sqrt(1/2), sqrt(2))) so the series argument stays small.
+    if (m > LOBES_SQRT_2) {
+        m *= 0.5;
+        e += 1;
+    }
+    // ln(m) = 2 atanh(s) with s = (m - 1) / (m + 1), |s| <= 0.1716; five odd terms leave < 1e-9.
+    // The coefficients are the f32 values of 1/3, 1/5, 1/7 and 1/9.
+    float s = (m - 1.0) / (m + 1.0);
+    float s2 = s * s;
+    float series = 1.0 + s2 * (0.333333343 + s2 * (0.200000003 + s2 * (0.142857149 + s2 * 0.111111112)));
+    float ln_m = 2.0 * s * series;
+    float r = ln_m * LOBES_LOG2_E + float(e) - (sub ? 23.0 : 0.0);
+    if (x == 0.0) {
+        return -lobes_infinity();
+    } else if (lobes_is_nan(x) || x < 0.0) {
+        return lobes_nan();
+    } else if (lobes_is_inf(x)) {
+        return lobes_infinity();
+    }
+    return r;
+}
+
+// 2^x; results below the smallest normal float flush to 0 (math.rs exp2).
+float lobes_exp2(float x) {
+    // Clamp so that the integer part fits the exponent field; 2^128 overflows to +inf below.
+    float xc = clamp(x, -127.0, 128.0);
+    float i = floor(xc + 0.5);
+    // |f| <= ln(2) / 2
+    float f = (xc - i) * LOBES_LN_2;
+    // Taylor series of e^f to degree 7 (truncation error below 6e-9 for |f| <= 0.347); the
+    // coefficients are the f32 values of 1/6, 1/24, 1/120, 1/720 and 1/5040.
+    float p = 1.0
+        + f * (1.0
+            + f * (0.5
+                + f * (0.166666672 + f * (0.0416666679 + f * (0.00833333377 + f * (0.00138888892 + f * 0.000198412701))))));
+    int ii = int(i);
+    // Split the scale in two factors so that i = 128 (p < 1 there) still yields a finite value.
+    int half_ii = ii >> 1;
+    float s1 = intBitsToFloat((half_ii + 127) << 23);
+    float s2 = intBitsToFloat(max(ii - half_ii + 127, 0) << 23);
+    float r = p * s1 * s2;
+    if (lobes_is_nan(x)) {
+        return lobes_nan();
+    } else if (x < -126.0) {
+        return 0.0;
+    } else if (x >= 128.0) {
+        return lobes_infinity();
+    }
+    return r;
+}
+
+// e^x (math.rs exp).
+float lobes_exp(float x) {
+    return lobes_exp2(x * LOBES_LOG2_E);
+}
+
+// x^y for x >= 0 and y >= 0, with 0^0 = 1 and 0^y = 0 for y > 0 (math.rs pow).
+float lobes_pow(float x, float y) {
+    if (y == 0.0) {
+        return 1.0;
+    } else if (x <= 0.0) {
+        return 0.0;
+    }
+    return lobes_exp2(y * lobes_log2(x));
+}
+
+// x^5, the Schlick Fresnel power (math.rs pow5).
+float lobes_pow5(float x) {
+    float x2 = x * x;
+    return x2 * x2 * x;
+}
+
+// Hermite smoothstep, 0 for x <= a, 1 for x >= b; needs a < b (math.rs smoothstep; the built-in
+// smoothstep may divide differently).
+float lobes_smoothstep(float a, float b, float x) {
+    float t = clamp((x - a) / (b - a), 0.0, 1.0);
+    return t * t * (3.0 - 2.0 * t);
+}
+
+// sqrt(max(0, x)): rounding can push 1 - c^2 slightly below 0 for unit vectors (math.rs safe_sqrt).
+float lobes_safe_sqrt(float x) {
+    return sqrt(max(x, 0.0));
+}
+
+// Schlick's Fresnel approximation F0 + (1 - F0)(1 - c)^5 at cosine c.
+vec3 lobes_fresnel_schlick(vec3 f0, float c) {
+    return f0 + (vec3(1.0) - f0) * lobes_pow5(1.0 - c);
+}
+
+// Unpolarised Fresnel reflectance of a conductor with index eta + i k at incidence cosine c
+// (exact; cook_torrance.rs fresnel_conductor).
+float lobes_fresnel_conductor(float c, float eta, float k) {
+    float c2 = c * c;
+    float s2 = 1.0 - c2;
+    float eta2 = eta * eta;
+    float k2 = k * k;
+    float t0 = eta2 - k2 - s2;
+    float a2b2 = lobes_safe_sqrt(t0 * t0 + 4.0 * eta2 * k2);
+    float t1 = a2b2 + c2;
+    float a = lobes_safe_sqrt(0.5 * (a2b2 + t0));
+    float t2 = 2.0 * c * a;
+    float rs = (t1 - t2) / (t1 + t2);
+    float t3 = c2 * a2b2 + s2 * s2;
+    float t4 = t2 * s2;
+    float rp = rs * (t3 - t4) / (t3 + t4);
+    return 0.5 * (rs + rp);
+}
+
+// An orthonormal, right-handed shading frame (frame.rs Frame): t = local x, b = N x T = local y,
+// n = local z.
+struct LobesFrame {
+    vec3 t;
+    vec3 b;
+    vec3 n;
+};
+
+// The frame of a normal alone, with the deterministic tangent of Duff et al. 2017, "Building an
+// orthonormal basis, revisited", JCGT 6(1), listing 3 (frame.rs Frame::from_normal); n must be
+// non-zero.
+LobesFrame lobes_frame_from_normal(vec3 n) {
+    vec3 nu = lobes_normalize(n);
+    // 1 with the sign of n.z, -0 included (Rust's 1.0.copysign(n.z)).
+    float sgn = (floatBitsToUint(nu.z) & 0x80000000u) != 0u ? -1.0 : 1.0;
+    float a = -1.0 / (sgn + nu.z);
+    float b = nu.x * nu.y * a;
+    vec3 t = vec3(1.0 + sgn * nu.x * nu.x * a, sgn * b, -sgn * nu.x);
+    return LobesFrame(t, cross(nu, t), nu);
+}
+
+// The frame of normal n and tangent t: t made orthogonal to n (Gram-Schmidt) and normalised; where
+// t is zero or (nearly) parallel to n, the frame of n alone (frame.rs
+// Frame::from_normal_tangent_or_fallback). n must be non-zero.
+LobesFrame lobes_frame_from_normal_tangent_or_fallback(vec3 n, vec3 t) {
+    vec3 nu = lobes_normalize(n);
+    float tl = lobes_length(t);
+    // Zero, infinite or NaN tangents have no direction.
+    if (!(tl > 0.0) || lobes_is_inf(tl)) {
+        return lobes_frame_from_normal(nu);
+    }
+    vec3 tu = t * (1.0 / tl);
+    vec3 t_perp = tu - nu * dot(nu, tu);
+    float sin_angle = lobes_length(t_perp);
+    if (sin_angle < LOBES_MIN_TANGENT_SIN) {
+        return lobes_frame_from_normal(nu);
+    }
+    vec3 tn = t_perp / sin_angle;
+    return LobesFrame(tn, cross(nu, tn), nu);
+}
+
+// A world direction in the frame's local coordinates (v.T, v.B, v.N).
+vec3 lobes_to_local(LobesFrame f, vec3 v) {
+    return vec3(dot(v, f.t), dot(v, f.b), dot(v, f.n));
+}
+
+// A local direction back in world coordinates.
+vec3 lobes_to_world(LobesFrame f, vec3 v) {
+    return f.t * v.x + f.b * v.y + f.n * v.z;
+}
+
+#endif

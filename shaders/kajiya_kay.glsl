@@ -1,0 +1,36 @@
+// Kajiya and Kay's fibre shading, for a surface whose fibres lie along the tangent T.
+//
+// Citation: J. T. Kajiya and T. L. Kay, 1989, "Rendering fur with three dimensional textures",
+// SIGGRAPH 89, section 4.3 (diffuse, eq. 14; specular, eq. 15):
+// I = kd sin(T, L) + ks max(0, cos(cone))^p, sin(T, L) = sqrt(1 - (T.L)^2), and with L and V both
+// pointing away from the fibre cos(cone) = sin(T,L) sin(T,V) - (T.L)(T.V). As with Banks, f = I.
+// Mirrors crates/lobes/src/models/kajiya_kay.rs. Needs common.glsl before it.
+
+#ifndef LOBES_KAJIYA_KAY_GLSL
+#define LOBES_KAJIYA_KAY_GLSL
+
+struct KajiyaKay {
+    vec3 kd;
+    vec3 ks;
+    float exponent;
+};
+
+// The fibre terms shared with Goldman's fur (kajiya_kay.rs fibre_terms): (sin(t, wi), sin(t, wo),
+// cone cosine) for the fibre direction t.
+vec3 kajiya_kay_fibre_terms(vec3 t, vec3 wi, vec3 wo) {
+    float ti = dot(t, wi);
+    float to = dot(t, wo);
+    float si = lobes_safe_sqrt(1.0 - ti * ti);
+    float so = lobes_safe_sqrt(1.0 - to * to);
+    return vec3(si, so, si * so - ti * to);
+}
+
+vec3 kajiya_kay_eval(KajiyaKay m, vec3 wi, vec3 wo) {
+    if (!lobes_above(wi, wo)) {
+        return vec3(0.0);
+    }
+    vec3 ft = kajiya_kay_fibre_terms(vec3(1.0, 0.0, 0.0), wi, wo);
+    return m.kd * ft.x + m.ks * lobes_pow(max(ft.z, 0.0), m.exponent);
+}
+
+#endif

@@ -1,0 +1,20 @@
+// Lambert's ideal diffuse reflector: f = albedo / pi.
+//
+// Citation: J. H. Lambert, 1760, "Photometria"; f = rho_d / pi.
+// Mirrors crates/lobes/src/models/lambert.rs. Needs common.glsl before it.
+
+#ifndef LOBES_LAMBERT_GLSL
+#define LOBES_LAMBERT_GLSL
+
+struct Lambert {
+    vec3 albedo;
+};
+
+vec3 lambert_eval(Lambert m, vec3 wi, vec3 wo) {
+    if (!lobes_above(wi, wo)) {
+        return vec3(0.0);
+    }
+    return m.albedo * LOBES_FRAC_1_PI;
+}
+
+#endif
