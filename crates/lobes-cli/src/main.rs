@@ -3,6 +3,7 @@
 mod albedo;
 mod bench;
 mod dirs;
+mod export_glsl;
 mod plot;
 mod sample;
 
@@ -140,6 +141,8 @@ enum Cmd {
         #[arg(long)]
         log: bool,
     },
+    /// A self-contained GLSL fragment shader for MATERIAL with a point light (docs/glsl.md).
+    ExportGlsl(export_glsl::Args),
     /// DIR/<preset>.png for every preset, DIR/contact-sheet.png and DIR/index.md.
     Gallery {
         /// Output folder (created if missing).
@@ -197,6 +200,7 @@ fn run(cli: Cli) -> Result<()> {
             plot::plot(&material, theta_i, phi_i, &output, size, log)
         }
         Cmd::Gallery { output, theta_i, phi_i, size, log } => plot::gallery(&output, theta_i, phi_i, size, log),
+        Cmd::ExportGlsl(args) => export_glsl::run(&args),
     }
 }
 
