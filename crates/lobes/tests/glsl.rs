@@ -437,3 +437,44 @@ fn fur_nested_too_deep_is_refused_clearly() {
     let e = try_compile(&s, Target::Gl330, "fur_too_deep").unwrap_err();
     assert!(e.contains("fake fur nested 5 deep"), "{e}");
 }
+
+/// The vertex shader docs/glsl.md shows links with exported fragment shaders: the interface it
+/// documents (v_position, v_normal, v_tangent) is the one the export uses.
+#[test]
+fn documented_vertex_shader_links_with_exported_fragment_shaders() {
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/glsl.md")).unwrap();
+    let start = doc.find("```glsl\n#version 330 core").expect("docs/glsl.md shows a vertex shader") + "```glsl\n".len();
+    let vertex = &doc[start..start + doc[start..].find("```").unwrap()];
+    let dir = std::env::temp_dir().join(format!("lobes-glsl-link-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("doc.vert"), vertex).unwrap();
+    for name in ["matte_finished_steel", "brown_fur"] {
+        let frag = dir.join(format!("{name}.frag"));
+        std::fs::write(&frag, fragment_shader(&preset(name), Target::Gl330)).unwrap();
+        let out = Command::new(glslang()).arg("-l").arg(dir.join("doc.vert")).arg(&frag).output().unwrap();
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stdout));
+    }
+    // glslang does not match the stages' interfaces, so compare them here: the vertex shader's
+    // outputs are the fragment shader's inputs, on every target.
+    let decls = |src: &str, kw: &str| -> BTreeSet<String> {
+        src.lines()
+            .map(|l| {
+                let l = l.trim();
+                // Without a layout qualifier: `layout(location = 0) in vec3 v_position;`.
+                if l.starts_with("layout(") {
+                    l[l.find(") ").map_or(0, |k| k + 2)..].to_string()
+                } else {
+                    l.to_string()
+                }
+            })
+            .filter(|l| l.starts_with(&format!("{kw} vec3 ")))
+            .map(|l| l[kw.len() + 6..].trim_end_matches(';').to_string())
+            .collect()
+    };
+    let outs = decls(vertex, "out");
+    assert_eq!(outs, ["v_normal", "v_position", "v_tangent"].map(String::from).into());
+    for target in Target::ALL {
+        assert_eq!(decls(&fragment_shader(&preset("satin"), target), "in"), outs, "{target}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
