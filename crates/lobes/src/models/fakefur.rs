@@ -189,7 +189,14 @@ impl HairLayer {
     /// Goldman's opacity alpha_f(w) for a direction above the horizon, given sin(w, T).
     #[inline(always)]
     pub fn opacity(&self, w: Vec3, sin_t: f32) -> f32 {
-        1.0 - exp(-self.coverage * sin_t / w.z)
+        1.0 - self.transmittance(w, sin_t)
+    }
+
+    /// 1 - alpha_f(w) = exp(-D A_h g(w)), computed directly: 1 - opacity would keep only the
+    /// digits of a nearly opaque layer that survive rounding alpha_f near 1.
+    #[inline(always)]
+    pub fn transmittance(&self, w: Vec3, sin_t: f32) -> f32 {
+        exp(-self.coverage * sin_t / w.z)
     }
 }
 
@@ -210,8 +217,9 @@ impl HairLayer {
         let f_dir = 0.5 * (1.0 + kappa) * self.rho_reflect + 0.5 * (1.0 - kappa) * self.rho_transmit;
         let f_surface = 1.0 + self.rho_surface * (smoothstep(self.cos_theta_max, self.cos_theta_min, wi.z) - 1.0);
         let f_hair = (self.kd * si + self.ks * pow(cone.max(0.0), self.exponent)) * (f_dir * f_surface);
-        let (a_i, a_o) = (self.opacity(wi, si), self.opacity(wo, so));
-        (f_hair * (a_o * (1.0 - self.hair_shadow * a_i) / wi.z), (1.0 - a_o) * (1.0 - a_i))
+        let (t_i, t_o) = (self.transmittance(wi, si), self.transmittance(wo, so));
+        let (a_i, a_o) = (1.0 - t_i, 1.0 - t_o);
+        (f_hair * (a_o * (1.0 - self.hair_shadow * a_i) / wi.z), t_o * t_i)
     }
 }
 
