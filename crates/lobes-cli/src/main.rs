@@ -45,6 +45,9 @@ enum Cmd {
         /// Multiply by max(0, wi.z).
         #[arg(long)]
         cosine: bool,
+        /// Evaluate --dirs on the GPU (wgpu compute shader) instead of the CPU batch evaluator.
+        #[arg(long, requires = "dirs")]
+        gpu: bool,
     },
     /// Importance-sample incident directions: N x 7 rows (wi xyz, weight = f cos / pdf rgb, pdf).
     /// A lost sample (below the horizon) is a row of zeros.
@@ -171,7 +174,7 @@ fn main() {
 fn run(cli: Cli) -> Result<()> {
     match cli.cmd {
         Cmd::List => list(),
-        Cmd::Eval { material, wi, wo, dirs, output, cosine } => {
+        Cmd::Eval { material, wi, wo, dirs, output, cosine, gpu } => {
             let m = Material::from_source(&material)?;
             match (wi, wo, dirs, output) {
                 (Some(wi), Some(wo), _, _) => {
@@ -183,7 +186,7 @@ fn run(cli: Cli) -> Result<()> {
                     println!("{:e} {:e} {:e}", f.x, f.y, f.z);
                     Ok(())
                 }
-                (_, _, Some(input), Some(output)) => eval_file(&m, &input, &output, cosine),
+                (_, _, Some(input), Some(output)) => eval_file(&m, &input, &output, cosine, gpu),
                 _ => anyhow::bail!("give --wi and --wo, or --dirs IN -o OUT"),
             }
         }
@@ -200,11 +203,20 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
-fn eval_file(m: &Material, input: &std::path::Path, output: &std::path::Path, cosine: bool) -> Result<()> {
+fn eval_file(m: &Material, input: &std::path::Path, output: &std::path::Path, cosine: bool, gpu: bool) -> Result<()> {
     let table = dirs::read_table(input, 6)?;
     let pairs = dirs::pairs_from_table(&input.display().to_string(), &table)?;
     let mut out = SoaVec::zeros(pairs.len());
-    eval_batch(m, pairs.wi.view(), pairs.wo.view(), out.view_mut(), cosine);
+    if gpu {
+        let wi: Vec<_> = (0..pairs.len()).map(|k| pairs.wi.get(k)).collect();
+        let wo: Vec<_> = (0..pairs.len()).map(|k| pairs.wo.get(k)).collect();
+        let f = lobes_gpu::Gpu::new()?.eval(m, &wi, &wo)?;
+        // The cosine as eval_batch applies it: f max(0, wi.z).
+        let f: Vec<_> = f.iter().zip(&wi).map(|(f, wi)| if cosine { *f * wi.z.max(0.0) } else { *f }).collect();
+        out = SoaVec::from_vecs(&f);
+    } else {
+        eval_batch(m, pairs.wi.view(), pairs.wo.view(), out.view_mut(), cosine);
+    }
     let flat: Vec<f64> = (0..out.len())
         .flat_map(|k| {
             let f = out.get(k);
