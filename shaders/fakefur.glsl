@@ -116,10 +116,16 @@ vec3 skin_eval(Skin s, vec3 wi, vec3 wo) {
     return kajiya_kay_eval(s.kajiya_kay, wi, wo);
 }
 
+// 1 - alpha_f(w) = exp(-D A_h g(w)), computed directly (fakefur.rs HairLayer::transmittance):
+// 1 - opacity would keep only the digits of a nearly opaque layer that survive rounding.
+float hair_layer_transmittance(HairLayer l, vec3 w, float sin_t) {
+    return lobes_exp(-l.coverage * sin_t / w.z);
+}
+
 // Goldman's opacity alpha_f(w) for a direction above the horizon, given sin(w, T)
 // (fakefur.rs HairLayer::opacity).
 float hair_layer_opacity(HairLayer l, vec3 w, float sin_t) {
-    return 1.0 - lobes_exp(-l.coverage * sin_t / w.z);
+    return 1.0 - hair_layer_transmittance(l, w, sin_t);
 }
 
 // The hair layer's part of f (xyz) and the weight (1 - alpha_f(wo)) (1 - alpha_f(wi)) of what lies
@@ -141,9 +147,11 @@ vec4 hair_layer_eval(HairLayer l, vec3 wi, vec3 wo) {
     float f_dir = 0.5 * (1.0 + kappa) * l.rho_reflect + 0.5 * (1.0 - kappa) * l.rho_transmit;
     float f_surface = 1.0 + l.rho_surface * (lobes_smoothstep(l.cos_theta_max, l.cos_theta_min, wi.z) - 1.0);
     vec3 f_hair = (l.kd * si + l.ks * lobes_pow(max(cone, 0.0), l.exponent)) * (f_dir * f_surface);
-    float a_i = hair_layer_opacity(l, wi, si);
-    float a_o = hair_layer_opacity(l, wo, so);
-    return vec4(f_hair * (a_o * (1.0 - l.hair_shadow * a_i) / wi.z), (1.0 - a_o) * (1.0 - a_i));
+    float t_i = hair_layer_transmittance(l, wi, si);
+    float t_o = hair_layer_transmittance(l, wo, so);
+    float a_i = 1.0 - t_i;
+    float a_o = 1.0 - t_o;
+    return vec4(f_hair * (a_o * (1.0 - l.hair_shadow * a_i) / wi.z), t_o * t_i);
 }
 
 vec3 fakefur_eval(Fakefur m, vec3 wi, vec3 wo) {
