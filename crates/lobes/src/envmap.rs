@@ -240,6 +240,28 @@ fn uv_f64(d: DVec3) -> Option<(f64, f64)> {
     Some((u, v))
 }
 
+/// [`uv_f64`] in `f32` arithmetic, as Mitsuba computes it: the renderer's lookups, where
+/// libm's `f64` inverse trigonometry would cost more than the rest of a lookup together. The
+/// results differ from [`uv_f64`]'s by a few `f32` ulps.
+#[inline]
+fn uv_f32(d: Vec3) -> Option<(f64, f64)> {
+    let len = d.length();
+    if !(len.is_finite() && len > 0.0) {
+        return None;
+    }
+    // As in uv_f64: u = 0 on the poles, and u - floor(u) rounding to 1 is u = 0.
+    let u = if d.x == 0.0 && d.z == 0.0 {
+        0.0
+    } else {
+        let u = d.x.atan2(-d.z) / (2.0 * std::f32::consts::PI);
+        let u = u - u.floor();
+        if u >= 1.0 { 0.0 } else { u }
+    };
+    // The clamp absorbs rounding of d.y / |d| past +-1.
+    let v = (d.y / len).clamp(-1.0, 1.0).acos() / std::f32::consts::PI;
+    Some((u as f64, v as f64))
+}
+
 /// The unit direction, in the map's own frame, of texture coordinates (u, v) (inverse of
 /// [`direction_to_uv`]).
 pub fn uv_to_direction(u: f32, v: f32) -> Vec3 {
@@ -640,7 +662,7 @@ impl EnvMap {
     /// Zero for a zero or non-finite vector.
     #[inline]
     pub fn eval(&self, d: Vec3) -> Vec3 {
-        match uv_f64(self.world_to_map(d).as_dvec3()) {
+        match uv_f32(self.world_to_map(d)) {
             Some((u, v)) => self.blend(self.patch_point(u, v)) * self.scale,
             None => Vec3::ZERO,
         }
@@ -686,8 +708,8 @@ impl EnvMap {
             return None;
         }
         let uu = (x as f32 + 0.5 + fx) / w as f32;
-        let vv = (y as f64 + fy) / rows as f64;
-        let sin_theta = (PI * vv).sin() as f32;
+        let vv = ((y as f64 + fy) / rows as f64) as f32;
+        let (sin_theta, cos_theta) = (std::f32::consts::PI * vv).sin_cos();
         if sin_theta.is_nan() || sin_theta <= 0.0 {
             return None;
         }
@@ -695,7 +717,8 @@ impl EnvMap {
         if !(pdf.is_finite() && pdf > 0.0) {
             return None;
         }
-        let d = self.map_to_world(uv_to_direction_f64(uu as f64, vv).as_vec3()).normalize();
+        let (sp, cp) = (2.0 * std::f32::consts::PI * uu).sin_cos();
+        let d = self.map_to_world(Vec3::new(sin_theta * sp, cos_theta, -sin_theta * cp)).normalize();
         let radiance = self.blend(PatchPoint { x, y, fx: fx as f64, fy }) * self.scale;
         Some((d, radiance, pdf))
     }
@@ -717,9 +740,9 @@ impl EnvMap {
     /// a lookup, without its memory accesses.
     #[inline]
     pub fn locate(&self, d: Vec3) -> Location {
-        let m = self.world_to_map(d).as_dvec3();
-        let Some((u, v)) = uv_f64(m) else { return Location(None) };
-        let sin_theta = m.x.hypot(m.z) / m.length();
+        let m = self.world_to_map(d);
+        let Some((u, v)) = uv_f32(m) else { return Location(None) };
+        let sin_theta = ((m.x * m.x + m.z * m.z).sqrt() / m.length()) as f64;
         Location(Some((self.patch_point(u, v), sin_theta)))
     }
 

@@ -231,11 +231,11 @@ fn bilinear_lookup_by_hand() {
     assert!(near(at(1.0 / 16.0, 0.0), [3.5, 0.0, 1.0]), "{}", at(1.0 / 16.0, 0.0));
     assert!(near(env.eval(Vec3::Y), [3.5, 0.0, 1.0]), "{}", env.eval(Vec3::Y));
     assert!(near(env.eval(-Vec3::Y), [3.5, 3.0, 1.0]), "{}", env.eval(-Vec3::Y));
-    // 1e-4 radians off the nadir toward +x: u = 1/4 (grid 1.5) and theta = pi - 1e-4, so
-    // G = 3 - 3e-4 / pi. (Mitsuba gives G = 3 here: in f32 its d.y rounds to -1 and acos(d.y) to
-    // pi; lobes takes the angle of the vector itself.)
+    // 1e-4 radians off the nadir toward +x: u = 1/4 (grid 1.5). The lookup works in f32, as
+    // Mitsuba's does: d.y / |d| rounds to -1 and acos to pi, so G = 3 as in Mitsuba (the exact
+    // angle would give 3 - 3e-4 / pi).
     let off_nadir = env.eval(Vec3::new(1e-4, -1.0, 0.0));
-    assert!(near(off_nadir, [1.5, 3.0 - 3e-4 / std::f32::consts::PI, 1.0]), "{off_nadir}");
+    assert!(near(off_nadir, [1.5, 3.0, 1.0]), "{off_nadir}");
     // Directions need not be unit length.
     assert_eq!(env.eval(Vec3::new(0.0, 0.0, -5.0)), env.eval(Vec3::new(0.0, 0.0, -1.0)));
 }
