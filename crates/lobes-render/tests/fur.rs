@@ -3,8 +3,8 @@
 //!
 //! Each pixel draws from its own seeded generator, and a fur shader consumes the same random
 //! numbers whatever its density, so two renders of one view differ only where the shading
-//! differs: with point lights and direct lighting (every value an evaluation of f, no sampled
-//! direction), equal shading gives bit-identical pixels.
+//! differs: where it is equal, the pixels are bit-identical. Most views here use point lights and
+//! direct lighting, where every value is an evaluation of f (no sampled direction carries light).
 
 use glam::Vec3;
 use lobes_render::render::{Rendered, render};
@@ -67,12 +67,15 @@ fn view(camera: [f32; 3], fov: f32, light: [f32; 3], shape: &str) -> String {
     )
 }
 
+/// The blob mesh (UVs, no tangents: the hair follows dp/du) under the studio environment and a
+/// point light, path traced to depth 3, 32 x 32 pixels at 2 samples per pixel.
 fn blob(material: &str, extra: &str) -> String {
-    view(
-        [0.0, 0.5, 3.5],
-        40.0,
-        [2.5, 2.0, 2.0],
-        &format!("type = \"mesh\"\nfile = \"meshes/blob.obj\"\nmaterial = {material}\n{extra}"),
+    format!(
+        "[film]\nwidth = 32\nheight = 32\n[render]\nspp = 2\nintegrator = \"path\"\nmax_depth = 3\n\
+         [camera]\nposition = [0, 0.5, 3.5]\nlook_at = [0, 0, 0]\nfov = 40\n\
+         [environment]\nfile = \"env/studio.exr\"\n\
+         [[lights]]\ntype = \"point\"\nposition = [2.5, 2, 2]\nintensity = 20\n\
+         [[shapes]]\ntype = \"mesh\"\nfile = \"meshes/blob.obj\"\nmaterial = {material}\n{extra}\n"
     )
 }
 
@@ -82,25 +85,29 @@ fn lit_pixels(r: &Rendered) -> usize {
 
 #[test]
 fn fur_of_density_zero_on_a_mesh_renders_the_bare_skin_exactly() {
-    let skin = run(&scene(&blob(SKIN, "")));
-    assert!(lit_pixels(&skin) > 200, "the blob must fill part of the image");
-    // Zero density in the material, in the fur table, and from an all-black texture.
-    let cases = [
-        blob(&fur(SKIN, &HAIR.replace("density = 150", "density = 0")), ""),
-        blob(&fur(SKIN, HAIR), "fur = { density = 0 }"),
-        blob(&fur(SKIN, HAIR), &format!("fur = {{ density = {{ file = \"{}\", scale = 500 }} }}", black_png())),
-    ];
-    for text in &cases {
-        let r = run(&scene(text));
-        assert_eq!(r.stats.bad_samples, 0);
-        for (i, (a, b)) in r.image.pixels.iter().zip(&skin.image.pixels).enumerate() {
-            assert_eq!(a, b, "pixel {i}: fur of density 0 {a} differs from the skin {b}\n{text}");
+    // With no hair, alpha_f = 0 both ways: f is the skin's value and the fur's sampler picks the
+    // skin's own with probability 1, so even the sampled directions (environment, bounces) match.
+    for skin in ["\"skin\"", "\"brushed_aluminium\""] {
+        let bare = run(&scene(&blob(skin, "")));
+        assert!(lit_pixels(&bare) > 200, "the blob must fill part of the image");
+        // Zero density in the material, in the fur table, and from an all-black texture.
+        let cases = [
+            blob(&fur(skin, &HAIR.replace("density = 150", "density = 0")), ""),
+            blob(&fur(skin, HAIR), "fur = { density = 0 }"),
+            blob(&fur(skin, HAIR), &format!("fur = {{ density = {{ file = \"{}\", scale = 500 }} }}", black_png())),
+        ];
+        for text in &cases {
+            let r = run(&scene(text));
+            assert_eq!(r.stats.bad_samples, 0);
+            for (i, (a, b)) in r.image.pixels.iter().zip(&bare.image.pixels).enumerate() {
+                assert_eq!(a, b, "pixel {i}: fur of density 0 {a} differs from the bare skin {b}\n{text}");
+            }
         }
+        // The same fur with hair on it does differ (the comparison can fail).
+        let hairy = run(&scene(&blob(&fur(skin, HAIR), "")));
+        let differ = hairy.image.pixels.iter().zip(&bare.image.pixels).filter(|(a, b)| a != b).count();
+        assert!(differ > 200, "{skin}: only {differ} pixels changed");
     }
-    // The same fur with hair on it does differ (the comparison can fail).
-    let hairy = run(&scene(&blob(&fur(SKIN, HAIR), "")));
-    let differ = hairy.image.pixels.iter().zip(&skin.image.pixels).filter(|(a, b)| a != b).count();
-    assert!(differ > 200, "only {differ} pixels changed");
 }
 
 /// An all-black 4 x 4 PNG (a density texture of zeros).
