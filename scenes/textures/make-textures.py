@@ -3,7 +3,7 @@
 
     python3 scenes/textures/make-textures.py [OUT_DIR]     (default: the folder of this script)
 
-- tiger-stripes.png  512 x 256 grey: the furry sphere's hair density, 1 in the coat and 0 in
+- tiger-stripes.png  1024 x 512 grey: the furry sphere's hair density, 1 in the coat and 0 in
                      wavy stripes that run from pole to pole (u is the azimuth, v the polar angle)
 - knot-rings.png     256 x 16 grey: the furry knot's hair length, rings along the knot (u) from
                      0.08 between the rings to 1 on them, the same all around the tube (v)
@@ -52,7 +52,7 @@ def tiger(u, v):
     stripe = 0.5 + 0.5 * math.cos(2 * math.pi * phase)
     # The stripes are narrow (the upper 30% of the cosine) and thin out toward the poles.
     width = 0.68 + 0.25 * (1 - math.sin(math.pi * v))
-    s = smoothstep(width, width + 0.08, stripe)
+    s = smoothstep(width, width + 0.16, stripe)
     return 1.0 - s
 
 
@@ -64,7 +64,7 @@ def rings(u, v):
 
 def main():
     out = sys.argv[1] if len(sys.argv) > 1 else os.path.dirname(os.path.abspath(__file__))
-    write_grey_png(os.path.join(out, "tiger-stripes.png"), 512, 256, tiger)
+    write_grey_png(os.path.join(out, "tiger-stripes.png"), 1024, 512, tiger)
     write_grey_png(os.path.join(out, "knot-rings.png"), 256, 16, rings)
 
 
