@@ -2,6 +2,7 @@
 
 mod albedo;
 mod bench;
+mod diff;
 mod dirs;
 mod export_glsl;
 mod plot;
@@ -173,6 +174,15 @@ enum Cmd {
     },
     /// A self-contained GLSL fragment shader for MATERIAL with a point light (docs/glsl.md).
     ExportGlsl(export_glsl::Args),
+    /// Compare two linear images (EXR): mean of B - A per channel, RMSE, mean and 99.9th
+    /// percentile of |B - A|.
+    Diff {
+        a: PathBuf,
+        b: PathBuf,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// DIR/<preset>.png for every preset, DIR/contact-sheet.png and DIR/index.md.
     Gallery {
         /// Output folder (created if missing).
@@ -229,6 +239,7 @@ fn run(cli: Cli) -> Result<()> {
         Cmd::Plot { material, theta_i, phi_i, output, size, log } => {
             plot::plot(&material, theta_i, phi_i, &output, size, log)
         }
+        Cmd::Diff { a, b, json } => diff::run(&a, &b, json),
         Cmd::Render { scene, output, spp, seed, threads, exposure, quiet } => {
             render::run(&render::Args { scene, output, spp, seed, threads, exposure, quiet })
         }

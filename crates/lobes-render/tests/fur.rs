@@ -318,12 +318,9 @@ fn bad_fur_input_names_the_field() {
     assert_mentions(&msg, &["shapes[0].material.density", "-3"]);
 }
 
-// Gaps in the renderer's fur input checks, found while writing these tests. Each test states
-// what should happen; they are ignored until the renderer does it
-// (`cargo test -p lobes-render --test fur -- --ignored` shows them failing).
+// Input checks of the fur table that go beyond each value's own range.
 
 #[test]
-#[ignore = "renderer gap: fur textures on a mesh without UVs are read at uv = (0, 0) everywhere"]
 fn a_fur_texture_on_a_mesh_without_uvs_is_refused() {
     // pillow.obj has no texture coordinates; its hits report uv = (0, 0) (geometry/mesh.rs), so a
     // textured density would be the texel at (0, 0) all over the mesh. The tangent field's own
@@ -343,7 +340,6 @@ fn a_fur_texture_on_a_mesh_without_uvs_is_refused() {
 }
 
 #[test]
-#[ignore = "renderer gap: the fur table does not check that hairs taper (radius_top <= radius_base)"]
 fn a_fur_table_with_hairs_wider_at_the_tip_is_refused() {
     // The material refuses radius_top > radius_base ("hairs taper", models/fakefur.rs); the fur
     // table's constants bypass that check (scene_file/mod.rs, `fur_maps`).

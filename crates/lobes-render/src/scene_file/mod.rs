@@ -234,6 +234,15 @@ impl<'d, 't> Reader<'d, 't> {
             radius_base: value("radius_base", own.radius_base)?,
             radius_top: value("radius_top", own.radius_top)?,
         };
+        // Hairs taper, as the material reader requires: the tip may be no wider than the root
+        // anywhere, which the two ranges guarantee.
+        let (top_max, base_min) = (maps.radius_top.range().1, maps.radius_base.range().0);
+        if top_max > base_min {
+            return Err(t.err(
+                "radius_top",
+                format!("hairs taper: radius_top (up to {top_max}) must not exceed radius_base (down to {base_min})"),
+            ));
+        }
         t.finish()?;
         Ok(maps)
     }
@@ -364,6 +373,21 @@ impl<'d, 't> Reader<'d, 't> {
             Some(f) => Some(self.fur_maps(&f, &material)?),
             None => None,
         };
+        if let (Shape::Mesh(m), Some(maps)) = (&shape, &fur) {
+            let sizes = [
+                ("density", &maps.density),
+                ("hair_length", &maps.hair_length),
+                ("radius_base", &maps.radius_base),
+                ("radius_top", &maps.radius_top),
+            ];
+            let textured = sizes.iter().find(|(_, s)| matches!(s, Scalar::Texture { .. }));
+            if let (Some((key, _)), false) = (textured, m.mesh().has_uvs()) {
+                return Err(t.doc.error(
+                    &t.path.key("fur").key(key),
+                    format!("fur textures are looked up by uv coordinates, and {} has none", m.mesh().name),
+                ));
+            }
+        }
         let name = t.string("name")?.map_or_else(|| format!("{} ({kind})", t.path), str::to_string);
         t.finish()?;
         Ok((shape, to_world, Object { name, material, tangent, fur, emitter: None }))

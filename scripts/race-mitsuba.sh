@@ -1,0 +1,71 @@
+#!/usr/bin/env bash
+# The render race: scenes/bench-sphere.toml (exactly ../shared/anchors/mitsuba_render.py's scene)
+# rendered at 64 spp by lobes and, when Mitsuba 3 is installed, by Mitsuba's llvm_ad_rgb variant,
+# alternating ROUNDS times on this machine. Prints each renderer's median time and samples per
+# second and their ratio, the RMSE of each image against a high-spp lobes reference, and the mean
+# difference between the two renderers' images (with its noise level).
+# Mitsuba: as ../shared/anchors/README.md installs it ($MITSUBA_PYTHON, default /tmp/mitsuba-venv).
+# Outputs under out/race/ (the reference is kept and reused while the scene is unchanged).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${MITSUBA_PYTHON:-/tmp/mitsuba-venv/bin/python}
+ANCHORS=${LOBES_ANCHORS:-../shared/anchors}
+ROUNDS=${ROUNDS:-3}
+REF_SPP=${REF_SPP:-2048}
+OUT=out/race
+export DRJIT_LIBLLVM_PATH=${DRJIT_LIBLLVM_PATH:-/usr/lib/x86_64-linux-gnu/libLLVM-19.so}
+cargo build --release --locked -q -p lobes-cli
+LOBES="${CARGO_TARGET_DIR:-target}/release/lobes"
+mkdir -p "$OUT"
+
+scene_hash=$(cat scenes/bench-sphere.toml scenes/env/bench-sky.exr | sha256sum | cut -c1-16)
+ref="$OUT/reference-$REF_SPP-$scene_hash.exr"
+if [ ! -f "$ref" ]; then
+  echo "reference: lobes at $REF_SPP spp (once per scene; kept as $ref)"
+  "$LOBES" render scenes/bench-sphere.toml --spp "$REF_SPP" --seed 1000 -o "$ref"
+fi
+
+have_mitsuba=0
+if [ -x "$PY" ] && "$PY" -c 'import mitsuba' 2>/dev/null; then have_mitsuba=1; fi
+[ "$have_mitsuba" = 1 ] || echo "Mitsuba 3 not found at $PY: timing lobes alone"
+
+lobes_times=() mitsuba_times=()
+for r in $(seq "$ROUNDS"); do
+  line=$("$LOBES" render scenes/bench-sphere.toml --spp 64 --seed "$r" -o "$OUT/lobes.exr" 2>&1 | tail -1)
+  lobes_times+=("$(echo "$line" | sed -E 's/.* in ([0-9.]+) s.*/\1/')")
+  msg="round $r: lobes ${lobes_times[-1]} s"
+  if [ "$have_mitsuba" = 1 ]; then
+    m=$("$PY" "$ANCHORS/mitsuba_render.py" --spp 64 --runs 1 --out "$OUT/mitsuba.exr" --env "$OUT/mitsuba-env.exr")
+    mitsuba_times+=("$(echo "$m" | sed -E 's/.*: ([0-9.]+) s .*/\1/')")
+    msg="$msg, mitsuba ${mitsuba_times[-1]} s"
+  fi
+  echo "$msg"
+done
+"$LOBES" render scenes/bench-sphere.toml --spp 64 --seed 2000 -o "$OUT/lobes-b.exr" -q
+
+samples=$((512 * 512 * 64))
+python3 - "$samples" "${lobes_times[*]}" "${mitsuba_times[*]:-}" <<'PY'
+import statistics, sys
+n = int(sys.argv[1])
+lt = statistics.median(float(x) for x in sys.argv[2].split())
+print(f"lobes:   median {lt:.3f} s, {n / lt / 1e6:.2f} M samples/s")
+if sys.argv[3].strip():
+    mt = statistics.median(float(x) for x in sys.argv[3].split())
+    print(f"mitsuba: median {mt:.3f} s, {n / mt / 1e6:.2f} M samples/s (llvm_ad_rgb)")
+    print(f"ratio lobes / mitsuba samples per second: {mt / lt:.2f}")
+PY
+rmse() { "$LOBES" diff "$1" "$2" --json | python3 -c 'import json,sys; print("%.5f" % json.load(sys.stdin)["rmse"])'; }
+echo "RMSE against the $REF_SPP-spp lobes reference: lobes $(rmse "$ref" "$OUT/lobes.exr")$(
+  [ "$have_mitsuba" = 1 ] && echo ", mitsuba $(rmse "$ref" "$OUT/mitsuba.exr")")"
+if [ "$have_mitsuba" = 1 ]; then
+  if cmp -s <("$LOBES" diff scenes/env/bench-sky.exr "$OUT/mitsuba-env.exr" --json) \
+            <(echo '{"mean": [0e0, 0e0, 0e0], "rmse": 0e0, "mean_abs": 0e0, "p999": 0e0}'); then
+    echo "environment map: Mitsuba's is identical to scenes/env/bench-sky.exr"
+  else
+    echo "environment map: Mitsuba's DIFFERS from scenes/env/bench-sky.exr"
+  fi
+  echo "mean difference mitsuba - lobes (64 spp each), per channel:"
+  d=$("$LOBES" diff "$OUT/lobes.exr" "$OUT/mitsuba.exr"); echo "${d%%$'\n'*}"
+  echo "noise level: the same for two lobes renders with different seeds:"
+  d=$("$LOBES" diff "$OUT/lobes.exr" "$OUT/lobes-b.exr"); echo "${d%%$'\n'*}"
+fi
