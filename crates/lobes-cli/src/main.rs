@@ -167,21 +167,33 @@ enum Cmd {
         #[arg(long, short)]
         quiet: bool,
     },
-    /// DIR/<preset>.png for every preset, DIR/contact-sheet.png and DIR/index.md.
+    /// Render and plot every preset: DIR/<preset>.png, DIR/contact-sheet.png, DIR/index.md.
+    ///
+    /// Every preset is rendered on a sphere, and each anisotropic one (f changes under rotations
+    /// about the normal) also on a disc brushed in circles, in a studio environment with one point
+    /// light, exposed automatically per render. DIR/<preset>.png holds the labelled renders,
+    /// DIR/renders/ the renders alone, DIR/plots/ each preset's four-panel plot and a contact sheet
+    /// of plot thumbnails; DIR/index.md lists every preset with its source and the render settings.
     Gallery {
         /// Output folder (created if missing).
         #[arg(short, long)]
         output: PathBuf,
-        /// Polar angle of the incident direction, degrees, in [0, 90).
+        /// Samples per pixel of the renders.
+        #[arg(long, default_value_t = plot::gallery::studio::DEFAULT_SPP)]
+        spp: u32,
+        /// Side of each (square) render in pixels.
+        #[arg(long, default_value_t = plot::gallery::studio::DEFAULT_SIZE)]
+        size: u32,
+        /// Polar angle of the plots' incident direction, degrees, in [0, 90).
         #[arg(long, default_value_t = 45.0, allow_hyphen_values = true)]
         theta_i: f64,
-        /// Azimuth of the incident direction, degrees (off the tangent, so anisotropy shows).
+        /// Azimuth of the plots' incident direction, degrees (off the tangent, so anisotropy shows).
         #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
         phi_i: f64,
-        /// Size of each preset's figure in pixels, WIDTHxHEIGHT.
+        /// Size of each preset's four-panel plot in pixels, WIDTHxHEIGHT.
         #[arg(long, default_value = "1600x1200")]
-        size: plot::Size,
-        /// Logarithmic radius in the polar panels.
+        plot_size: plot::Size,
+        /// Logarithmic radius in the plots' polar panels.
         #[arg(long)]
         log: bool,
     },
@@ -226,7 +238,9 @@ fn run(cli: Cli) -> Result<()> {
         Cmd::Render { scene, output, spp, seed, threads, exposure, quiet } => {
             render::run(&render::Args { scene, output, spp, seed, threads, exposure, quiet })
         }
-        Cmd::Gallery { output, theta_i, phi_i, size, log } => plot::gallery(&output, theta_i, phi_i, size, log),
+        Cmd::Gallery { output, spp, size, theta_i, phi_i, plot_size, log } => {
+            plot::gallery(&output, theta_i, phi_i, plot_size, log, size, spp)
+        }
     }
 }
 

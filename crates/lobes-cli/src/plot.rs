@@ -2,7 +2,8 @@
 //! direction.
 //!
 //! - [`figure`](figure::figure): the four panels (two polar cuts, a Rusinkiewicz slice, a 3D lobe).
-//! - `gallery`: every preset's figure, a contact sheet of thumbnails and an index.
+//! - `gallery`: every preset rendered (a sphere, and a brushed disc when anisotropic) and plotted,
+//!   a contact sheet of the renders, one of plot thumbnails, and an index.
 //! - `sample`: directions, the half/difference conversion, and the checked evaluator.
 //! - `draw`: fonts (embedded, no system fonts), colours, PNG encoding.
 //!
@@ -13,7 +14,7 @@ mod backend;
 pub mod curves;
 mod draw;
 mod figure;
-mod gallery;
+pub mod gallery;
 mod sample;
 
 pub use draw::Size;
@@ -33,13 +34,14 @@ pub fn plot(material: &str, theta_i: f64, phi_i: f64, output: &Path, size: Size,
     Ok(())
 }
 
-/// `lobes gallery`.
-pub fn gallery(dir: &Path, theta_i: f64, phi_i: f64, size: Size, log: bool) -> Result<()> {
+/// `lobes gallery`: renders of `size` px at `spp` samples per pixel, plots of `plot_size`.
+pub fn gallery(dir: &Path, theta_i: f64, phi_i: f64, plot_size: Size, log: bool, size: u32, spp: u32) -> Result<()> {
     let view = View::new(theta_i, phi_i, log)?;
+    let studio = gallery::studio::Studio::new(size, spp)?;
     if dir.exists() && !dir.is_dir() {
         bail!("-o {}: exists and is not a folder", dir.display());
     }
-    gallery::gallery(dir, view, size)
+    gallery::gallery(dir, view, plot_size, &studio)
 }
 
 /// The material and its display name: the preset's name and source, the file's name, or

@@ -84,6 +84,10 @@ fn bad_input_is_a_clear_error_and_writes_nothing() {
         (vec!["plot", "phong_plastic", "--theta-i", "30", "--size", "10x10", "-o", o], "out of range"),
         (vec!["plot", "phong_plastic", "--theta-i", "30", "--size", "wide", "-o", o], "WIDTHxHEIGHT"),
         (vec!["gallery", "-o", gallery_dir.to_str().unwrap(), "--theta-i", "100"], "--theta-i"),
+        (vec!["gallery", "-o", gallery_dir.to_str().unwrap(), "--size", "2"], "--size"),
+        (vec!["gallery", "-o", gallery_dir.to_str().unwrap(), "--size", "wide"], "--size"),
+        (vec!["gallery", "-o", gallery_dir.to_str().unwrap(), "--spp", "0"], "--spp"),
+        (vec!["gallery", "-o", gallery_dir.to_str().unwrap(), "--plot-size", "10x10"], "out of range"),
     ];
     for (args, needle) in cases {
         let r = lobes(&args);
@@ -96,24 +100,94 @@ fn bad_input_is_a_clear_error_and_writes_nothing() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Whether f changes when both directions turn about the normal, at a few fixed pairs and two
+/// angles that are no symmetry of any model (an independent check of the gallery's own test).
+fn changes_under_rotation(m: &lobes::Material) -> bool {
+    use lobes::Bsdf;
+    let dir = |theta: f32, phi: f32| {
+        let (t, p) = (theta.to_radians(), phi.to_radians());
+        glam::Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos())
+    };
+    let turn = |v: glam::Vec3, a: f32| glam::Quat::from_rotation_z(a.to_radians()) * v;
+    let pairs =
+        [(30.0, 10.0, 40.0, 200.0), (50.0, 100.0, 50.0, 270.0), (65.0, 200.0, 25.0, 60.0), (20.0, 0.0, 60.0, 150.0)];
+    pairs.iter().any(|&(ti, pi, to, po)| {
+        let (wi, wo) = (dir(ti, pi), dir(to, po));
+        let f = m.eval(wi, wo);
+        [37.0, 71.0].iter().any(|&a| {
+            let g = m.eval(turn(wi, a), turn(wo, a));
+            (f - g).abs().max_element() > 1e-3 * f.max_element().max(g.max_element())
+        })
+    })
+}
+
+/// Mean of the 8-bit values over the central `k` x `k` pixels.
+fn centre_mean(img: &image::RgbImage, k: u32) -> f64 {
+    let (x0, y0) = ((img.width() - k) / 2, (img.height() - k) / 2);
+    let mut sum = 0.0;
+    for y in y0..y0 + k {
+        for x in x0..x0 + k {
+            sum += img.get_pixel(x, y).0.iter().map(|&c| c as f64).sum::<f64>() / 3.0;
+        }
+    }
+    sum / (k * k) as f64
+}
+
 #[test]
-fn gallery_writes_every_preset_a_contact_sheet_and_an_index() {
+fn gallery_renders_and_plots_every_preset_with_contact_sheets_and_an_index() {
     let dir = scratch("gallery");
     let g = dir.join("g");
-    ok(&lobes(&["gallery", "-o", g.to_str().unwrap(), "--size", "480x360"]));
+    let out = lobes(&["gallery", "-o", g.to_str().unwrap(), "--size", "24", "--spp", "2", "--plot-size", "480x360"]);
+    ok(&out);
     let index = std::fs::read_to_string(g.join("index.md")).unwrap();
+    assert!(index.contains("24 x 24 px") && index.contains("2 per pixel"), "index.md lacks the settings");
     let names = lobes::presets::names();
+    let mut discs = 0;
     for name in &names {
-        let img = image::open(g.join(format!("{name}.png"))).unwrap_or_else(|e| panic!("{name}.png: {e}")).to_rgb8();
-        assert_eq!(img.dimensions(), (480, 360), "{name}");
-        assert!(distinct_colours(&img) > 100, "{name}.png looks blank");
-        assert!(index.contains(&format!("[{name}]({name}.png)")), "index.md lacks {name}");
+        let page = image::open(g.join(format!("{name}.png"))).unwrap_or_else(|e| panic!("{name}.png: {e}")).to_rgb8();
+        assert!(distinct_colours(&page) > 100, "{name}.png looks blank");
+        let plot = image::open(g.join(format!("plots/{name}.png"))).unwrap().to_rgb8();
+        assert_eq!(plot.dimensions(), (480, 360), "plots/{name}.png");
+        assert!(distinct_colours(&plot) > 100, "plots/{name}.png looks blank");
+        for link in
+            [format!("[{name}]({name}.png)"), format!("(plots/{name}.png)"), format!("(renders/{name}-sphere.png)")]
+        {
+            assert!(index.contains(&link), "index.md lacks {link}");
+        }
+        let source = &lobes::presets::find(name).unwrap().source;
+        assert!(index.contains(source.as_str()), "index.md lacks the source of {name}");
+
+        let sphere = image::open(g.join(format!("renders/{name}-sphere.png"))).unwrap().to_rgb8();
+        assert_eq!(sphere.dimensions(), (24, 24), "{name}");
+        // The object fills the middle of the frame; auto-exposure keeps it visible.
+        let m = centre_mean(&sphere, 6);
+        assert!(m > 8.0, "{name}: the sphere is black (mean {m})");
+        let disc = g.join(format!("renders/{name}-disc.png"));
+        let anisotropic = changes_under_rotation(&lobes::presets::find(name).unwrap().material());
+        assert_eq!(disc.exists(), anisotropic, "{name}: a disc render exists iff the preset is anisotropic");
+        assert_eq!(index.contains(&format!("(renders/{name}-disc.png)")), anisotropic, "{name}: index.md");
+        if anisotropic {
+            discs += 1;
+            let img = image::open(&disc).unwrap().to_rgb8();
+            assert_eq!(img.dimensions(), (24, 24), "{name}");
+            let m = centre_mean(&img, 4);
+            assert!(m > 8.0, "{name}: the disc is black (mean {m})");
+        }
     }
-    let sheet = image::open(g.join("contact-sheet.png")).unwrap().to_rgb8();
-    assert!(sheet.width() > 1000 && distinct_colours(&sheet) > 1000);
-    // One PNG per preset plus the contact sheet, and the index; no temporary files.
-    let files: Vec<String> =
-        std::fs::read_dir(&g).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
-    assert_eq!(files.len(), names.len() + 2, "{files:?}");
+    assert!(discs > 0 && discs < names.len(), "{discs} of {} presets are anisotropic", names.len());
+    for sheet in ["contact-sheet.png", "plots/contact-sheet.png"] {
+        let img = image::open(g.join(sheet)).unwrap().to_rgb8();
+        assert!(img.width() > 900 && distinct_colours(&img) > 1000, "{sheet} looks blank");
+    }
+    // Exactly the expected files, and no temporary ones.
+    let list = |d: &Path| -> Vec<String> {
+        let mut v: Vec<String> =
+            std::fs::read_dir(d).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        v.sort();
+        v
+    };
+    assert_eq!(list(&g).len(), names.len() + 4, "{:?}", list(&g));
+    assert_eq!(list(&g.join("plots")).len(), names.len() + 1);
+    assert_eq!(list(&g.join("renders")).len(), names.len() + discs);
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -42,6 +42,11 @@ fn layout(text: &str, size: f32) -> (Vec<(ab_glyph::GlyphId, f32)>, f32, f32, f3
     (glyphs, pen, f.ascent(), f.descent())
 }
 
+/// The advance width of `text` at `size` pixels, as drawn (no drawing area needed).
+pub fn text_advance(text: &str, size: f32) -> f32 {
+    layout(text, size).1
+}
+
 /// A [`BitMapBackend`] with correct text.
 pub struct Backend<'a>(pub BitMapBackend<'a>);
 

@@ -1,198 +1,174 @@
-//! `lobes gallery`: the figure of every preset, a contact sheet of thumbnails and an index.
+//! `lobes gallery`: every preset rendered, and plotted, with a contact sheet and an index.
 //!
-//! A contact-sheet cell holds one thumbnail of each kind in [`THUMBNAILS`], side by side, with the
-//! preset's name under them. A new kind of picture (a rendered sphere, say) is one more
-//! [`Thumbnail`] implementation added to that list.
+//! - `DIR/<preset>.png`: the preset on a sphere, and, when it is anisotropic (decided numerically
+//!   by [`crate::albedo::is_isotropic`]: f changes under rotations about the normal), also on a
+//!   disc brushed in circles; labelled with the name, model and parameters (module `pages`).
+//! - `DIR/renders/<preset>-sphere.png`, `DIR/renders/<preset>-disc.png`: the renders alone.
+//! - `DIR/contact-sheet.png`: every preset's renders in one labelled grid.
+//! - `DIR/plots/<preset>.png` and `DIR/plots/contact-sheet.png`: the four-panel plot of each preset
+//!   and a sheet of plot thumbnails (module `plots`).
+//! - `DIR/index.md`: every preset with its source and links to all of these, and the render
+//!   settings ([`studio::Studio::describe`]).
+//!
+//! Every file is encoded in memory and written atomically.
 
-use super::draw::*;
-use super::figure::{Subject, View, figure, incidence_plane, lobe, polar};
-use super::sample::Probe;
+mod pages;
+mod plots;
+pub mod studio;
+
+use super::draw::Size;
+use super::figure::View;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use lobes::presets::Preset;
-use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, VPos};
+use pages::Shown;
 use rayon::prelude::*;
 use std::path::Path;
 use std::time::Instant;
+use studio::{Shot, Studio};
 
-/// One small picture of a material in a contact-sheet cell.
-pub trait Thumbnail: Sync {
-    /// What the contact sheet's caption says this thumbnail shows.
-    fn caption(&self) -> &'static str;
-    /// Draws the thumbnail over the whole of `area` (already filled white).
-    fn draw(&self, area: &Area, probe: &Probe, view: &View) -> Result<()>;
-}
-
-/// Panel (d) without its text: the 3D lobe.
-struct LobeThumb;
-
-impl Thumbnail for LobeThumb {
-    fn caption(&self) -> &'static str {
-        "3D lobe, lum f·cos θi normalised (as panel d)"
-    }
-    fn draw(&self, area: &Area, probe: &Probe, view: &View) -> Result<()> {
-        lobe(area, probe, view, THUMB_FONT, true)
-    }
-}
-
-/// Panel (a) without its text: the cut through the plane of incidence.
-struct IncidenceThumb;
-
-impl Thumbnail for IncidenceThumb {
-    fn caption(&self) -> &'static str {
-        "plane of incidence, f·cos θi per channel, linear (as panel a)"
-    }
-    fn draw(&self, area: &Area, probe: &Probe, view: &View) -> Result<()> {
-        polar(area, probe, view.wi(), &incidence_plane(view), false, THUMB_FONT, true)
-    }
-}
-
-/// The thumbnails of each contact-sheet cell, left to right.
-pub const THUMBNAILS: &[&dyn Thumbnail] = &[&LobeThumb, &IncidenceThumb];
-
-const THUMB: Size = Size { w: 300, h: 230 };
-const THUMB_FONT: f64 = 12.0;
-
-/// What one preset produced.
-struct Done {
-    thumbs: Vec<Canvas>,
-    png_bytes: usize,
-}
-
-/// Writes DIR/<preset>.png for every preset, DIR/contact-sheet.png and DIR/index.md.
-pub fn gallery(dir: &Path, view: View, size: Size) -> Result<()> {
+/// Writes the whole gallery into `dir` (see the module docs).
+pub fn gallery(dir: &Path, view: View, plot_size: Size, studio: &Studio) -> Result<()> {
     let start = Instant::now();
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create the gallery folder {}", dir.display()))?;
-    fonts()?;
+    let plot_dir = dir.join("plots");
+    let render_dir = dir.join("renders");
+    for d in [dir, &plot_dir, &render_dir] {
+        std::fs::create_dir_all(d).with_context(|| format!("cannot create the gallery folder {}", d.display()))?;
+    }
+    super::draw::fonts()?;
     let presets = lobes::presets::all();
-    let bar = ProgressBar::new(presets.len() as u64).with_style(
-        ProgressStyle::with_template("{spinner} [{bar:32}] {pos}/{len} presets, {elapsed} elapsed, ETA {eta}  {msg}")
-            .expect("the progress template is valid")
-            .progress_chars("=> "),
-    );
-    let results: Vec<Result<Done>> = presets
-        .par_iter()
+
+    let plotted = plots::plots(&plot_dir, presets, &view, plot_size)?;
+
+    let shots: Vec<Vec<Shot>> = presets
+        .iter()
         .map(|p| {
+            if crate::albedo::is_isotropic(&p.material()) { vec![Shot::Sphere] } else { vec![Shot::Sphere, Shot::Disc] }
+        })
+        .collect();
+    let renders: usize = shots.iter().map(Vec::len).sum();
+    let bar = ProgressBar::new((renders as u32 * studio.size) as u64).with_style(
+        ProgressStyle::with_template(&format!(
+            "{{spinner}} [{{bar:32}}] {renders} renders: {{percent}}%, {{elapsed}} elapsed, ETA {{eta}}  {{msg}}"
+        ))
+        .expect("the progress template is valid")
+        .progress_chars("=> "),
+    );
+    let shown: Vec<Result<Shown>> = presets
+        .par_iter()
+        .zip(&shots)
+        .map(|(p, shots)| {
             bar.set_message(p.name.clone());
-            let r = render_preset(p, dir, &view, size).with_context(|| format!("preset {}", p.name));
-            bar.inc(1);
-            r
+            show(p, shots, dir, &render_dir, studio, &|| bar.inc(1)).with_context(|| format!("preset {}", p.name))
         })
         .collect();
     bar.finish_and_clear();
 
-    let sheet = contact_sheet(presets, &results, &view)?;
     let sheet_path = dir.join("contact-sheet.png");
-    lobes::io::write_bytes_atomic(&sheet_path, &sheet.png()?)?;
+    lobes::io::write_bytes_atomic(&sheet_path, &pages::contact_sheet(presets, &shown, studio)?.png()?)?;
     let index_path = dir.join("index.md");
-    lobes::io::write_bytes_atomic(&index_path, index(presets, &results, &view).as_bytes())?;
+    lobes::io::write_bytes_atomic(&index_path, index(presets, &shown, &plotted, &view, studio).as_bytes())?;
 
-    let failed: Vec<String> = results.iter().filter_map(|r| r.as_ref().err().map(|e| format!("{e:#}"))).collect();
-    let total: usize = results.iter().filter_map(|r| r.as_ref().ok().map(|d| d.png_bytes)).sum();
+    let bad: u64 = shown.iter().flatten().flat_map(|s| &s.renders).map(|r| r.stats.bad_samples).sum();
+    if bad > 0 {
+        eprintln!("warning: {bad} samples were NaN or infinite and were dropped (not written into any image)");
+    }
+    let mut failed: Vec<String> = shown.iter().filter_map(|r| r.as_ref().err().map(|e| format!("{e:#}"))).collect();
+    failed.extend(plotted.iter().filter_map(|r| r.as_ref().err().map(|e| format!("{e:#}"))));
     eprintln!(
-        "wrote {} plots ({} KiB), {} and {} in {:.1} s",
-        presets.len() - failed.len(),
-        total / 1024,
+        "wrote {renders} renders ({} x {} px, {} spp) and {} plots for {} presets, {} and {} in {:.1} s",
+        studio.size,
+        studio.size,
+        studio.spp,
+        plotted.iter().filter(|r| r.is_ok()).count(),
+        presets.len(),
         sheet_path.display(),
         index_path.display(),
         start.elapsed().as_secs_f64()
     );
     if !failed.is_empty() {
-        bail!("{} of {} presets failed:\n  {}", failed.len(), presets.len(), failed.join("\n  "));
+        bail!("{} parts of the gallery failed:\n  {}", failed.len(), failed.join("\n  "));
     }
     Ok(())
 }
 
-fn render_preset(p: &Preset, dir: &Path, view: &View, size: Size) -> Result<Done> {
-    let subject = Subject { name: p.name.clone(), material: p.material(), source: Some(p.source.clone()) };
-    let png = figure(&subject, view, size)?.png()?;
-    let path = dir.join(format!("{}.png", p.name));
-    lobes::io::write_bytes_atomic(&path, &png)?;
-    let mut thumbs = Vec::new();
-    for t in THUMBNAILS {
-        let probe = Probe::new(&subject.material);
-        let mut c = Canvas::new(THUMB);
-        {
-            let area = c.area();
-            area.fill(&PAPER).map_err(de)?;
-            t.draw(&area.margin(4, 4, 4, 4), &probe, view)?;
-            area.present().map_err(de)?;
-        }
-        probe.finish()?;
-        thumbs.push(c);
+/// Renders `shots` of preset `p`, writes its raw renders and its page.
+fn show(
+    p: &Preset,
+    shots: &[Shot],
+    dir: &Path,
+    render_dir: &Path,
+    studio: &Studio,
+    row_done: &(dyn Fn() + Sync),
+) -> Result<Shown> {
+    let material = p.material();
+    let mut renders = Vec::new();
+    for &shot in shots {
+        let r = studio.render(&material, shot, row_done)?;
+        let path = render_dir.join(render_file(&p.name, shot));
+        lobes::io::write_bytes_atomic(&path, &pages::render_canvas(&r).png()?)?;
+        renders.push(r);
     }
-    Ok(Done { thumbs, png_bytes: png.len() })
+    let shown = Shown { renders };
+    let page = pages::page(p, &shown, studio)?;
+    lobes::io::write_bytes_atomic(&dir.join(format!("{}.png", p.name)), &page.png()?)?;
+    Ok(shown)
 }
 
-fn contact_sheet(presets: &[Preset], results: &[Result<Done>], view: &View) -> Result<Canvas> {
-    let n = presets.len().max(1);
-    let cols = if n > 9 { 4 } else { (n as f64).sqrt().ceil() as usize };
-    let rows = n.div_ceil(cols);
-    let gap = 16u32;
-    let label_h = 46u32;
-    let cell_w = THUMB.w * THUMBNAILS.len() as u32 + gap;
-    let cell_h = THUMB.h + label_h + gap;
-    let header = 76u32;
-    let size = Size { w: cols as u32 * cell_w + gap, h: header + rows as u32 * cell_h + gap / 2 };
-    let mut sheet = Canvas::new(size);
-    for (k, r) in results.iter().enumerate() {
-        if let Ok(done) = r {
-            let (x, y) = (gap + (k % cols) as u32 * cell_w, header + (k / cols) as u32 * cell_h);
-            for (j, t) in done.thumbs.iter().enumerate() {
-                sheet.blit(t, (x + j as u32 * THUMB.w) as i64, y as i64);
-            }
-        }
-    }
-    {
-        let area = sheet.area();
-        area.draw_text(
-            &format!("lobes gallery: every preset at θi = {}, φi = {}", deg(view.theta_i), deg(view.phi_i)),
-            &label(24.0),
-            (gap as i32, 12),
-        )
-        .map_err(de)?;
-        let captions: Vec<String> = THUMBNAILS.iter().map(|t| t.caption().to_string()).collect();
-        let order = ["left", "right"];
-        let caption = if captions.len() == 2 {
-            format!("{}: {};  {}: {}", order[0], captions[0], order[1], captions[1])
-        } else {
-            captions.join(";  ")
-        };
-        area.draw_text(&caption, &text(15.0, MUTED, HPos::Left, VPos::Top), (gap as i32, 46)).map_err(de)?;
-        for (k, (p, r)) in presets.iter().zip(results).enumerate() {
-            let (x, y) = ((gap + (k % cols) as u32 * cell_w) as i32, (header + (k / cols) as u32 * cell_h) as i32);
-            let w = (THUMB.w * THUMBNAILS.len() as u32) as i32;
-            area.draw(&Rectangle::new([(x, y), (x + w, y + THUMB.h as i32)], GRID.stroke_width(1))).map_err(de)?;
-            let model = p.value["model"].as_str().unwrap_or("?");
-            let ty = y + THUMB.h as i32 + 8;
-            area.draw_text(&p.name, &text(17.0, INK, HPos::Center, VPos::Top), (x + w / 2, ty)).map_err(de)?;
-            let sub = if r.is_ok() { model.to_string() } else { format!("{model}: FAILED (see the error)") };
-            let color = if r.is_ok() { MUTED } else { RGBColor(200, 0, 0) };
-            area.draw_text(&sub, &text(13.0, color, HPos::Center, VPos::Top), (x + w / 2, ty + 21)).map_err(de)?;
-        }
-        area.present().map_err(de)?;
-    }
-    Ok(sheet)
+/// The raw render's file name under `renders/`.
+fn render_file(name: &str, shot: Shot) -> String {
+    format!("{name}-{}.png", shot.name())
 }
 
-fn index(presets: &[Preset], results: &[Result<Done>], view: &View) -> String {
+fn index(
+    presets: &[Preset],
+    shown: &[Result<Shown>],
+    plotted: &[Result<usize>],
+    view: &View,
+    studio: &Studio,
+) -> String {
     let mut s = format!(
-        "# lobes gallery\n\nEvery preset at θi = {}, φi = {}, made by `lobes gallery --theta-i {} --phi-i {}`.\n\n\
-         ![contact sheet](contact-sheet.png)\n\n| preset | model | source |\n| --- | --- | --- |\n",
-        deg(view.theta_i),
-        deg(view.phi_i),
-        view.theta_i,
-        view.phi_i
+        "# lobes gallery\n\n\
+         Every preset rendered on a sphere, and each anisotropic one (f changes under rotations about the \
+         normal, decided numerically) also on a disc brushed in circles; each preset's four-panel plot at \
+         θi = {}°, φi = {}° is in plots/. Made by `lobes gallery --size {} --spp {} --theta-i {} --phi-i {}`.\n\n\
+         ![contact sheet](contact-sheet.png)\n\n## Render settings\n\n",
+        view.theta_i, view.phi_i, studio.size, studio.spp, view.theta_i, view.phi_i
     );
-    for (p, r) in presets.iter().zip(results) {
+    for (k, v) in studio.describe() {
+        s.push_str(&format!("- **{k}**: {v}\n"));
+    }
+    s.push_str(
+        "\n## Presets\n\nThe preset's name links its labelled renders; the renders alone are in renders/. \
+         Plot thumbnails: [plots/contact-sheet.png](plots/contact-sheet.png).\n\n\
+         | preset | model | renders (exposure) | plot | source |\n| --- | --- | --- | --- | --- |\n",
+    );
+    let cell = |t: &str| t.replace('|', "\\|").replace('\n', " ");
+    for ((p, r), plot) in presets.iter().zip(shown).zip(plotted) {
         let model = p.value["model"].as_str().unwrap_or("?");
-        let cell = |t: &str| t.replace('|', "\\|").replace('\n', " ");
-        let name = match r {
-            Ok(_) => format!("[{}]({}.png)", p.name, p.name),
-            Err(e) => format!("{} (failed: {})", p.name, cell(&format!("{e:#}"))),
+        let (name, renders) = match r {
+            Ok(sh) => (
+                format!("[{}]({}.png)", p.name, p.name),
+                sh.renders
+                    .iter()
+                    .map(|x| {
+                        format!(
+                            "[{}](renders/{}) ({})",
+                            x.shot.name(),
+                            render_file(&p.name, x.shot),
+                            pages::ev(x.exposure)
+                        )
+                    })
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            ),
+            Err(e) => (p.name.clone(), format!("failed: {}", cell(&format!("{e:#}")))),
         };
-        s.push_str(&format!("| {} | {} | {} |\n", name, model, cell(&p.source)));
+        let plot = match plot {
+            Ok(_) => format!("[plot](plots/{}.png)", p.name),
+            Err(e) => format!("failed: {}", cell(&format!("{e:#}"))),
+        };
+        s.push_str(&format!("| {name} | {model} | {renders} | {plot} | {} |\n", cell(&p.source)));
     }
     s
 }
