@@ -155,43 +155,57 @@ pub fn page(p: &Preset, shown: &Shown, studio: &Studio) -> Result<Canvas> {
 
 /// Largest side of a contact-sheet thumbnail; larger renders are scaled down to it.
 const SHEET_THUMB: u32 = 200;
-/// Columns of the contact sheet.
-const SHEET_COLUMNS: usize = 4;
+/// Renders per contact-sheet row: four anisotropic presets (sphere and disc), or more presets
+/// where some are isotropic (sphere only).
+const SHEET_ROW_RENDERS: usize = 8;
 const SHEET_GAP: u32 = 18;
 /// Gap between a cell's sphere and disc.
 const PAIR_GAP: u32 = 4;
 /// Narrowest cell: room for a preset's name under tiny renders.
-const CELL_MIN_WIDTH: u32 = 240;
+const CELL_MIN_WIDTH: u32 = 200;
+/// Height of the title band and of the labels under each cell.
+const SHEET_HEADER: u32 = 84;
+const CELL_LABEL: u32 = 46;
 
-/// `DIR/contact-sheet.png`: a titled grid of every preset's renders (sphere left, disc right) with
-/// its name, model and exposures; a preset that failed says so in its cell.
+/// Where each preset's cell goes: (x, y, width), filling rows of [`SHEET_ROW_RENDERS`] renders
+/// in order (a failed preset takes one render's place), and the sheet's size.
+fn layout(results: &[Result<Shown>], thumb: u32) -> (Vec<(u32, u32, u32)>, Size) {
+    let g = SHEET_GAP;
+    let (mut cells, mut x, mut y, mut used, mut width) = (Vec::new(), g, SHEET_HEADER, 0, 0);
+    for r in results {
+        let k = r.as_ref().map_or(1, |s| s.renders.len());
+        if used > 0 && used + k > SHEET_ROW_RENDERS {
+            (x, y, used) = (g, y + thumb + CELL_LABEL + g, 0);
+        }
+        let w = (k as u32 * thumb + (k as u32 - 1) * PAIR_GAP).max(CELL_MIN_WIDTH);
+        cells.push((x, y, w));
+        x += w + g;
+        used += k;
+        width = width.max(x);
+    }
+    let height = if cells.is_empty() { y } else { y + thumb + CELL_LABEL + g / 2 };
+    (cells, Size { w: width.max(CELL_MIN_WIDTH + 2 * g), h: height })
+}
+
+/// `DIR/contact-sheet.png`: a titled grid of every preset's renders (sphere, then disc where the
+/// preset is anisotropic) with its name, model and exposures; a preset that failed says so in its
+/// cell.
 pub fn contact_sheet(presets: &[Preset], results: &[Result<Shown>], studio: &Studio) -> Result<Canvas> {
     let t = studio.size.min(SHEET_THUMB);
-    let pair = 2 * t + PAIR_GAP;
-    let cell_w = pair.max(CELL_MIN_WIDTH);
-    let label_h = 46;
-    let n = presets.len().max(1);
-    let cols = SHEET_COLUMNS.min(n);
-    let rows = n.div_ceil(cols) as u32;
-    let header = 84;
-    let g = SHEET_GAP;
-    let size = Size { w: cols as u32 * (cell_w + g) + g, h: header + rows * (t + label_h + g) + g / 2 };
+    let (cells, size) = layout(results, t);
     let mut sheet = Canvas::new(size);
-    let origin = |k: usize| {
-        let x = g + (k % cols) as u32 * (cell_w + g) + (cell_w - pair) / 2;
-        (x, header + (k / cols) as u32 * (t + label_h + g))
-    };
-    for (k, r) in results.iter().enumerate() {
+    for (r, &(x, y, w)) in results.iter().zip(&cells) {
         if let Ok(shown) = r {
-            let (x, y) = origin(k);
+            let k = shown.renders.len() as u32;
+            let x0 = x + (w - (k * t + (k - 1) * PAIR_GAP)) / 2;
             for (j, render) in shown.renders.iter().enumerate() {
-                sheet.blit(&thumbnail(render, t), (x + j as u32 * (t + PAIR_GAP)) as i64, y as i64);
+                sheet.blit(&thumbnail(render, t), (x0 + j as u32 * (t + PAIR_GAP)) as i64, y as i64);
             }
         }
     }
     {
         let area = sheet.area();
-        let gi = g as i32;
+        let gi = SHEET_GAP as i32;
         area.draw_text(
             "lobes gallery: every preset on a sphere; anisotropic ones also on a disc brushed in circles",
             &label(26.0),
@@ -201,8 +215,7 @@ pub fn contact_sheet(presets: &[Preset], results: &[Result<Shown>], studio: &Stu
         area.draw_text(
             &format!(
                 "Studio environment + one point light, direct lighting with MIS, {s} x {s} px at {} spp. \
-                 Exposure set per render from its own luminance ({}), shown as EV in each cell; \
-                 backdrop at EV {BACKGROUND_EXPOSURE}.",
+                 Exposure set per render from its own luminance ({}), shown as EV; backdrop at EV {BACKGROUND_EXPOSURE}.",
                 studio.spp,
                 Studio::exposure_rule(),
                 s = studio.size
@@ -211,29 +224,15 @@ pub fn contact_sheet(presets: &[Preset], results: &[Result<Shown>], studio: &Stu
             (gi, 52),
         )
         .map_err(de)?;
-        for (k, (p, r)) in presets.iter().zip(results).enumerate() {
-            let (x, y) = origin(k);
-            let (x, y, ti, pi) = (x as i32, y as i32, t as i32, pair as i32);
+        for ((p, r), &(x, y, w)) in presets.iter().zip(results).zip(&cells) {
+            let (cx, ty) = ((x + w / 2) as i32, (y + t + 6) as i32);
             let model = p.value["model"].as_str().unwrap_or("?");
             let (sub, color) = match r {
                 Ok(shown) => (format!("{model};  {}", shown.exposures()), MUTED),
                 Err(_) => (format!("{model}: FAILED (see index.md)"), RGBColor(200, 0, 0)),
             };
-            if let Ok(shown) = r
-                && !shown.anisotropic()
-            {
-                let (dx, dy) = (x + ti + PAIR_GAP as i32, y);
-                area.draw(&Rectangle::new([(dx, dy), (dx + ti, dy + ti)], GRID.stroke_width(1))).map_err(de)?;
-                area.draw_text(
-                    "isotropic: sphere only",
-                    &text(13.0, MUTED, HPos::Center, VPos::Center),
-                    (dx + ti / 2, dy + ti / 2),
-                )
-                .map_err(de)?;
-            }
-            let ty = y + ti + 6;
-            area.draw_text(&p.name, &text(17.0, INK, HPos::Center, VPos::Top), (x + pi / 2, ty)).map_err(de)?;
-            area.draw_text(&sub, &text(12.5, color, HPos::Center, VPos::Top), (x + pi / 2, ty + 22)).map_err(de)?;
+            area.draw_text(&p.name, &text(17.0, INK, HPos::Center, VPos::Top), (cx, ty)).map_err(de)?;
+            area.draw_text(&sub, &text(12.5, color, HPos::Center, VPos::Top), (cx, ty + 22)).map_err(de)?;
         }
         area.present().map_err(de)?;
     }
@@ -319,6 +318,32 @@ mod tests {
             "lobes": [{"cxy": -1.0, "cz": 0.95, "n": 20.0}, {"cx": -0.5, "cy": -0.4, "cz": 0.9, "n": 5.0}]});
         let got = key_params(&lobes).join("; ");
         assert_eq!(got, "diffuse 0.1; lobes [cxy -1, cz 0.95, n 20] [cx -0.5, cy -0.4, cz 0.9, n 5]");
+    }
+
+    #[test]
+    fn the_sheet_fills_rows_of_eight_renders() {
+        let shown = |k: usize| -> Result<Shown> {
+            let r = |shot| Render {
+                shot,
+                image: Image::new(1, 1),
+                exposure: 0.0,
+                silhouette: super::super::studio::Silhouette {
+                    coverage: vec![0.0],
+                    background: vec![glam::Vec3::ZERO],
+                },
+                stats: Default::default(),
+            };
+            Ok(Shown { renders: [Shot::Sphere, Shot::Disc][..k].iter().map(|&s| r(s)).collect() })
+        };
+        // Six spheres and a pair fill the first row; the next pair starts the second.
+        let results: Vec<Result<Shown>> = [1, 1, 1, 1, 1, 1, 2, 2].into_iter().map(shown).collect();
+        let (cells, size) = layout(&results, 200);
+        let g = SHEET_GAP;
+        assert_eq!(cells[0], (g, SHEET_HEADER, 200));
+        assert_eq!(cells[6], (g + 6 * (200 + g), SHEET_HEADER, 404));
+        assert_eq!(cells[7], (g, SHEET_HEADER + 200 + CELL_LABEL + g, 404));
+        assert_eq!(size.w, g + 6 * (200 + g) + 404 + g);
+        assert_eq!(size.h, SHEET_HEADER + 2 * (200 + CELL_LABEL + g) - g / 2);
     }
 
     #[test]
