@@ -508,7 +508,7 @@ fn transform(t: &Table) -> Result<Affine3A, SceneError> {
         }
     };
     let mut rotation = Quat::IDENTITY;
-    let rotations: Vec<Table> = match t.table.get("rotate") {
+    let rotations: Vec<Table> = match t.get("rotate") {
         Some(Value::Table(_)) => t.table("rotate")?.into_iter().collect(),
         Some(Value::Array(_)) => t.tables("rotate")?,
         None => Vec::new(),
