@@ -1,0 +1,177 @@
+//! `lobes render`: PNG and EXR output with known values, seeds and thread counts, and errors
+//! that name the file and field and leave no file behind.
+
+mod common;
+
+use common::{lobes, ok, scratch};
+use lobes_render::film::Image;
+use lobes_render::texture::{Encoding, Texture};
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+/// A Lambert sphere (albedo 0.5) lit by a point light of 9 W/sr at the camera, 3 units from its
+/// nearest point, plus a dim grey environment so that the samples differ by seed.
+fn scene_text() -> String {
+    let env = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/env/studio.exr");
+    format!(
+        "[film]\nwidth = 24\nheight = 20\n[render]\nspp = 4\n\
+         [camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 30\n\
+         [environment]\nfile = {:?}\nscale = 0.001\n\
+         [[lights]]\ntype = \"point\"\nposition = [0, 0, 4]\nintensity = 9\n\
+         [[shapes]]\ntype = \"sphere\"\nmaterial = {{ model = \"lambert\", albedo = 0.5 }}\n",
+        env.display().to_string()
+    )
+}
+
+/// A scratch folder holding `scene.toml` with `text`.
+fn with_scene(name: &str, text: &str) -> (PathBuf, PathBuf) {
+    let dir = scratch(name);
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, text).unwrap();
+    (dir, scene)
+}
+
+fn render(scene: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "-q"];
+    args.extend_from_slice(extra);
+    lobes(&args)
+}
+
+/// The names of the files in `dir`, sorted.
+fn files(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    v.sort();
+    v
+}
+
+/// The linear pixels of an EXR written by `lobes render`.
+fn read_exr(path: &Path) -> Image {
+    let t = Texture::load(path, Encoding::Linear).unwrap_or_else(|e| panic!("{e}"));
+    let pixels = (0..t.height()).flat_map(|y| (0..t.width()).map(move |x| (x, y))).map(|(x, y)| {
+        let p = t.texel(x, y).unwrap();
+        glam::Vec3::new(p.x, p.y, p.z)
+    });
+    Image { width: t.width(), height: t.height(), pixels: pixels.collect() }
+}
+
+#[test]
+fn writes_a_png_and_an_exr_of_the_same_image() {
+    let (dir, scene) = with_scene("formats", &scene_text());
+    let (png, exr) = (dir.join("out.png"), dir.join("out.exr"));
+    ok(&render(&scene, &png, &[]));
+    ok(&render(&scene, &exr, &[]));
+    let linear = read_exr(&exr);
+    assert_eq!((linear.width, linear.height), (24, 20));
+    // The centre pixels see the sphere's nearest point head-on: L = (albedo / pi) I / d^2 with
+    // I = 9 W/sr and d = 3, plus 0.1% of the studio environment's reflection (below 0.5%). The four
+    // centre pixels cover directions within 0.9 degrees of the axis.
+    let expected = 0.5 / std::f32::consts::PI;
+    for (x, y) in [(11, 9), (12, 10)] {
+        let v = linear.get(x, y);
+        assert!((v.x - expected).abs() < 0.02 * expected, "pixel ({x}, {y}) = {v}, expected about {expected}");
+    }
+    // The PNG is the same linear image, tone-mapped: 8-bit sRGB at exposure 0.
+    let decoded = image::open(&png).unwrap().to_rgb8();
+    assert_eq!(decoded.dimensions(), (24, 20));
+    assert_eq!(decoded.into_raw(), linear.to_srgb8(0.0));
+    // --exposure scales the PNG only.
+    let bright = dir.join("bright.png");
+    ok(&render(&scene, &bright, &["--exposure", "1.5"]));
+    assert_eq!(image::open(&bright).unwrap().to_rgb8().into_raw(), linear.to_srgb8(1.5));
+    let bright_exr = dir.join("bright.exr");
+    ok(&render(&scene, &bright_exr, &["--exposure", "1.5"]));
+    assert_eq!(read_exr(&bright_exr), linear);
+    assert_eq!(files(&dir), ["bright.exr", "bright.png", "out.exr", "out.png", "scene.toml"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_seed_changes_the_noise_and_the_thread_count_does_not() {
+    let (dir, scene) = with_scene("seeds", &scene_text());
+    let out = |name: &str, extra: &[&str]| {
+        let p = dir.join(name);
+        ok(&render(&scene, &p, extra));
+        std::fs::read(&p).unwrap()
+    };
+    let one = out("t1.exr", &["--threads", "1", "--seed", "5"]);
+    let two = out("t2.exr", &["--threads", "2", "--seed", "5"]);
+    assert_eq!(one, two, "--threads 1 and --threads 2 differ");
+    let again = out("again.exr", &["--seed", "5"]);
+    assert_eq!(one, again);
+    let other = out("s6.exr", &["--seed", "6"]);
+    assert_ne!(one, other, "--seed 6 gives the image of --seed 5");
+    // --spp overrides the scene's: a different sample count is a different image.
+    let more = out("spp.exr", &["--seed", "5", "--spp", "5"]);
+    assert_ne!(one, more);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Runs a failing render, checks its message names everything in `parts`, and that `dir` holds
+/// only `scene.toml` afterwards (no output, no temporary file).
+fn fails(dir: &Path, scene: &Path, out: &Path, extra: &[&str], parts: &[&str]) {
+    let r = render(scene, out, extra);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{extra:?}: expected exit status 1; stderr: {stderr}");
+    assert!(stderr.starts_with("error: "), "{stderr}");
+    for p in parts {
+        assert!(stderr.contains(p), "{extra:?}: {stderr:?} lacks {p:?}");
+    }
+    assert_eq!(files(dir), ["scene.toml"], "{extra:?} left files behind");
+}
+
+#[test]
+fn bad_options_fail_without_writing_anything() {
+    let (dir, scene) = with_scene("options", &scene_text());
+    let png = dir.join("out.png");
+    fails(&dir, &scene, &png, &["--spp", "0"], &["--spp", "[1, 1048576]", "found 0"]);
+    fails(&dir, &scene, &png, &["--spp", "2000000000"], &["--spp", "[1, 1048576]", "2000000000"]);
+    fails(&dir, &scene, &png, &["--threads", "0"], &["--threads"]);
+    fails(&dir, &scene, &png, &["--exposure", "nan"], &["--exposure"]);
+    fails(&dir, &scene, &dir.join("out.jpg"), &[], &["out.jpg", ".png", ".exr"]);
+    fails(&dir, &scene, &dir.join("out"), &[], &["out", ".png", ".exr"]);
+    // A folder that does not exist: the error names the output, and nothing is left there.
+    fails(&dir, &scene, &dir.join("no-such-dir/out.png"), &[], &["no-such-dir/out.png"]);
+    // An output that is a folder: the image is rendered and written to the temporary file, the
+    // rename onto the folder fails, and the temporary file is removed.
+    let folder = dir.join("taken.png");
+    std::fs::create_dir(&folder).unwrap();
+    let r = render(&scene, &folder, &[]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("taken.png"), "{stderr}");
+    assert_eq!(files(&dir), ["scene.toml", "taken.png"]);
+    assert!(std::fs::read_dir(&folder).unwrap().next().is_none());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_scenes_fail_naming_the_file_and_field() {
+    let (dir, scene) = with_scene("scenes", "");
+    let png = dir.join("out.png");
+    let s = scene.display().to_string();
+    let missing = dir.join("missing.toml");
+    let r = render(&missing, &png, &[]);
+    assert_eq!(r.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(stderr.contains(&missing.display().to_string()) && stderr.contains("cannot read"), "{stderr}");
+    assert_eq!(files(&dir), ["scene.toml"]);
+
+    let write = |text: &str| std::fs::write(&scene, text).unwrap();
+    // The unclosed array is noticed where the next line starts.
+    write("[camera]\nposition = [0, 0, 4\nlook_at = [0, 0, 0]\n");
+    fails(&dir, &scene, &png, &[], &[&format!("{s}:3:1:"), "expected"]);
+    write(&scene_text().replace("fov = 30", "fov = \"wide\""));
+    fails(&dir, &scene, &png, &[], &[&format!("{s}:9:"), "camera.fov", "expected a number"]);
+    write(&scene_text().replace("spp = 4", "spp = 2000000000"));
+    fails(&dir, &scene, &png, &[], &[&format!("{s}:5:"), "render.spp", "[1, 1048576]"]);
+    write(&scene_text().replace("width = 24", "width = 1000000"));
+    fails(&dir, &scene, &png, &[], &[&format!("{s}:2:"), "film.width", "[1, 16384]"]);
+    write(&scene_text().replace("albedo = 0.5", "albedo = 0.5, albdo = 2"));
+    fails(&dir, &scene, &png, &[], &[&s, "shapes[0].material", "albdo"]);
+    write(&scene_text().replace("[[shapes]]\ntype = \"sphere\"", "[[shapes]]\ntype = \"sphere\"\nradus = 2"));
+    fails(&dir, &scene, &png, &[], &[&s, "shapes[0].radus", "did you mean radius?"]);
+    write(&scene_text().replace("type = \"sphere\"", "type = \"mesh\"\nfile = \"meshes/none.obj\""));
+    fails(&dir, &scene, &png, &[], &[&s, "shapes[0].file", "meshes/none.obj"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
