@@ -15,7 +15,7 @@ use lobes_render::camera::Camera;
 use lobes_render::film::{Filter, Image};
 use lobes_render::geometry::{Geometry, Instance, Shape};
 use lobes_render::integrator::Stats;
-use lobes_render::light::{Environment, Light};
+use lobes_render::light::Light;
 use lobes_render::scene::{FilmSettings, Integrator, MAX_SPP, Object, Scene};
 use lobes_render::tangent::{Rotation, TangentField, TangentSource};
 use std::sync::atomic::AtomicBool;
@@ -274,7 +274,7 @@ impl Studio {
                 emitter: None,
             }],
             lights: vec![Light::Point { position: light, intensity: LIGHT_INTENSITY }],
-            environment: Some(Environment { map, scale: 1.0 }),
+            environment: Some(map),
         })
     }
 
