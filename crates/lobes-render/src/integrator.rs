@@ -104,7 +104,8 @@ pub fn radiance(scene: &Scene, mut ray: Ray, rng: &mut Rng, stats: &mut Stats) -
         throughput *= s.weight;
         if depth >= ROULETTE_DEPTH {
             let q = lobes::sampling::lum(throughput).min(0.95);
-            if !(rng.uniform() < q) {
+            // A NaN throughput ends the path (its sample is then counted as bad).
+            if q.is_nan() || rng.uniform() >= q {
                 break;
             }
             throughput /= q;

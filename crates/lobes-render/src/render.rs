@@ -52,6 +52,7 @@ pub fn render(scene: &Scene, progress: &(dyn Fn(u64, u64) + Sync), cancel: &Atom
                 let index = y as u64 * w as u64 + x as u64;
                 let mut rng = Rng::new(pixel_seed(scene.seed, index));
                 let mut sum = Vec3::ZERO;
+                let bad_before = stats.bad_samples;
                 let mut done = 0;
                 while done < spp {
                     let n = (spp - done).min(CHUNK as u32) as usize;
@@ -70,7 +71,10 @@ pub fn render(scene: &Scene, progress: &(dyn Fn(u64, u64) + Sync), cancel: &Atom
                     };
                     done += n as u32;
                 }
-                *px = sum / spp as f32;
+                // A dropped (NaN or infinite) sample does not count: the pixel is the mean of the
+                // good ones, and black only if none was good.
+                let good = spp as u64 - (stats.bad_samples - bad_before);
+                *px = if good > 0 { sum / good as f32 } else { Vec3::ZERO };
             }
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, h as u64);
             stats

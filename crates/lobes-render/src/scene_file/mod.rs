@@ -9,7 +9,7 @@ pub mod reader;
 
 use crate::camera::{Camera, CameraError};
 use crate::film::Filter;
-use crate::geometry::{Geometry, Instance, Mesh, MeshAccel, Shape};
+use crate::geometry::{Geometry, GeometryError, Instance, Mesh, MeshAccel, Shape};
 use crate::light::{Environment, Light};
 use crate::scene::{FilmSettings, FurMaps, Integrator, MAX_DEPTH, MAX_PIXELS, MAX_SIDE, MAX_SPP, Object, Scene};
 use crate::tangent::{DEFAULT_ROTATION_SCALE_DEGREES, Rotation, TangentField, TangentSource};
@@ -353,17 +353,28 @@ impl<'d, 't> Reader<'d, 't> {
             "torus" => Shape::Torus { major: len("major", Some(1.0))?, minor: len("minor", Some(0.25))? },
             _ => Shape::Mesh(self.mesh(t)?),
         };
-        shape.validate().map_err(|e| t.err("type", e.to_string()))?;
+        shape.validate().map_err(|e| match e {
+            GeometryError::Parameter { field, .. } => t.err(field, e.to_string()),
+            other => t.err("type", other.to_string()),
+        })?;
         let to_world = transform(t)?;
         let material = self.material(t, "material")?;
         let tangent = self.tangent_field(t)?;
+        if tangent.source.needs_vertex_tangents() && !matches!(shape, Shape::Mesh(_)) {
+            return Err(t.err(
+                "tangent",
+                format!("mikktspace tangents exist only on meshes; a {kind} has uv, radial, concentric, axis or map"),
+            ));
+        }
         if let Shape::Mesh(m) = &shape {
             let mesh = m.mesh();
             if tangent.needs_uv() && !mesh.has_uvs() {
+                let key = if tangent.source.needs_uv() { "tangent" } else { "tangent_rotation" };
                 return Err(t.err(
-                    "tangent",
+                    key,
                     format!(
-                        "this tangent field reads uv coordinates, and {} has none; use radial, concentric or axis",
+                        "this {} reads uv coordinates, and {} has none; use radial, concentric or axis",
+                        if key == "tangent" { "tangent field" } else { "rotation map" },
                         mesh.name
                     ),
                 ));
