@@ -120,13 +120,7 @@ fn render_file(name: &str, shot: Shot) -> String {
     format!("{name}-{}.png", shot.name())
 }
 
-fn index(
-    presets: &[Preset],
-    shown: &[Result<Shown>],
-    plotted: &[Result<usize>],
-    view: &View,
-    studio: &Studio,
-) -> String {
+fn index(presets: &[Preset], shown: &[Result<Shown>], plotted: &[Result<()>], view: &View, studio: &Studio) -> String {
     let mut s = format!(
         "# lobes gallery\n\n\
          Every preset rendered on a sphere, and each anisotropic one (f changes under rotations about the \

@@ -55,15 +55,14 @@ pub const THUMBNAILS: &[&dyn Thumbnail] = &[&LobeThumb, &IncidenceThumb];
 const THUMB: Size = Size { w: 300, h: 230 };
 const THUMB_FONT: f64 = 12.0;
 
-/// What one preset's plot produced.
+/// What one preset's plot produced: its thumbnails.
 struct Done {
     thumbs: Vec<Canvas>,
-    png_bytes: usize,
 }
 
 /// Writes `dir/<preset>.png` for every preset and `dir/contact-sheet.png` (the thumbnails). Returns,
-/// per preset in order, the plot's size in bytes or why it failed.
-pub fn plots(dir: &Path, presets: &[Preset], view: &View, size: Size) -> Result<Vec<Result<usize>>> {
+/// per preset in order, whether its plot was written or why it failed.
+pub fn plots(dir: &Path, presets: &[Preset], view: &View, size: Size) -> Result<Vec<Result<()>>> {
     let bar = ProgressBar::new(presets.len() as u64).with_style(
         ProgressStyle::with_template("{spinner} [{bar:32}] {pos}/{len} plots, {elapsed} elapsed, ETA {eta}  {msg}")
             .expect("the progress template is valid")
@@ -81,7 +80,7 @@ pub fn plots(dir: &Path, presets: &[Preset], view: &View, size: Size) -> Result<
     bar.finish_and_clear();
     let sheet = contact_sheet(presets, &results, view)?;
     lobes::io::write_bytes_atomic(&dir.join("contact-sheet.png"), &sheet.png()?)?;
-    Ok(results.into_iter().map(|r| r.map(|d| d.png_bytes)).collect())
+    Ok(results.into_iter().map(|r| r.map(|_| ())).collect())
 }
 
 fn render_preset(p: &Preset, dir: &Path, view: &View, size: Size) -> Result<Done> {
@@ -102,7 +101,7 @@ fn render_preset(p: &Preset, dir: &Path, view: &View, size: Size) -> Result<Done
         probe.finish()?;
         thumbs.push(c);
     }
-    Ok(Done { thumbs, png_bytes: png.len() })
+    Ok(Done { thumbs })
 }
 
 fn contact_sheet(presets: &[Preset], results: &[Result<Done>], view: &View) -> Result<Canvas> {
