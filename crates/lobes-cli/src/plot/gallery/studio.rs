@@ -63,8 +63,9 @@ const DISC_AIM: Vec3 = Vec3::new(0.0, -0.05, 0.0);
 /// at an angle to the point light's instead of a noisy glow over half the disc.
 const DISC_ENV_ROTATION_DEG: f32 = -20.0;
 
-/// Radiant intensity of the point light (W/sr per channel), a slightly cool white: about the
-/// irradiance of the studio's key softbox at the objects.
+/// Radiant intensity of the point light (W/sr per channel), a slightly cool white: at the
+/// objects (4 to 5 units away) it gives about half the irradiance of the studio's key softbox
+/// (radiance 14 over about 0.23 sr, some 3 W/m^2), so the key still dominates.
 const LIGHT_INTENSITY: Vec3 = Vec3::new(36.0, 38.0, 42.0);
 
 /// Auto-exposure: the exposure maps this percentile of the object's pixel luminance ...
