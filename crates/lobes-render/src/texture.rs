@@ -38,6 +38,7 @@
 
 use glam::{Vec2, Vec3, Vec4};
 use image::{ColorType, ImageFormat, ImageReader};
+use lobes::io::guarded;
 use std::fmt;
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
@@ -464,22 +465,6 @@ fn check_size(width: u32, height: u32) -> Result<(), String> {
         ));
     }
     Ok(())
-}
-
-/// Runs a decoder call, turning its error, or a panic inside it, into a message.
-fn guarded<T>(f: impl FnOnce() -> image::ImageResult<T>) -> Result<T, String> {
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
-        Ok(Ok(v)) => Ok(v),
-        Ok(Err(e)) => Err(e.to_string()),
-        Err(p) => {
-            let what = p
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_else(|| "unknown cause".into());
-            Err(format!("the decoder failed: {what}"))
-        }
-    }
 }
 
 /// The first bytes of a file that is not a recognised image, as text when they are printable.

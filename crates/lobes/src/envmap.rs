@@ -43,6 +43,7 @@
 //! are affected (rounded down); more is an error. A map whose total luminance is zero is an error
 //! (it lights nothing and has no sampling distribution).
 
+use crate::io::guarded;
 use glam::{DVec3, Vec3};
 use image::ImageFormat;
 use std::f64::consts::PI;
@@ -796,22 +797,6 @@ fn check_size(width: u64, height: u64) -> Result<(), EnvMapErrorKind> {
         return Err(EnvMapErrorKind::TooSmall { width, height });
     }
     Ok(())
-}
-
-/// Runs a decoder call, turning its error, or a panic inside it, into a message.
-fn guarded<T>(f: impl FnOnce() -> image::ImageResult<T>) -> Result<T, String> {
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
-        Ok(Ok(v)) => Ok(v),
-        Ok(Err(e)) => Err(e.to_string()),
-        Err(p) => {
-            let what = p
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_else(|| "unknown cause".into());
-            Err(format!("the decoder failed: {what}"))
-        }
-    }
 }
 
 /// A short description of what a file that is not the expected image starts with.

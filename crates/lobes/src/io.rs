@@ -37,6 +37,23 @@ pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     write_atomic(path, |w| w.write_all(bytes))
 }
 
+/// Runs an image decoder call, turning its error, or a panic inside it, into a message: decoders
+/// of untrusted files are not all panic-free.
+pub fn guarded<T>(f: impl FnOnce() -> image::ImageResult<T>) -> Result<T, String> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+        Ok(Ok(v)) => Ok(v),
+        Ok(Err(e)) => Err(e.to_string()),
+        Err(p) => {
+            let what = p
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "unknown cause".into());
+            Err(format!("the decoder failed: {what}"))
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
