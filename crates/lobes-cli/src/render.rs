@@ -5,7 +5,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use lobes_render::scene::{MAX_SPP, Scene};
 use lobes_render::{render, scene_file};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// The command's options beyond the scene file.
@@ -47,7 +47,7 @@ pub fn run(a: &Args) -> Result<()> {
         }
         b.build()?
     };
-    let rendered = pool.install(|| render_with_progress(&scene, a.quiet));
+    let rendered = pool.install(|| render_with_progress(&scene, a.quiet))?;
     rendered.image.save(&a.output, scene.film.exposure).map_err(anyhow::Error::msg)?;
     let s = rendered.stats;
     if s.bad_samples > 0 {
@@ -75,16 +75,23 @@ fn check_output(p: &Path) -> Result<()> {
 }
 
 /// Renders with a progress bar (rows, ETA) on stderr and prints the time and throughput.
-pub fn render_with_progress(scene: &Scene, quiet: bool) -> render::Rendered {
+/// Ctrl-C sets this: the render stops at the next row and nothing is written.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+pub fn render_with_progress(scene: &Scene, quiet: bool) -> Result<render::Rendered> {
+    // A handler may already be installed (a second render in this process); it sets the same flag.
+    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::Relaxed));
     let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(scene.film.height as u64) };
     bar.set_style(
         ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {pos}/{len} rows, ETA {eta}")
             .expect("the template is valid"),
     );
-    let cancel = AtomicBool::new(false);
     let t = Instant::now();
-    let rendered = render::render(scene, &|done, _| bar.set_position(done), &cancel);
+    let rendered = render::render(scene, &|done, _| bar.set_position(done), &INTERRUPTED);
     bar.finish_and_clear();
+    if INTERRUPTED.load(Ordering::Relaxed) {
+        bail!("interrupted: the render was stopped and no image was written");
+    }
     let secs = t.elapsed().as_secs_f64();
     if !quiet {
         eprintln!(
@@ -95,5 +102,5 @@ pub fn render_with_progress(scene: &Scene, quiet: bool) -> render::Rendered {
             rendered.samples as f64 / secs / 1e6
         );
     }
-    rendered
+    Ok(rendered)
 }

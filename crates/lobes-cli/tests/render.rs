@@ -175,3 +175,23 @@ fn bad_scenes_fail_naming_the_file_and_field() {
     fails(&dir, &scene, &png, &[], &[&s, "shapes[0].file", "meshes/none.obj"]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn ctrl_c_stops_the_render_and_writes_nothing() {
+    let (dir, scene) = with_scene("interrupt", &scene_text());
+    let out = dir.join("out.png");
+    // Enough samples that the render is still running when the signal comes.
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_lobes"))
+        .args(["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "-q", "--spp", "100000"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(800));
+    let killed = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(killed.success());
+    let done = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&done.stderr);
+    assert_eq!(done.status.code(), Some(1), "{err}");
+    assert!(err.contains("interrupted") && err.contains("no image was written"), "{err}");
+    assert_eq!(files(&dir), ["scene.toml"]);
+}

@@ -33,7 +33,7 @@ fn pixel_seed(seed: u64, index: u64) -> u64 {
 
 /// Renders `scene` with `spp` samples per pixel. `progress(rows_done, rows_total)` is called as
 /// rows finish (from worker threads); setting `cancel` stops the render early (the unfinished
-/// rows stay black) — the CLI uses it on Ctrl-C so that no partial file is written.
+/// rows stay black): `lobes render` sets it on Ctrl-C and then writes nothing.
 pub fn render(scene: &Scene, progress: &(dyn Fn(u64, u64) + Sync), cancel: &AtomicBool) -> Rendered {
     let (w, h) = (scene.film.width, scene.film.height);
     let spp = scene.spp;
