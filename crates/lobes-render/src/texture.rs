@@ -38,7 +38,7 @@
 
 use glam::{Vec2, Vec3, Vec4};
 use image::{ColorType, ImageFormat, ImageReader};
-use lobes::io::guarded;
+use lobes::io::{decode_checked, guarded};
 use std::fmt;
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
@@ -188,22 +188,10 @@ impl Texture {
         let (w, h) = guarded(|| header.into_dimensions()).map_err(corrupt)?;
         check_size(w, h).map_err(err)?;
 
-        let mut reader = reader()?;
-        let mut limits = image::Limits::default();
-        limits.max_image_width = Some(MAX_SIDE);
-        limits.max_image_height = Some(MAX_SIDE);
         // The decoder's buffer for the largest accepted image, RGBA f32 at most, plus its
         // working memory.
-        limits.max_alloc = Some(MAX_SIDE as u64 * MAX_SIDE as u64 * 16 + (64 << 20));
-        reader.limits(limits);
-        let img = guarded(|| reader.decode()).map_err(corrupt)?;
-        if (img.width(), img.height()) != (w, h) {
-            return Err(corrupt(format!(
-                "the header says {w} x {h} texels but the decoder produced {} x {}",
-                img.width(),
-                img.height()
-            )));
-        }
+        let max_alloc = MAX_SIDE as u64 * MAX_SIDE as u64 * 16 + (64 << 20);
+        let img = decode_checked(reader()?, (w, h), (MAX_SIDE, MAX_SIDE), max_alloc).map_err(corrupt)?;
         drop(bytes);
 
         let color = img.color();

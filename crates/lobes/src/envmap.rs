@@ -43,7 +43,7 @@
 //! are affected (rounded down); more is an error. A map whose total luminance is zero is an error
 //! (it lights nothing and has no sampling distribution).
 
-use crate::io::guarded;
+use crate::io::{decode_checked, guarded};
 use glam::{DVec3, Vec3};
 use image::ImageFormat;
 use std::f64::consts::PI;
@@ -381,21 +381,10 @@ impl EnvMap {
         let (w, h) = guarded(|| reader.into_dimensions()).map_err(corrupt)?;
         check_size(w as u64, h as u64).map_err(err)?;
 
-        let mut reader = image::ImageReader::with_format(Cursor::new(bytes.as_slice()), format);
-        let mut limits = image::Limits::default();
-        limits.max_image_width = Some(MAX_WIDTH);
-        limits.max_image_height = Some(MAX_HEIGHT);
+        let reader = image::ImageReader::with_format(Cursor::new(bytes.as_slice()), format);
         // Room for the largest accepted map as RGBA f32 plus the decoder's working copy.
-        limits.max_alloc = Some(2 * MAX_WIDTH as u64 * MAX_HEIGHT as u64 * 16 + (64 << 20));
-        reader.limits(limits);
-        let img = guarded(|| reader.decode()).map_err(corrupt)?;
-        if (img.width(), img.height()) != (w, h) {
-            return Err(corrupt(format!(
-                "the header says {w} x {h} texels but the decoder produced {} x {}",
-                img.width(),
-                img.height()
-            )));
-        }
+        let max_alloc = 2 * MAX_WIDTH as u64 * MAX_HEIGHT as u64 * 16 + (64 << 20);
+        let img = decode_checked(reader, (w, h), (MAX_WIDTH, MAX_HEIGHT), max_alloc).map_err(corrupt)?;
         drop(bytes);
         let rgb = img.into_rgb32f();
         let data: Vec<Vec3> = rgb.pixels().map(|p| Vec3::new(p.0[0], p.0[1], p.0[2])).collect();

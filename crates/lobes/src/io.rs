@@ -54,6 +54,31 @@ pub fn guarded<T>(f: impl FnOnce() -> image::ImageResult<T>) -> Result<T, String
     }
 }
 
+/// Decodes an image whose header said it is `w` x `h`, with the decoder limited to `max_w` x
+/// `max_h` and `max_alloc` bytes (so a lying header cannot make it allocate more), through
+/// [`guarded`]; an image of another size than the header's is an error too.
+pub fn decode_checked<R: std::io::BufRead + std::io::Seek>(
+    mut reader: image::ImageReader<R>,
+    (w, h): (u32, u32),
+    (max_w, max_h): (u32, u32),
+    max_alloc: u64,
+) -> Result<image::DynamicImage, String> {
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(max_w);
+    limits.max_image_height = Some(max_h);
+    limits.max_alloc = Some(max_alloc);
+    reader.limits(limits);
+    let img = guarded(|| reader.decode())?;
+    if (img.width(), img.height()) != (w, h) {
+        return Err(format!(
+            "the header says {w} x {h} texels but the decoder produced {} x {}",
+            img.width(),
+            img.height()
+        ));
+    }
+    Ok(img)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
