@@ -5,7 +5,8 @@
 //! that reaches an emitter (an area light or the environment) and the light sample toward it are
 //! weighted by Veach's power heuristic ([`lobes::lighting::power_heuristic`]). Point and
 //! directional lights are deltas, which only light sampling finds; they are not weighted.
-//! `Integrator::Direct` is this with a depth of 2.
+//! `Integrator::Direct` is this with a depth of 2, computed over packets of samples
+//! ([`crate::packet`]).
 //!
 //! Surfaces are two-sided: the models only reflect, so a surface seen from behind (a quad's back,
 //! a mesh's inside) shades with its frame flipped to face the viewer. A direction must lie on the
@@ -123,14 +124,20 @@ pub fn radiance(scene: &Scene, mut ray: Ray, rng: &mut Rng, stats: &mut Stats) -
 }
 
 /// The frame a hit is shaded in, turned to face the viewer.
-struct Shading {
-    frame: Frame,
+pub(crate) struct Shading {
+    pub(crate) frame: Frame,
     /// The geometric normal on the viewer's side.
-    ng: Vec3,
+    pub(crate) ng: Vec3,
 }
 
 impl Shading {
-    fn new(hit: &Hit, field: &TangentField, to_world: &Affine3A, wo_world: Vec3, stats: &mut Stats) -> Option<Shading> {
+    pub(crate) fn new(
+        hit: &Hit,
+        field: &TangentField,
+        to_world: &Affine3A,
+        wo_world: Vec3,
+        stats: &mut Stats,
+    ) -> Option<Shading> {
         let (n, ng) = if wo_world.dot(hit.ng) < 0.0 { (-hit.n, -hit.ng) } else { (hit.n, hit.ng) };
         let sp = SurfacePoint {
             p: hit.p,
@@ -164,6 +171,30 @@ fn direct(
     env_sample: Option<EnvSample>,
     rng: &mut Rng,
 ) -> Vec3 {
+    let mut l = light_sampling(scene, hit, shading, material, wo, rng);
+    if let Some((wi_world, le, pdf)) = env_sample {
+        let wi = shading.frame.to_local(wi_world);
+        if wi.z > MIN_COS && wi_world.dot(shading.ng) > 0.0 {
+            let f = material.eval(wi, wo);
+            if f != Vec3::ZERO && !scene.geometry.occluded(&hit.spawn(wi_world), f32::INFINITY) {
+                let w = power_heuristic(pdf, material.pdf(wo, wi));
+                l += f * le * (wi.z * w / pdf);
+            }
+        }
+    }
+    l
+}
+
+/// Every light of the scene (not the environment) sampled once at a hit.
+#[inline]
+pub(crate) fn light_sampling(
+    scene: &Scene,
+    hit: &Hit,
+    shading: &Shading,
+    material: &Shader,
+    wo: Vec3,
+    rng: &mut Rng,
+) -> Vec3 {
     let mut l = Vec3::ZERO;
     for light in &scene.lights {
         let u = [rng.uniform(), rng.uniform()];
@@ -183,16 +214,6 @@ fn direct(
         let w = if let Light::Quad { .. } = light { power_heuristic(ls.pdf, material.pdf(wo, wi)) } else { 1.0 };
         l += f * ls.li_over_pdf * (wi.z * w);
     }
-    if let Some((wi_world, le, pdf)) = env_sample {
-        let wi = shading.frame.to_local(wi_world);
-        if wi.z > MIN_COS && wi_world.dot(shading.ng) > 0.0 {
-            let f = material.eval(wi, wo);
-            if f != Vec3::ZERO && !scene.geometry.occluded(&hit.spawn(wi_world), f32::INFINITY) {
-                let w = power_heuristic(pdf, material.pdf(wo, wi));
-                l += f * le * (wi.z * w / pdf);
-            }
-        }
-    }
     l
 }
 
@@ -204,95 +225,4 @@ type EnvSample = (Vec3, Vec3, f32);
 fn sample_environment(scene: &Scene, rng: &mut Rng) -> Option<EnvSample> {
     let env = scene.environment.as_ref()?;
     env.sample([rng.uniform(), rng.uniform()])
-}
-
-/// Samples a chunk holds in [`direct_chunk`].
-pub const CHUNK: usize = 16;
-
-/// Direct lighting (`Integrator::Direct`) for up to [`CHUNK`] camera rays at once, returning
-/// the sum of their radiances. The same estimator as [`radiance`] at depth 2, computed phase by
-/// phase over the chunk: the environment samples first (they do not depend on the hits), then
-/// the hits with their light and BSDF samples, then the environment lookups of the BSDF rays
-/// that escaped. Each phase is a loop of independent iterations, so the environment's table
-/// lookups, which miss the cache, overlap instead of stalling one after another.
-pub fn direct_chunk(scene: &Scene, rays: &[Ray], rng: &mut Rng, stats: &mut Stats) -> Vec3 {
-    let n = rays.len().min(CHUNK);
-    let mut env_samples = [None; CHUNK];
-    if let Some(env) = &scene.environment {
-        let mut u = [[0.0f32; 2]; CHUNK];
-        for uk in u.iter_mut().take(n) {
-            *uk = [rng.uniform(), rng.uniform()];
-            env.prefetch_sample(*uk);
-        }
-        for k in 0..n {
-            env_samples[k] = env.sample(u[k]);
-        }
-    }
-    let mut values = [Vec3::ZERO; CHUNK];
-    // Rays that left the scene: (chunk index, direction, weight, BSDF density or None for a
-    // camera ray).
-    let mut escaped = [(0usize, Vec3::ZERO, Vec3::ZERO, None::<f32>); CHUNK];
-    let mut m = 0;
-    for k in 0..n {
-        let ray = rays[k];
-        let Some(hit) = scene.geometry.intersect(&ray, f32::INFINITY) else {
-            escaped[m] = (k, ray.d, Vec3::ONE, None);
-            m += 1;
-            continue;
-        };
-        let object = &scene.objects[hit.instance as usize];
-        if let Some(e) = object.emitter {
-            values[k] += scene.lights[e as usize].quad_emission(ray.d, hit.t).0;
-        }
-        let wo_world = -ray.d;
-        let inst = &scene.geometry.instances()[hit.instance as usize];
-        let Some(shading) = Shading::new(&hit, &object.tangent, &inst.to_world, wo_world, stats) else { continue };
-        let material = object.shader(hit.uv);
-        let wo = shading.frame.to_local(wo_world);
-        if wo.z <= MIN_COS {
-            continue;
-        }
-        values[k] += direct(scene, &hit, &shading, &material, wo, env_samples[k], rng);
-        let u = [rng.uniform(), rng.uniform(), rng.uniform()];
-        let Some(s) = material.sample(wo, u) else { continue };
-        let wi_world = shading.frame.to_world(s.wi);
-        if s.weight == Vec3::ZERO || wi_world.dot(shading.ng) <= 0.0 {
-            continue;
-        }
-        let next = hit.spawn(wi_world);
-        match scene.geometry.intersect(&next, f32::INFINITY) {
-            Some(h) => {
-                if let Some(e) = scene.objects[h.instance as usize].emitter {
-                    let (le, light_pdf) = scene.lights[e as usize].quad_emission(next.d, h.t);
-                    values[k] += s.weight * le * power_heuristic(s.pdf, light_pdf);
-                }
-            }
-            None => {
-                escaped[m] = (k, wi_world, s.weight, Some(s.pdf));
-                m += 1;
-            }
-        }
-    }
-    if let Some(env) = &scene.environment {
-        let mut at = [None; CHUNK];
-        for (a, e) in at.iter_mut().zip(&escaped[..m]) {
-            let loc = env.locate(e.1);
-            env.prefetch_at(&loc);
-            *a = Some(loc);
-        }
-        for (&(k, _, weight, pdf), loc) in escaped[..m].iter().zip(&at) {
-            let (le, env_pdf) = env.eval_pdf_at(&loc.expect("located above"));
-            let w = pdf.map_or(1.0, |p| power_heuristic(p, env_pdf));
-            values[k] += weight * le * w;
-        }
-    }
-    let mut sum = Vec3::ZERO;
-    for v in &values[..n] {
-        if v.is_finite() {
-            sum += *v;
-        } else {
-            stats.bad_samples += 1;
-        }
-    }
-    sum
 }

@@ -4,7 +4,8 @@
 //! - [`scene_file`]: the TOML scene format, validated.
 //! - [`geometry`]: rays, shapes, meshes and their acceleration structure.
 //! - [`tangent`]: tangent fields; [`texture`]: image textures for parameters.
-//! - [`integrator`]: path tracing with next-event estimation and MIS.
+//! - [`integrator`]: path tracing with next-event estimation and MIS; [`packet`]: direct lighting
+//!   over packets of samples.
 //! - [`render`]: the parallel render loop.
 
 pub mod camera;
@@ -12,6 +13,7 @@ pub mod film;
 pub mod geometry;
 pub mod integrator;
 pub mod light;
+pub mod packet;
 pub mod render;
 pub mod scene;
 pub mod scene_file;

@@ -5,8 +5,8 @@
 //! take rows.
 
 use crate::film::Image;
-use crate::geometry::Ray;
-use crate::integrator::{CHUNK, Stats, direct_chunk, radiance};
+use crate::integrator::{Stats, radiance};
+use crate::packet::{LANES, direct_packet};
 use crate::scene::{Integrator, Scene};
 use glam::Vec3;
 use lobes::rng::Rng;
@@ -53,23 +53,23 @@ pub fn render(scene: &Scene, progress: &(dyn Fn(u64, u64) + Sync), cancel: &Atom
                 let mut rng = Rng::new(pixel_seed(scene.seed, index));
                 let mut sum = Vec3::ZERO;
                 let bad_before = stats.bad_samples;
-                let mut done = 0;
-                while done < spp {
-                    let n = (spp - done).min(CHUNK as u32) as usize;
-                    let mut rays = [Ray { o: Vec3::ZERO, d: Vec3::Z }; CHUNK];
-                    for ray in rays.iter_mut().take(n) {
-                        let [dx, dy] = scene.film.filter.offset([rng.uniform(), rng.uniform()]);
-                        let fx = (x as f32 + 0.5 + dx) / w as f32;
-                        let fy = (y as f32 + 0.5 + dy) / h as f32;
-                        *ray = scene.camera.ray(fx, fy);
-                    }
-                    sum += match scene.integrator {
-                        Integrator::Direct => direct_chunk(scene, &rays[..n], &mut rng, &mut stats),
-                        Integrator::Path { .. } => {
-                            rays[..n].iter().map(|r| radiance(scene, *r, &mut rng, &mut stats)).sum()
+                match scene.integrator {
+                    Integrator::Direct => {
+                        let mut done = 0;
+                        while done < spp {
+                            let n = (spp - done).min(LANES as u32) as usize;
+                            sum += direct_packet(scene, x as u32, y as u32, n, &mut rng, &mut stats);
+                            done += n as u32;
                         }
-                    };
-                    done += n as u32;
+                    }
+                    Integrator::Path { .. } => {
+                        for _ in 0..spp {
+                            let [dx, dy] = scene.film.filter.offset([rng.uniform(), rng.uniform()]);
+                            let fx = (x as f32 + 0.5 + dx) / w as f32;
+                            let fy = (y as f32 + 0.5 + dy) / h as f32;
+                            sum += radiance(scene, scene.camera.ray(fx, fy), &mut rng, &mut stats);
+                        }
+                    }
                 }
                 // A dropped (NaN or infinite) sample does not count: the pixel is the mean of the
                 // good ones, and black only if none was good.

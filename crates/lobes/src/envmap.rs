@@ -30,12 +30,14 @@
 //! Mitsuba's `scale`; the sampling density does not depend on either.
 //!
 //! # Sampling
-//! The bilinear lookup is made of W x (H - 1) patches, one between each four neighbouring texel
-//! positions. The sampler is piecewise constant over the patches, with weight (mean luminance of
-//! the four corners) x (mean of sin theta over the patch's rows) (marginal over patch rows, then
-//! conditional over the patches of the row, cumulative tables in `f64`), uniform in (u, v) inside
-//! the chosen patch (Pharr, Jakob & Humphreys, PBR 3rd ed., 13.6.7 and 14.2.4). The density is
-//! positive wherever the lookup is, and its solid-angle value is `pdf_uv / (2 pi^2 sin theta)`.
+//! The sampling density follows the bilinear lookup itself, as Mitsuba's does: each texel carries a
+//! node value `q = luminance x sin theta` (theta at the texel's row), normalised so that the bilinear
+//! interpolation of the `q` values, with the lookup's grid and weights, is the density in (u, v).
+//! Its solid-angle value is `p_uv / (2 pi^2 sin theta)`. [`EnvMap::sample`] picks one of the
+//! W x (H - 1) bilinear patches with probability proportional to the mean of its corners (a row by
+//! one alias table, a patch in the row by that row's alias table), then a point inside it from the
+//! bilinear density exactly (its linear marginal in v, then the linear conditional in u). Every step
+//! is branch-light `f32` arithmetic on a few table reads, so a loop over many lanes vectorises.
 //!
 //! # Bad input
 //! Every loading error is an [`EnvMapError`] naming the file. NaN, infinite or negative texel
@@ -44,8 +46,10 @@
 //! (it lights nothing and has no sampling distribution).
 
 use crate::io::{decode_checked, guarded};
+use crate::math::{atan2, sin_cos_turns};
 use glam::{DVec3, Vec3};
 use image::ImageFormat;
+use std::f32::consts::{FRAC_1_PI as FRAC_1_PI_F32, PI as PI_F32};
 use std::f64::consts::PI;
 use std::fmt;
 use std::io::Cursor;
@@ -186,26 +190,22 @@ pub struct EnvMap {
     origin: String,
     width: usize,
     height: usize,
-    /// Row-major texels, row 0 straight up (+y of the map's frame).
-    data: Vec<Vec3>,
+    /// Row-major texels, row 0 straight up (+y of the map's frame): linear RGB radiance, then the
+    /// node value of the sampling density in (u, v) (see the module docs). One 16-byte record per
+    /// texel, so a lookup's radiance and density come from the same cache lines.
+    texels: Vec<[f32; 4]>,
     rotation_deg: f32,
     /// cos and sin of the rotation angle.
     rot: (f32, f32),
     /// Radiance multiplier (Mitsuba's `scale`).
     scale: f32,
-    /// Marginal cumulative distribution over the `height - 1` patch rows: `height` entries from 0
-    /// to 1.
-    marginal: Vec<f64>,
-    /// Per patch row, the conditional cumulative distribution over its `width` patches:
-    /// `width + 1` entries each (for [`EnvMap::patch_probability`]).
-    conditional: Vec<f64>,
-    /// Per patch row, the same conditional distribution as an alias table (Walker 1977, "An
-    /// efficient method for generating discrete random variables with general distributions",
-    /// ACM TOMS 3(3); Vose's construction), `width` entries each: [`EnvMap::sample`] picks a
-    /// patch in a row with one lookup instead of a binary search.
-    alias: Vec<Alias>,
-    /// The density in (u, v) of each patch, `W (H - 1) P(patch)`, for [`EnvMap::pdf`].
-    patch_pdf_uv: Vec<f32>,
+    /// Alias table (Walker 1977, "An efficient method for generating discrete random variables with
+    /// general distributions", ACM TOMS 3(3); Vose's construction) over the `height - 1` patch rows,
+    /// weighted by the sum of their patches' weights.
+    row_alias: Vec<Alias>,
+    /// Per patch row, the alias table over its `width` patches, weighted by the mean node value of
+    /// each patch's four corners.
+    patch_alias: Vec<Alias>,
     /// What was repaired while loading (texels set to 0), one line each.
     pub warnings: Vec<String>,
 }
@@ -241,28 +241,6 @@ fn uv_f64(d: DVec3) -> Option<(f64, f64)> {
     Some((u, v))
 }
 
-/// [`uv_f64`] in `f32` arithmetic, as Mitsuba computes it: the renderer's lookups, where
-/// libm's `f64` inverse trigonometry would cost more than the rest of a lookup together. The
-/// results differ from [`uv_f64`]'s by a few `f32` ulps.
-#[inline]
-fn uv_f32(d: Vec3) -> Option<(f64, f64)> {
-    let len = d.length();
-    if !(len.is_finite() && len > 0.0) {
-        return None;
-    }
-    // As in uv_f64: u = 0 on the poles, and u - floor(u) rounding to 1 is u = 0.
-    let u = if d.x == 0.0 && d.z == 0.0 {
-        0.0
-    } else {
-        let u = d.x.atan2(-d.z) / (2.0 * std::f32::consts::PI);
-        let u = u - u.floor();
-        if u >= 1.0 { 0.0 } else { u }
-    };
-    // The clamp absorbs rounding of d.y / |d| past +-1.
-    let v = (d.y / len).clamp(-1.0, 1.0).acos() / std::f32::consts::PI;
-    Some((u as f64, v as f64))
-}
-
 /// The unit direction, in the map's own frame, of texture coordinates (u, v) (inverse of
 /// [`direction_to_uv`]).
 pub fn uv_to_direction(u: f32, v: f32) -> Vec3 {
@@ -277,31 +255,6 @@ fn uv_to_direction_f64(u: f64, v: f64) -> DVec3 {
 
 fn luminance(c: Vec3) -> f64 {
     LUMINANCE[0] * c.x as f64 + LUMINANCE[1] * c.y as f64 + LUMINANCE[2] * c.z as f64
-}
-
-/// The index `i` with `cdf[i] <= u < cdf[i + 1]` (`cdf` ascending from 0 to 1; entries of zero
-/// width are never chosen for u in [0, 1)).
-fn find_interval(cdf: &[f64], u: f64) -> usize {
-    let n = cdf.len() - 1;
-    cdf.partition_point(|&c| c <= u).saturating_sub(1).min(n - 1)
-}
-
-/// A direction's place in the map ([`EnvMap::locate`]): its patch point and sin(theta), or
-/// nothing for a zero or non-finite direction.
-#[derive(Debug, Clone, Copy)]
-pub struct Location(Option<(PatchPoint, f64)>);
-
-/// A hint to load the cache line holding `v`; it changes no state a program can observe.
-#[inline(always)]
-fn prefetch<T>(v: &T) {
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: a prefetch of a valid reference's address cannot fault and has no effect beyond
-    // the cache.
-    unsafe {
-        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>((v as *const T).cast());
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = v;
 }
 
 /// One column of an alias table: keep this column when the uniform fraction is below
@@ -334,14 +287,67 @@ fn alias_table(p: &[f64]) -> Vec<Alias> {
     table
 }
 
-/// A point of the bilinear lookup: patch (x, y) spans the texels (x, y), (x + 1 mod W, y),
-/// (x, y + 1) and (x + 1 mod W, y + 1); (fx, fy) in [0, 1]^2 is the position inside it.
-#[derive(Debug, Clone, Copy)]
-pub struct PatchPoint {
-    x: usize,
-    y: usize,
-    fx: f64,
-    fy: f64,
+/// A hint to load the cache line holding `v[i]` (nothing when `i` is out of range); it changes no
+/// state a program can observe.
+#[inline(always)]
+fn prefetch_at<T>(v: &[T], i: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(r) = v.get(i) {
+        // SAFETY: a prefetch of a valid reference's address cannot fault and has no effect beyond
+        // the cache.
+        unsafe { std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>((r as *const T).cast()) }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (v, i);
+}
+
+/// What a lane holds where nothing was drawn.
+pub const NO_SAMPLE: EnvSample = EnvSample { d: Vec3::Y, radiance: Vec3::ZERO, pdf: 0.0 };
+
+/// The largest `f32` below 1: keeps a uniform number's leftover fraction inside [0, 1).
+const ONE_BELOW: f32 = 1.0 - f32::EPSILON / 2.0;
+
+/// Picks an entry of an alias table with `s` = u n (u uniform in [0, 1), n entries): the entry
+/// and what is left of `s`, uniform in [0, 1) again, for the caller's next step.
+#[inline(always)]
+fn alias_pick(table: &[Alias], s: f32) -> (usize, f32) {
+    let n = table.len();
+    let column = (s as usize).min(n - 1);
+    let frac = (s - column as f32).clamp(0.0, ONE_BELOW);
+    let a = table.get(column).copied().unwrap_or(Alias { threshold: 1.0, alias: 0 });
+    if frac < a.threshold {
+        (column, frac / a.threshold)
+    } else {
+        (a.alias as usize, ((frac - a.threshold) / (1.0 - a.threshold)).min(ONE_BELOW))
+    }
+}
+
+/// Inverts the cumulative distribution of the density proportional to `(1 - t) a + t b` on
+/// [0, 1] (a, b >= 0) at `u`: `t = u (a + b) / (a + sqrt((1 - u) a^2 + u b^2))`, the root of
+/// `(b - a) t^2 + 2 a t = u (a + b)` in a form without cancellation. Uniform when a = b = 0.
+#[inline(always)]
+fn sample_linear(u: f32, a: f32, b: f32) -> f32 {
+    let den = a + ((1.0 - u) * a * a + u * b * b).sqrt();
+    let t = if den > 0.0 { u * (a + b) / den } else { u };
+    t.clamp(0.0, 1.0)
+}
+
+/// The bilinear blend of four corner values at (fx, fy): `c00` at (0, 0), `c10` at (1, 0), `c01`
+/// at (0, 1), `c11` at (1, 1).
+#[inline(always)]
+fn bilerp(c00: f32, c10: f32, c01: f32, c11: f32, fx: f32, fy: f32) -> f32 {
+    let top = c00 * (1.0 - fx) + c10 * fx;
+    let bottom = c01 * (1.0 - fx) + c11 * fx;
+    top * (1.0 - fy) + bottom * fy
+}
+
+/// What [`EnvMap::sample_lane`] draws: a world direction, its radiance and its solid-angle
+/// density; `pdf` is 0 where no direction was drawn (the other fields are then meaningless).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnvSample {
+    pub d: Vec3,
+    pub radiance: Vec3,
+    pub pdf: f32,
 }
 
 impl EnvMap {
@@ -468,33 +474,28 @@ impl EnvMap {
             ));
         }
 
-        // Sampling distribution over the W x (H - 1) patches: mean luminance of the four corners
-        // times the mean of sin(theta) over the patch's rows; patch rows, then patches in a row.
-        let lum: Vec<f64> = data.iter().map(|&t| luminance(t)).collect();
+        // Node values luminance x sin(theta) at every texel (theta at its row, rows 0 and H - 1 on
+        // the poles), the patch weights (means of their corners), and the normalisation that makes
+        // the bilinear interpolation of the nodes a density in (u, v): its integral over the unit
+        // square is the mean patch weight.
         let rows = height - 1;
-        let mut conditional = vec![0.0f64; rows * (width + 1)];
-        let mut marginal = vec![0.0f64; rows + 1];
+        let node: Vec<f64> = data
+            .iter()
+            .enumerate()
+            .map(|(i, &t)| luminance(t) * (PI * (i / width) as f64 / rows as f64).sin())
+            .collect();
+        let mut patch = vec![0.0f64; rows * width];
         for y in 0..rows {
-            let cdf = &mut conditional[y * (width + 1)..(y + 1) * (width + 1)];
-            let mut sum = 0.0;
             for x in 0..width {
                 let x1 = (x + 1) % width;
-                sum += 0.25
-                    * (lum[y * width + x] + lum[y * width + x1] + lum[(y + 1) * width + x] + lum[(y + 1) * width + x1]);
-                cdf[x + 1] = sum;
+                patch[y * width + x] = 0.25
+                    * (node[y * width + x]
+                        + node[y * width + x1]
+                        + node[(y + 1) * width + x]
+                        + node[(y + 1) * width + x1]);
             }
-            if sum > 0.0 {
-                cdf.iter_mut().for_each(|c| *c /= sum);
-            } else {
-                // Never chosen (the row's marginal weight is 0); uniform keeps the table valid.
-                cdf.iter_mut().enumerate().for_each(|(x, c)| *c = x as f64 / width as f64);
-            }
-            cdf[width] = 1.0;
-            let (t0, t1) = (PI * y as f64 / rows as f64, PI * (y + 1) as f64 / rows as f64);
-            let mean_sin = (t0.cos() - t1.cos()) / (t1 - t0);
-            marginal[y + 1] = marginal[y] + sum * mean_sin;
         }
-        let total_sum = marginal[rows];
+        let total_sum: f64 = patch.iter().sum();
         if total_sum.is_nan() || total_sum <= 0.0 {
             return Err(err(EnvMapErrorKind::AllBlack));
         }
@@ -505,16 +506,20 @@ impl EnvMap {
                 message: "the total luminance overflows".into(),
             }));
         }
-        marginal.iter_mut().for_each(|c| *c /= total_sum);
-        marginal[rows] = 1.0;
-        let mut alias = Vec::with_capacity(rows * width);
-        let mut patch_pdf_uv = Vec::with_capacity(rows * width);
-        for y in 0..rows {
-            let cdf = &conditional[y * (width + 1)..(y + 1) * (width + 1)];
-            let p: Vec<f64> = cdf.windows(2).map(|c| c[1] - c[0]).collect();
-            alias.extend(alias_table(&p));
-            let p_row = marginal[y + 1] - marginal[y];
-            patch_pdf_uv.extend(p.iter().map(|&pc| (p_row * pc * (width * rows) as f64) as f32));
+        let mean = total_sum / (rows * width) as f64;
+        let texels = data.iter().zip(&node).map(|(t, q)| [t.x, t.y, t.z, (q / mean) as f32]).collect();
+        let row_sums: Vec<f64> = patch.chunks(width).map(|r| r.iter().sum::<f64>() / total_sum).collect();
+        let row_alias = alias_table(&row_sums);
+        let mut patch_alias = Vec::with_capacity(rows * width);
+        for row in patch.chunks(width) {
+            let sum: f64 = row.iter().sum();
+            let p: Vec<f64> = if sum > 0.0 {
+                row.iter().map(|w| w / sum).collect()
+            } else {
+                // Never chosen (the row's weight is 0); uniform keeps the table valid.
+                vec![1.0 / width as f64; width]
+            };
+            patch_alias.extend(alias_table(&p));
         }
 
         let r = (rotation_deg as f64).to_radians();
@@ -522,14 +527,12 @@ impl EnvMap {
             origin,
             width,
             height,
-            data,
+            texels,
             rotation_deg,
             rot: (r.cos() as f32, r.sin() as f32),
             scale: 1.0,
-            marginal,
-            conditional,
-            alias,
-            patch_pdf_uv,
+            row_alias,
+            patch_alias,
             warnings,
         })
     }
@@ -583,7 +586,8 @@ impl EnvMap {
 
     /// The radiance of texel (column `x`, row `y`), after repairs, without the scale.
     pub fn texel(&self, x: usize, y: usize) -> Vec3 {
-        self.data[y * self.width + x]
+        let [r, g, b, _] = self.texels[y * self.width + x];
+        Vec3::new(r, g, b)
     }
 
     /// A world direction in the map's own frame (undoes the rotation).
@@ -620,156 +624,159 @@ impl EnvMap {
         self.map_to_world(uv_to_direction_f64(u, v).as_vec3())
     }
 
-    /// Where (u, v) in [0, 1) x [0, 1] (as [`uv_f64`] gives them) falls in the bilinear grid
-    /// (Mitsuba's convention, see the module docs).
-    #[inline]
-    fn patch_point(&self, u: f64, v: f64) -> PatchPoint {
-        let (w, rows) = (self.width, self.height - 1);
-        // Texel centres at u = (x + 1/2) / W: the grid coordinate is u W - 1/2, periodic in W
-        // (u below 1/(2W) lies in the patch from column W - 1 to column 0).
-        let gx = u * w as f64 - 0.5;
-        let fl = gx.floor();
-        let x = (fl as i64).rem_euclid(w as i64) as usize;
-        // Rows at v = y / (H - 1); v = 1 is the far edge of the last patch row.
-        let gy = v * rows as f64;
-        let y = (gy.floor() as usize).min(rows - 1);
-        PatchPoint { x, y, fx: gx - fl, fy: gy - y as f64 }
-    }
-
-    /// The bilinear blend of the four texels around `p`, without the scale.
-    #[inline]
-    fn blend(&self, p: PatchPoint) -> Vec3 {
-        let w = self.width;
-        let (x1, r0, r1) = ((p.x + 1) % w, p.y * w, (p.y + 1) * w);
-        let (fx, fy) = (p.fx as f32, p.fy as f32);
-        let top = self.data[r0 + p.x] * (1.0 - fx) + self.data[r0 + x1] * fx;
-        let bottom = self.data[r1 + p.x] * (1.0 - fx) + self.data[r1 + x1] * fx;
-        top * (1.0 - fy) + bottom * fy
-    }
-
     /// The radiance arriving from world direction `d` (toward the map; need not be unit length):
     /// the bilinear blend of the four nearest texels in Mitsuba's convention, times the scale.
     /// Zero for a zero or non-finite vector.
     #[inline]
     pub fn eval(&self, d: Vec3) -> Vec3 {
-        match uv_f32(self.world_to_map(d)) {
-            Some((u, v)) => self.blend(self.patch_point(u, v)) * self.scale,
-            None => Vec3::ZERO,
-        }
+        self.eval_pdf_lane(d).0
     }
 
     /// Probability that [`EnvMap::sample`] picks patch (`x` in 0..W, `y` in 0..H - 1), the cell
     /// between texels (x, y), (x + 1 mod W, y), (x, y + 1) and (x + 1 mod W, y + 1), spanning
-    /// `u` in [(x + 1/2) / W, (x + 3/2) / W] (mod 1) and `v` in [y / (H - 1), (y + 1) / (H - 1)].
-    #[inline]
+    /// `u` in [(x + 1/2) / W, (x + 3/2) / W] (mod 1) and `v` in [y / (H - 1), (y + 1) / (H - 1)]:
+    /// the mean of its corners' node values over W (H - 1).
     pub fn patch_probability(&self, x: usize, y: usize) -> f64 {
-        let p_row = self.marginal[y + 1] - self.marginal[y];
-        let c = &self.conditional[y * (self.width + 1)..];
-        p_row * (c[x + 1] - c[x])
+        let w = self.width;
+        let x1 = (x + 1) % w;
+        let q = |i: usize| self.texels[i][3] as f64;
+        0.25 * (q(y * w + x) + q(y * w + x1) + q((y + 1) * w + x) + q((y + 1) * w + x1))
+            / (w * (self.height - 1)) as f64
     }
 
     /// Draws a direction toward the environment from `u` in [0, 1)^2: returns the world direction
     /// (unit), the radiance [`EnvMap::eval`] gives for it and its solid-angle density (1/sr).
     /// `None` only where the density would be infinite or zero (u exactly on a pole, or rounding).
-    /// The patch row comes from `u[0]` by binary search in the marginal distribution (a small
-    /// table), the patch in the row from `u[1]` by its alias table; what is left of each number
-    /// places the point inside the patch.
     #[inline]
     pub fn sample(&self, u: [f32; 2]) -> Option<(Vec3, Vec3, f32)> {
+        let s = self.sample_lane(u[0], u[1]);
+        (s.pdf > 0.0).then_some((s.d, s.radiance, s.pdf))
+    }
+
+    /// [`EnvMap::sample`] for one lane: `pdf = 0` where it would return `None`.
+    #[inline(always)]
+    pub fn sample_lane(&self, u0: f32, u1: f32) -> EnvSample {
+        let mut out = [NO_SAMPLE];
+        self.sample_lanes(&[[u0, u1]], &mut out);
+        out[0]
+    }
+
+    /// [`EnvMap::sample`] for N lanes at once (`pdf = 0` where it would return `None`). `u[k][0]`
+    /// picks the patch row and then places the point in v, `u[k][1]` picks the patch in the row
+    /// and then places the point in u (each number's leftover fraction after an alias pick is
+    /// uniform again). The work runs in three passes over the lanes, each starting the memory
+    /// reads the next one needs, so that the lanes' cache misses overlap: the row picks (a small
+    /// table), the patch picks, then the blends of the four corners.
+    #[inline(always)]
+    pub fn sample_lanes<const N: usize>(&self, u: &[[f32; 2]; N], out: &mut [EnvSample; N]) {
         let (w, rows) = (self.width, self.height - 1);
-        let u0 = (u[0] as f64).clamp(0.0, 1.0);
-        let y = find_interval(&self.marginal, u0);
-        let p_row = self.marginal[y + 1] - self.marginal[y];
-        if p_row <= 0.0 {
-            return None;
+        let mut row = [(0usize, 0.0f32); N];
+        for k in 0..N {
+            row[k] = alias_pick(&self.row_alias, u[k][0].clamp(0.0, 1.0) * rows as f32);
+            prefetch_at(&self.patch_alias, row[k].0 * w + (u[k][1].clamp(0.0, 1.0) * w as f32) as usize);
         }
-        let fy = ((u0 - self.marginal[y]) / p_row).clamp(0.0, 1.0);
-        let s = u[1].clamp(0.0, 1.0) * w as f32;
-        let column = (s as usize).min(w - 1);
-        let frac = (s - column as f32).clamp(0.0, 1.0);
-        let a = self.alias[y * w + column];
-        let (x, fx) = if frac < a.threshold {
-            (column, frac / a.threshold)
-        } else {
-            (a.alias as usize, ((frac - a.threshold) / (1.0 - a.threshold)).min(1.0))
-        };
-        let pdf_uv = self.patch_pdf_uv[y * w + x];
-        if pdf_uv <= 0.0 {
-            return None;
+        let mut patch = [(0usize, 0.0f32); N];
+        for k in 0..N {
+            let y = row[k].0;
+            patch[k] = alias_pick(&self.patch_alias[y * w..(y + 1) * w], u[k][1].clamp(0.0, 1.0) * w as f32);
+            prefetch_at(&self.texels, y * w + patch[k].0);
+            prefetch_at(&self.texels, (y + 1) * w + patch[k].0);
         }
-        let uu = (x as f32 + 0.5 + fx) / w as f32;
-        let vv = ((y as f64 + fy) / rows as f64) as f32;
-        let (sin_theta, cos_theta) = (std::f32::consts::PI * vv).sin_cos();
-        if sin_theta.is_nan() || sin_theta <= 0.0 {
-            return None;
+        for k in 0..N {
+            let ((y, uy), (x, ux)) = (row[k], patch[k]);
+            let [t00, t10, t01, t11] = self.corners(x, y);
+            // The bilinear density's marginal in fy is linear between the row sums of the corners,
+            // its conditional in fx linear between the columns blended at fy.
+            let fy = sample_linear(uy, t00[3] + t10[3], t01[3] + t11[3]);
+            let fx = sample_linear(ux, t00[3] * (1.0 - fy) + t01[3] * fy, t10[3] * (1.0 - fy) + t11[3] * fy);
+            let blend = |c: usize| bilerp(t00[c], t10[c], t01[c], t11[c], fx, fy);
+            let uu = (x as f32 + 0.5 + fx) / w as f32;
+            let vv = (y as f32 + fy) / rows as f32;
+            let (sin_theta, cos_theta) = sin_cos_turns(0.5 * vv);
+            let (sin_phi, cos_phi) = sin_cos_turns(uu);
+            let pdf = blend(3) / (2.0 * PI_F32 * PI_F32 * sin_theta);
+            let m = Vec3::new(sin_theta * sin_phi, cos_theta, -sin_theta * cos_phi);
+            out[k] = EnvSample {
+                d: self.map_to_world(m),
+                radiance: Vec3::new(blend(0), blend(1), blend(2)) * self.scale,
+                // Zero (not drawn) where the density would be 0, infinite or NaN: on a pole, or a
+                // black patch reached through rounding.
+                pdf: if pdf.is_finite() && pdf > 0.0 && sin_theta > 0.0 { pdf } else { 0.0 },
+            };
         }
-        let pdf = pdf_uv / (2.0 * std::f32::consts::PI * std::f32::consts::PI * sin_theta);
-        if !(pdf.is_finite() && pdf > 0.0) {
-            return None;
-        }
-        let (sp, cp) = (2.0 * std::f32::consts::PI * uu).sin_cos();
-        let d = self.map_to_world(Vec3::new(sin_theta * sp, cos_theta, -sin_theta * cp)).normalize();
-        let radiance = self.blend(PatchPoint { x, y, fx: fx as f64, fy }) * self.scale;
-        Some((d, radiance, pdf))
+    }
+
+    /// The four texel records around patch (x, y): (x, y), (x + 1 mod W, y), (x, y + 1),
+    /// (x + 1 mod W, y + 1). Indices past the table (which callers never make) read zeros.
+    #[inline(always)]
+    fn corners(&self, x: usize, y: usize) -> [[f32; 4]; 4] {
+        let w = self.width;
+        let x1 = if x + 1 >= w { 0 } else { x + 1 };
+        let at = |i: usize| self.texels.get(i).copied().unwrap_or([0.0; 4]);
+        [at(y * w + x), at(y * w + x1), at((y + 1) * w + x), at((y + 1) * w + x1)]
     }
 
     /// The solid-angle density (1/sr) with which [`EnvMap::sample`] draws world direction `d`:
-    /// `pdf_uv / (2 pi^2 sin theta)`, 0 on the poles and for zero or non-finite vectors.
+    /// `p_uv / (2 pi^2 sin theta)`, 0 on the poles and for zero or non-finite vectors.
     #[inline]
     pub fn pdf(&self, d: Vec3) -> f32 {
-        self.eval_pdf(d).1
+        self.eval_pdf_lane(d).1
     }
 
     /// [`EnvMap::eval`] and [`EnvMap::pdf`] of one direction, sharing its texture coordinates.
     #[inline]
     pub fn eval_pdf(&self, d: Vec3) -> (Vec3, f32) {
-        self.eval_pdf_at(&self.locate(d))
+        self.eval_pdf_lane(d)
     }
 
-    /// Where world direction `d` falls in the map, for [`EnvMap::eval_pdf_at`]: the trigonometry of
-    /// a lookup, without its memory accesses.
-    #[inline]
-    pub fn locate(&self, d: Vec3) -> Location {
-        let m = self.world_to_map(d);
-        let Some((u, v)) = uv_f32(m) else { return Location(None) };
-        let sin_theta = ((m.x * m.x + m.z * m.z).sqrt() / m.length()) as f64;
-        Location(Some((self.patch_point(u, v), sin_theta)))
+    /// [`EnvMap::eval_pdf`] for one lane.
+    #[inline(always)]
+    pub fn eval_pdf_lane(&self, d: Vec3) -> (Vec3, f32) {
+        let mut out = [(Vec3::ZERO, 0.0)];
+        self.eval_pdf_lanes(&[d], &mut out);
+        out[0]
     }
 
-    /// [`EnvMap::eval_pdf`] of a located direction.
-    #[inline]
-    pub fn eval_pdf_at(&self, loc: &Location) -> (Vec3, f32) {
-        let Some((p, sin_theta)) = loc.0 else { return (Vec3::ZERO, 0.0) };
-        let radiance = self.blend(p) * self.scale;
-        if sin_theta.is_nan() || sin_theta <= 0.0 {
-            return (radiance, 0.0);
+    /// [`EnvMap::eval_pdf`] for N lanes at once, in two passes: the texture coordinates (starting
+    /// the reads of the texels around them), then the blends. The coordinates are Mitsuba's,
+    /// computed in `f32` with [`math::atan2`](crate::math::atan2) (theta as atan2(sin, cos),
+    /// which keeps its precision near the poles).
+    #[inline(always)]
+    pub fn eval_pdf_lanes<const N: usize>(&self, d: &[Vec3; N], out: &mut [(Vec3, f32); N]) {
+        let (w, rows) = (self.width, self.height - 1);
+        // Per lane: patch (x, y), position (fx, fy) in it, sin(theta), and whether d is usable.
+        let mut at = [(0usize, 0usize, 0.0f32, 0.0f32, 0.0f32, false); N];
+        for k in 0..N {
+            let m = self.world_to_map(d[k]);
+            let len2 = m.length_squared();
+            let ok = len2.is_finite() && len2 > 0.0;
+            let m = if ok { m } else { Vec3::Y };
+            let rho = (m.x * m.x + m.z * m.z).sqrt();
+            // On the poles atan2(0, 0) = 0, so u = 0 there, as in Mitsuba.
+            let u = atan2(m.x, -m.z) * (0.5 * FRAC_1_PI_F32);
+            let u = if u < 0.0 { u + 1.0 } else { u };
+            let v = atan2(rho, m.y) * FRAC_1_PI_F32;
+            // Texel centres at u = (x + 1/2) / W: the grid coordinate is u W - 1/2, periodic in W
+            // (u below 1/(2W) lies in the patch from column W - 1 to column 0).
+            let gx = u * w as f32 - 0.5;
+            let fl = gx.floor();
+            let x = if fl < 0.0 { w - 1 } else { (fl as usize).min(w - 1) };
+            // Rows at v = y / (H - 1); v = 1 is the far edge of the last patch row.
+            let gy = v * rows as f32;
+            let y = (gy as usize).min(rows - 1);
+            at[k] = (x, y, (gx - fl).clamp(0.0, 1.0), (gy - y as f32).clamp(0.0, 1.0), rho / len2.sqrt(), ok);
+            prefetch_at(&self.texels, y * w + x);
+            prefetch_at(&self.texels, (y + 1) * w + x);
         }
-        let pdf_uv = self.patch_pdf_uv[p.y * self.width + p.x] as f64;
-        (radiance, (pdf_uv / (2.0 * PI * PI * sin_theta)) as f32)
-    }
-
-    /// Asks the processor to start loading what [`EnvMap::eval_pdf_at`] will read for `loc`, so
-    /// that a caller with many lookups to make can overlap their cache misses.
-    #[inline]
-    pub fn prefetch_at(&self, loc: &Location) {
-        if let Some((p, _)) = loc.0 {
-            let w = self.width;
-            prefetch(&self.data[p.y * w + p.x]);
-            prefetch(&self.data[(p.y + 1) * w + p.x]);
-            prefetch(&self.patch_pdf_uv[p.y * w + p.x]);
+        for k in 0..N {
+            let (x, y, fx, fy, sin_theta, ok) = at[k];
+            let [t00, t10, t01, t11] = self.corners(x, y);
+            let blend = |c: usize| bilerp(t00[c], t10[c], t01[c], t11[c], fx, fy);
+            let radiance = Vec3::new(blend(0), blend(1), blend(2)) * self.scale;
+            let pdf = blend(3) / (2.0 * PI_F32 * PI_F32 * sin_theta);
+            let pdf = if sin_theta > 0.0 && pdf.is_finite() { pdf } else { 0.0 };
+            out[k] = if ok { (radiance, pdf) } else { (Vec3::ZERO, 0.0) };
         }
-    }
-
-    /// Asks the processor to start loading the alias-table entry and the texels that
-    /// [`EnvMap::sample`] will most likely read for `u`.
-    #[inline]
-    pub fn prefetch_sample(&self, u: [f32; 2]) {
-        let w = self.width;
-        let y = find_interval(&self.marginal, (u[0] as f64).clamp(0.0, 1.0));
-        let column = ((u[1].clamp(0.0, 1.0) * w as f32) as usize).min(w - 1);
-        prefetch(&self.alias[y * w + column]);
-        prefetch(&self.data[y * w + column]);
-        prefetch(&self.data[(y + 1) * w + column]);
     }
 }
 

@@ -5,7 +5,10 @@
 //! direction pairs, so the models use these instead: plain arithmetic on the IEEE-754 bit pattern,
 //! inlined into the caller. Accuracy (checked against `std` in this module's tests): `log2` and
 //! `exp2` within 4 ulp over their domains, `pow` within 2e-6 relative wherever the result is a
-//! normal `f32` and `|y log2 x| < 60`.
+//! normal `f32` and `|y log2 x| < 60`; `atan2` within 3e-7 relative; `sin_cos_turns` within 2e-7
+//! absolute. The polynomial coefficients of `atan2` and `sin_cos_turns` are this project's own fits
+//! (iteratively reweighted least squares on 20001 Chebyshev nodes, in `f64`): `atan` on [0, 1] to
+//! 1.5e-8 relative, `sin(2 pi t)` and `cos(2 pi t)` on [-1/8, 1/8] to 4e-9 and 5e-11.
 
 use std::f32::consts::{LN_2, LOG2_E, SQRT_2};
 
@@ -109,12 +112,97 @@ pub fn safe_sqrt(x: f32) -> f32 {
     x.max(0.0).sqrt()
 }
 
+/// atan(a) for a in [0, 1], odd polynomial of degree 17.
+#[inline(always)]
+fn atan_unit(a: f32) -> f32 {
+    let z = a * a;
+    let p = 0.002_850_123_4;
+    let p = p * z - 0.016_069_626;
+    let p = p * z + 0.042_693_27;
+    let p = p * z - 0.075_044_58;
+    let p = p * z + 0.106_410_206;
+    let p = p * z - 0.142_036_7;
+    let p = p * z + 0.199_926_24;
+    let p = p * z - 0.333_330_74;
+    let p = p * z + 0.999_999_985;
+    a * p
+}
+
+/// atan2(y, x) in (-pi, pi], with `f32::atan2`'s quadrants for nonzero finite input; (0, 0) gives 0
+/// whatever the signs of the zeros (the polar angle of the origin is taken as 0). Non-finite input
+/// gives NaN or a quadrant angle; callers pass finite vectors.
+#[inline(always)]
+pub fn atan2(y: f32, x: f32) -> f32 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let (lo, hi) = (ax.min(ay), ax.max(ay));
+    // hi = 0 only at the origin, where the angle is taken as 0.
+    let a = if hi > 0.0 { lo / hi } else { 0.0 };
+    let t = atan_unit(a);
+    let t = if ay > ax { std::f32::consts::FRAC_PI_2 - t } else { t };
+    let t = if x < 0.0 { std::f32::consts::PI - t } else { t };
+    if y < 0.0 { -t } else { t }
+}
+
+/// (sin(2 pi t), cos(2 pi t)) for an angle `t` in turns. The reduction to the nearest quarter turn
+/// is exact for |t| < 2^21, so the error does not grow with t there.
+#[inline(always)]
+pub fn sin_cos_turns(t: f32) -> (f32, f32) {
+    let q = (t * 4.0).round();
+    // t - q/4 is exact: q/4 is within 1/8 of t and both are multiples of t's ulp or coarser.
+    let r = t - q * 0.25;
+    let z = r * r;
+    let s = r * (6.283_185_3 + z * (-41.341_66 + z * (81.592_354 + z * -75.393_56)));
+    let c = 1.0 + z * (-19.739_208 + z * (64.939_316 + z * (-85.442_85 + z * 59.220_406)));
+    // Quarter turns rotate (s, c): q mod 4 = 0: (s, c); 1: (c, -s); 2: (-s, -c); 3: (-c, s).
+    let k = (q as i32) & 3;
+    let (s, c) = if k & 1 == 1 { (c, -s) } else { (s, c) };
+    if k & 2 == 2 { (-s, -c) } else { (s, c) }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn rel(a: f32, b: f32) -> f32 {
         if a == b { 0.0 } else { ((a - b) / b).abs() }
+    }
+
+    #[test]
+    fn atan2_matches_std() {
+        let mut worst = 0.0f64;
+        for i in 0..=400 {
+            for j in 0..=400 {
+                let (x, y) = ((i as f32 - 200.0) / 37.0, (j as f32 - 200.0) / 53.0);
+                let want = (y as f64).atan2(x as f64);
+                let got = atan2(y, x) as f64;
+                if x == 0.0 && y == 0.0 {
+                    assert_eq!(got, 0.0);
+                    continue;
+                }
+                worst = worst.max((got - want).abs() / want.abs().max(1e-30));
+            }
+        }
+        assert!(worst < 3e-7, "atan2 relative error {worst:e}");
+        // Tiny and huge ratios, and the axes.
+        for (y, x) in [(1e-30f32, 1.0f32), (1.0, 1e-30), (-1e-20, -3.0), (5.0, 0.0), (-5.0, 0.0), (0.0, -2.0)] {
+            let want = (y as f64).atan2(x as f64);
+            assert!((atan2(y, x) as f64 - want).abs() <= 3e-7 * want.abs().max(1e-30), "atan2({y}, {x})");
+        }
+        assert_eq!(atan2(0.0, -1.0), std::f32::consts::PI);
+    }
+
+    #[test]
+    fn sin_cos_turns_matches_std() {
+        let mut worst = 0.0f64;
+        for k in -40000..=40000 {
+            let t = k as f32 / 10007.0;
+            let (s, c) = sin_cos_turns(t);
+            let a = 2.0 * std::f64::consts::PI * t as f64;
+            worst = worst.max((s as f64 - a.sin()).abs()).max((c as f64 - a.cos()).abs());
+        }
+        assert!(worst < 2e-7, "sin_cos_turns error {worst:e}");
+        assert_eq!(sin_cos_turns(0.0), (0.0, 1.0));
+        assert_eq!(sin_cos_turns(0.5).1, -1.0);
     }
 
     #[test]

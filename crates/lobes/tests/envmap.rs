@@ -231,11 +231,11 @@ fn bilinear_lookup_by_hand() {
     assert!(near(at(1.0 / 16.0, 0.0), [3.5, 0.0, 1.0]), "{}", at(1.0 / 16.0, 0.0));
     assert!(near(env.eval(Vec3::Y), [3.5, 0.0, 1.0]), "{}", env.eval(Vec3::Y));
     assert!(near(env.eval(-Vec3::Y), [3.5, 3.0, 1.0]), "{}", env.eval(-Vec3::Y));
-    // 1e-4 radians off the nadir toward +x: u = 1/4 (grid 1.5). The lookup works in f32, as
-    // Mitsuba's does: d.y / |d| rounds to -1 and acos to pi, so G = 3 as in Mitsuba (the exact
-    // angle would give 3 - 3e-4 / pi).
+    // 1e-4 radians off the nadir toward +x: u = 1/4 (grid 1.5). The lookup finds theta as
+    // atan2(sin, cos), which keeps the small angle to the pole: G = 3 - 3e-4 / pi (Mitsuba's f32
+    // acos(d.y / |d|) rounds d.y / |d| to -1 there and gives G = 3).
     let off_nadir = env.eval(Vec3::new(1e-4, -1.0, 0.0));
-    assert!(near(off_nadir, [1.5, 3.0, 1.0]), "{off_nadir}");
+    assert!(near(off_nadir, [1.5, 3.0 - 3e-4 / std::f32::consts::PI, 1.0]), "{off_nadir}");
     // Directions need not be unit length.
     assert_eq!(env.eval(Vec3::new(0.0, 0.0, -5.0)), env.eval(Vec3::new(0.0, 0.0, -1.0)));
 }
@@ -457,20 +457,28 @@ fn sampler_passes_the_chi_square_harness() {
     assert!((r.pdf_integral - 1.0).abs() < 1e-6, "{}", r.report);
 }
 
-/// The sampling weight of patch (x, y) as docs/envmap.md defines it: the mean luminance of its
-/// four corner texels times the mean of sin(theta) over its rows.
-fn patch_weight(data: &[Vec3], w: usize, h: usize, x: usize, y: usize) -> f64 {
+/// The node value of texel (x, y) as docs/envmap.md defines it: its luminance times sin(theta)
+/// at its row.
+fn node(data: &[Vec3], w: usize, h: usize, x: usize, y: usize) -> f64 {
+    lum(data[y * w + x]) * (PI * y as f64 / (h - 1) as f64).sin()
+}
+
+/// The bilinear blend of the node values at grid point (gx, gy): gx in [0, W) (periodic, column
+/// x at gx = x), gy in [0, H - 1].
+fn node_blend(data: &[Vec3], w: usize, h: usize, gx: f64, gy: f64) -> f64 {
+    let (x, y) = (gx.floor() as usize % w, (gy.floor() as usize).min(h - 2));
+    let (fx, fy) = (gx - gx.floor(), gy - y as f64);
     let x1 = (x + 1) % w;
-    let corners =
-        lum(data[y * w + x]) + lum(data[y * w + x1]) + lum(data[(y + 1) * w + x]) + lum(data[(y + 1) * w + x1]);
-    let (t0, t1) = (PI * y as f64 / (h - 1) as f64, PI * (y + 1) as f64 / (h - 1) as f64);
-    0.25 * corners * (t0.cos() - t1.cos()) / (t1 - t0)
+    let top = node(data, w, h, x, y) * (1.0 - fx) + node(data, w, h, x1, y) * fx;
+    let bottom = node(data, w, h, x, y + 1) * (1.0 - fx) + node(data, w, h, x1, y + 1) * fx;
+    top * (1.0 - fy) + bottom * fy
 }
 
 #[test]
-fn sampler_matches_the_patch_distribution() {
+fn sampler_matches_the_bilinear_density() {
     // A 64 x 32 sky with a sun and a black band: counts per quarter patch against the exact
-    // probabilities from the patch weights (uniform in (u, v) inside the patch).
+    // probabilities of the bilinear density of the node values (a bilinear function's mean over
+    // a rectangle inside one patch is its value at the rectangle's centre).
     let (w, h) = (64, 32);
     let rows = h - 1;
     let mut data = sky(w, h, Vec3::new(0.5, 0.7, 0.5), (4.0f64).to_radians().cos(), 50.0);
@@ -480,56 +488,68 @@ fn sampler_matches_the_patch_distribution() {
         }
     }
     let env = EnvMap::from_rgb(w, h, data.clone(), 0.0).unwrap();
-    let weights: Vec<f64> = (0..w * rows).map(|i| patch_weight(&data, w, h, i % w, i / w)).collect();
+    let weights: Vec<f64> = (0..w * rows)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            let x1 = (x + 1) % w;
+            0.25 * (node(&data, w, h, x, y)
+                + node(&data, w, h, x1, y)
+                + node(&data, w, h, x, y + 1)
+                + node(&data, w, h, x1, y + 1))
+        })
+        .collect();
     let total: f64 = weights.iter().sum();
     let sub = 2; // sub-bins per patch side
     let (bw, bh) = (w * sub, rows * sub);
-    // Sub-bin (bx, by) spans u in [(bx / sub + 1/2) / W, ...], v in [by / (sub (H - 1)), ...].
-    let bin_centre =
-        |bx: usize, by: usize| (((bx as f64 + 0.5) / sub as f64 + 0.5) / w as f64, (by as f64 + 0.5) / bh as f64);
     let mut expected = vec![0.0f64; bw * bh];
     for by in 0..bh {
         for bx in 0..bw {
-            let p = weights[(by / sub) * w + bx / sub] / total / (sub * sub) as f64;
+            // Sub-bin (bx, by) is centred on grid point (gx, gy): u = (gx + 1/2) / W, v = gy / (H - 1).
+            let (gx, gy) = ((bx as f64 + 0.5) / sub as f64, (by as f64 + 0.5) / sub as f64);
+            let p = node_blend(&data, w, h, gx, gy) / total / (sub * sub) as f64;
             expected[by * bw + bx] = p;
-            // The density integrates to the same over the sub-bin: pdf sin(theta) is constant in
-            // a patch, so the integral is pdf(centre) sin(theta_centre) dtheta dphi.
-            let (u, v) = bin_centre(bx, by);
+            // pdf() is that density in (u, v) over 2 pi^2 sin(theta).
+            let (u, v) = ((gx + 0.5) / w as f64, gy / rows as f64);
             let d = mitsuba_direction(u, v).as_vec3();
-            let integral = env.pdf(d) as f64 * (PI * v).sin() * (PI / bh as f64) * (2.0 * PI / bw as f64);
+            let p_uv = env.pdf(d) as f64 * 2.0 * PI * PI * (PI * v).sin();
+            let want = p * (bw * bh) as f64;
             assert!(
-                (integral - p).abs() <= 1e-5 * p + 1e-12,
-                "sub-bin ({bx}, {by}): pdf integrates to {integral:e}, the patch weights give {p:e}"
+                (p_uv - want).abs() <= 1e-5 * want + 1e-9,
+                "sub-bin ({bx}, {by}): pdf gives the density {p_uv:e} in (u, v), the node values {want:e}"
             );
         }
     }
     for y in 0..rows {
         for x in 0..w {
             let p = weights[y * w + x] / total;
-            assert!((env.patch_probability(x, y) - p).abs() <= 1e-12 + 1e-9 * p);
+            // The node values are stored in f32.
+            assert!((env.patch_probability(x, y) - p).abs() <= 1e-6 * p + 1e-12, "patch ({x}, {y})");
         }
     }
 
     let n = 2_000_000usize;
     let mut observed = vec![0u64; bw * bh];
     let mut rng = Rng::new(0x5a);
-    let (mut worst_pdf, mut worst_radiance) = (0.0f64, 0.0f64);
+    let (mut worst_pdf, mut worst_radiance, mut lost) = (0.0f64, 0.0f64, 0u64);
     for _ in 0..n {
-        let (d, l, pdf) = env.sample([rng.uniform(), rng.uniform()]).expect("a lit map always samples");
+        // A draw is lost only when a uniform number rounds onto the edge of a black region (the
+        // density is 0 there), a chance of about 1e-7 per draw.
+        let Some((d, l, pdf)) = env.sample([rng.uniform(), rng.uniform()]) else {
+            lost += 1;
+            continue;
+        };
         let [u, v] = direction_to_uv(d).unwrap();
         let gx = (u as f64 * w as f64 - 0.5).rem_euclid(w as f64);
         let gy = v as f64 * rows as f64;
         let (bx, by) = (((gx * sub as f64) as usize).min(bw - 1), ((gy * sub as f64) as usize).min(bh - 1));
         observed[by * bw + bx] += 1;
         // The returned pdf and radiance are the ones pdf() and eval() give for the direction, to
-        // rounding: the direction is rounded to f32 and looked up again.
-        // The density jumps at patch edges, where that rounding can cross into the neighbour.
-        let on_edge = (gx - gx.round()).abs() < 1e-4 || (gy - gy.round()).abs() < 1e-4;
-        if !on_edge {
-            worst_pdf = worst_pdf.max((env.pdf(d) as f64 / pdf as f64 - 1.0).abs());
-        }
+        // rounding: the direction is rounded to f32 and looked up again (the density is
+        // continuous, so rounding across a patch edge changes it little).
+        worst_pdf = worst_pdf.max((env.pdf(d) as f64 / pdf as f64 - 1.0).abs());
         worst_radiance = worst_radiance.max((env.eval(d) - l).abs().max_element() as f64 / 50.0);
     }
+    assert!(lost <= 10, "{lost} of {n} draws lost");
     assert!(worst_pdf < 1e-3, "sample's pdf differs from pdf() by {worst_pdf:e}");
     assert!(worst_radiance < 1e-4, "sample's radiance differs from eval() by {worst_radiance:e} of the sun");
 
@@ -560,14 +580,15 @@ fn sampler_matches_the_patch_distribution() {
 }
 
 #[test]
-fn pdf_is_zero_only_where_the_lookup_is_and_at_the_poles() {
+fn pdf_vanishes_where_the_lookup_does_and_at_the_poles() {
     let (w, h) = (16, 8);
     let mut data = vec![Vec3::ONE; w * h];
     // A black 2 x 2 block: the patch between its texels is black throughout.
     for (x, y) in [(5, 3), (6, 3), (5, 4), (6, 4)] {
         data[y * w + x] = Vec3::ZERO;
     }
-    // A single black texel: the lookup rises from 0 at its position into lit neighbours.
+    // A single black texel: the lookup, and with it the density, rises from 0 at its position
+    // into lit neighbours.
     data[2 * w + 11] = Vec3::ZERO;
     let env = EnvMap::from_rgb(w, h, data, 0.0).unwrap();
     let patch_centre = mitsuba_direction(6.0 / w as f64, 3.5 / (h - 1) as f64).as_vec3();
@@ -578,9 +599,9 @@ fn pdf_is_zero_only_where_the_lookup_is_and_at_the_poles() {
     let beside = mitsuba_direction(6.0 / w as f64, 2.5 / (h - 1) as f64).as_vec3();
     assert!(env.pdf(beside) > 0.0 && env.eval(beside).min_element() > 0.0);
     let lone = env.texel_direction(11, 2);
-    assert!(env.eval(lone).max_element() < 1e-5 && env.pdf(lone) > 0.0);
     let off = mitsuba_direction(11.8 / w as f64, 2.3 / (h - 1) as f64).as_vec3();
     assert!(env.eval(off).min_element() > 0.1 && env.pdf(off) > 0.0);
+    assert!(env.eval(lone).max_element() < 1e-5 && env.pdf(lone) < 1e-4 * env.pdf(off));
     assert_eq!(env.pdf(Vec3::Y), 0.0);
     assert_eq!(env.pdf(-Vec3::Y), 0.0);
     assert_eq!(env.pdf(Vec3::ZERO), 0.0);

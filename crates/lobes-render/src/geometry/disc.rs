@@ -7,7 +7,7 @@ use std::f32::consts::PI;
 
 /// The intersection distance of `o + t d` with the disc, for 0 < t < t_max. A ray in the
 /// disc's plane (d.z = 0) misses it.
-#[inline]
+#[inline(always)]
 pub(super) fn hit_t(radius: f32, o: Vec3, d: Vec3, t_max: f32) -> Option<f32> {
     let t = -o.z / d.z;
     if !(t > 0.0 && t < t_max) {

@@ -344,13 +344,87 @@ impl Instance {
 pub struct Geometry {
     instances: Vec<Instance>,
     top: bvh::Bvh,
+    /// Whether the packet queries ([`Geometry::intersect_lanes`], [`Geometry::occluded_lanes`])
+    /// test every instance against every lane instead of walking the BVH: few instances, all of
+    /// them spheres, discs or quads, whose tests are a few lines of arithmetic.
+    brute_force: bool,
 }
+
+/// Most instances the packet queries test without the BVH.
+const BRUTE_FORCE_INSTANCES: usize = 8;
 
 impl Geometry {
     pub fn new(instances: Vec<Instance>) -> Geometry {
         let bounds: Vec<Aabb> = instances.iter().map(Instance::world_bounds).collect();
         let top = bvh::Bvh::build(&bounds);
-        Geometry { instances, top }
+        let brute_force = instances.len() <= BRUTE_FORCE_INSTANCES
+            && instances
+                .iter()
+                .all(|i| matches!(i.shape, Shape::Sphere { .. } | Shape::Disc { .. } | Shape::Quad { .. }));
+        Geometry { instances, top, brute_force }
+    }
+
+    /// [`Geometry::intersect`] of every active lane (`t_max` infinite); inactive lanes get `None`.
+    #[inline(always)]
+    pub fn intersect_lanes<const N: usize>(&self, rays: &[Ray; N], active: &[bool; N]) -> [Option<Hit>; N] {
+        if !self.brute_force {
+            return std::array::from_fn(|k| if active[k] { self.intersect(&rays[k], f32::INFINITY) } else { None });
+        }
+        let (t, instance) = self.nearest_lanes(rays, active, &[f32::INFINITY; N]);
+        std::array::from_fn(|k| {
+            let i = instance[k] as usize;
+            (i < self.instances.len())
+                .then(|| self.instances[i].finish(&rays[k], Candidate { t: t[k], prim: 0, bary: Vec2::ZERO }, i as u32))
+        })
+    }
+
+    /// [`Geometry::occluded`] of every active lane with its own `t_max`; inactive lanes are not.
+    #[inline(always)]
+    pub fn occluded_lanes<const N: usize>(&self, rays: &[Ray; N], active: &[bool; N], t_max: &[f32; N]) -> [bool; N] {
+        if !self.brute_force {
+            return std::array::from_fn(|k| active[k] && self.occluded(&rays[k], t_max[k]));
+        }
+        let (_, instance) = self.nearest_lanes(rays, active, t_max);
+        std::array::from_fn(|k| (instance[k] as usize) < self.instances.len())
+    }
+
+    /// The nearest hit distance and instance of each active lane with a finite ray, below its
+    /// `t_max`, testing every instance (`brute_force` scenes only); `u32::MAX` where none.
+    #[inline(always)]
+    fn nearest_lanes<const N: usize>(
+        &self,
+        rays: &[Ray; N],
+        active: &[bool; N],
+        t_max: &[f32; N],
+    ) -> ([f32; N], [u32; N]) {
+        let mut best = *t_max;
+        let mut instance = [u32::MAX; N];
+        // A ray with a non-finite origin or direction hits nothing, as in `intersect`.
+        let usable: [bool; N] = std::array::from_fn(|k| active[k] && rays[k].o.is_finite() && rays[k].d.is_finite());
+        for (i, inst) in self.instances.iter().enumerate() {
+            let m = &inst.to_object;
+            for k in 0..N {
+                let (o, d) = (rays[k].o, rays[k].d);
+                let o = Vec3::from(m.matrix3.x_axis) * o.x
+                    + Vec3::from(m.matrix3.y_axis) * o.y
+                    + Vec3::from(m.matrix3.z_axis) * o.z
+                    + Vec3::from(m.translation);
+                let d = Vec3::from(m.matrix3.x_axis) * d.x
+                    + Vec3::from(m.matrix3.y_axis) * d.y
+                    + Vec3::from(m.matrix3.z_axis) * d.z;
+                let t = match inst.shape {
+                    Shape::Sphere { radius } => sphere::hit_t(radius, o, d, best[k]),
+                    Shape::Disc { radius } => disc::hit_t(radius, o, d, best[k]),
+                    Shape::Quad { width, height } => quad::hit_t(width, height, o, d, best[k]),
+                    _ => inst.candidate(&rays[k], best[k]).map(|c| c.t),
+                };
+                if let Some(t) = t.filter(|_| usable[k]) {
+                    best[k] = t;
+                    instance[k] = i as u32;
+                }
+            }
+        }
+        (best, instance)
     }
 
     pub fn instances(&self) -> &[Instance] {

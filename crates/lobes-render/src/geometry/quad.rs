@@ -6,7 +6,7 @@ use glam::{Vec2, Vec3};
 
 /// The intersection distance of `o + t d` with the rectangle, for 0 < t < t_max. A ray in its
 /// plane (d.z = 0) misses it.
-#[inline]
+#[inline(always)]
 pub(super) fn hit_t(width: f32, height: f32, o: Vec3, d: Vec3, t_max: f32) -> Option<f32> {
     let t = -o.z / d.z;
     if !(t > 0.0 && t < t_max) {

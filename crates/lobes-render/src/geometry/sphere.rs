@@ -9,7 +9,7 @@ use std::f32::consts::PI;
 /// of the centre to the ray's line (Haines et al., "Precision improvements for ray/sphere
 /// intersection", Ray Tracing Gems 2019, ch. 7), which keeps its precision for distant
 /// spheres; the near root is c / q, which does not cancel.
-#[inline]
+#[inline(always)]
 pub(super) fn hit_t(radius: f32, o: Vec3, d: Vec3, t_max: f32) -> Option<f32> {
     let a = d.length_squared();
     let b = -o.dot(d);
