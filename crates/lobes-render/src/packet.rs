@@ -32,6 +32,7 @@ use lobes::bsdf::{Bsdf, MIN_COS};
 use lobes::envmap::{EnvSample, NO_SAMPLE};
 use lobes::lighting::power_heuristic;
 use lobes::material::Material;
+use lobes::models::cook_torrance::{CookTorrance, Distribution, Fresnel, Shadowing};
 use lobes::rng::Rng;
 
 /// Samples per packet: one AVX-512 register of `f32` lanes.
@@ -237,19 +238,146 @@ fn material_lanes(m: &Material, active: &[bool; LANES], lanes: &mut [MaterialLan
         Material::Lafortune(b) => bsdf_lanes(b, active, lanes, env),
         Material::Banks(b) => bsdf_lanes(b, active, lanes, env),
         Material::Ward(b) => bsdf_lanes(b, active, lanes, env),
-        Material::CookTorrance(b) => bsdf_lanes(b, active, lanes, env),
+        Material::CookTorrance(b) => cook_torrance_lanes(b, active, lanes, env),
         Material::AshikhminShirley(b) => bsdf_lanes(b, active, lanes, env),
         Material::KajiyaKay(b) => bsdf_lanes(b, active, lanes, env),
         Material::Fakefur(b) => bsdf_lanes(b, active, lanes, env),
     }
 }
 
+/// A Cook-Torrance material with its options (distribution, shadowing, Fresnel) fixed at compile
+/// time: a copy whose option fields are constants, so that the model's `match`es on them fold away
+/// and the lane loops vectorise (a loop-invariant `match` inside a loop stops the vectoriser).
+struct FixedCookTorrance<const D: u8, const S: u8, const F: u8>(CookTorrance);
+
+impl<const D: u8, const S: u8, const F: u8> FixedCookTorrance<D, S, F> {
+    #[inline(always)]
+    fn model(&self) -> CookTorrance {
+        CookTorrance {
+            distribution: [Distribution::Ggx, Distribution::Beckmann][D as usize],
+            shadowing: [Shadowing::SmithSeparable, Shadowing::SmithCorrelated, Shadowing::VCavity][S as usize],
+            fresnel: [Fresnel::None, Fresnel::Schlick, Fresnel::Conductor][F as usize],
+            ..self.0
+        }
+    }
+}
+
+impl<const D: u8, const S: u8, const F: u8> Bsdf for FixedCookTorrance<D, S, F> {
+    #[inline(always)]
+    fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
+        self.model().eval(wi, wo)
+    }
+    #[inline(always)]
+    fn sample(&self, wo: Vec3, u: [f32; 3]) -> Option<lobes::bsdf::Sample> {
+        self.model().sample(wo, u)
+    }
+    #[inline(always)]
+    fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        self.model().pdf(wo, wi)
+    }
+}
+
+/// Stage 4 for Cook-Torrance: one monomorphised loop per option combination.
+#[inline(always)]
+fn cook_torrance_lanes(
+    m: &CookTorrance,
+    active: &[bool; LANES],
+    lanes: &mut [MaterialLane; LANES],
+    env: &[EnvSample; LANES],
+) {
+    macro_rules! fixed {
+        ($d:literal, $s:literal) => {
+            match m.fresnel {
+                Fresnel::None => bsdf_lanes(&FixedCookTorrance::<$d, $s, 0>(*m), active, lanes, env),
+                Fresnel::Schlick => bsdf_lanes(&FixedCookTorrance::<$d, $s, 1>(*m), active, lanes, env),
+                Fresnel::Conductor => bsdf_lanes(&FixedCookTorrance::<$d, $s, 2>(*m), active, lanes, env),
+            }
+        };
+    }
+    match (m.distribution, m.shadowing) {
+        (Distribution::Ggx, Shadowing::SmithSeparable) => fixed!(0, 0),
+        (Distribution::Ggx, Shadowing::SmithCorrelated) => fixed!(0, 1),
+        (Distribution::Ggx, Shadowing::VCavity) => fixed!(0, 2),
+        (Distribution::Beckmann, Shadowing::SmithSeparable) => fixed!(1, 0),
+        (Distribution::Beckmann, Shadowing::SmithCorrelated) => fixed!(1, 1),
+        (Distribution::Beckmann, Shadowing::VCavity) => fixed!(1, 2),
+    }
+}
+
+/// Three components of a vector per lane.
+#[derive(Clone, Copy)]
+struct Soa3 {
+    x: [f32; LANES],
+    y: [f32; LANES],
+    z: [f32; LANES],
+}
+
+impl Soa3 {
+    const ZERO: Soa3 = Soa3 { x: [0.0; LANES], y: [0.0; LANES], z: [0.0; LANES] };
+
+    #[inline(always)]
+    fn get(&self, k: usize) -> Vec3 {
+        Vec3::new(self.x[k], self.y[k], self.z[k])
+    }
+
+    #[inline(always)]
+    fn set(&mut self, k: usize, v: Vec3) {
+        (self.x[k], self.y[k], self.z[k]) = (v.x, v.y, v.z);
+    }
+
+    #[inline(always)]
+    fn gather(f: impl Fn(usize) -> Vec3) -> Soa3 {
+        let mut s = Soa3::ZERO;
+        for k in 0..LANES {
+            s.set(k, f(k));
+        }
+        s
+    }
+}
+
+/// Stage 4 for one model shared by every active lane, as two loops over structure-of-arrays
+/// data that the compiler vectorises (the models' eval, pdf and sample are inlined, branch-light
+/// arithmetic): the environment samples' contributions, then the material's own samples.
 #[inline(always)]
 fn bsdf_lanes<B: Bsdf>(b: &B, active: &[bool; LANES], lanes: &mut [MaterialLane; LANES], env: &[EnvSample; LANES]) {
+    let t = Soa3::gather(|k| lanes[k].frame.t);
+    let bt = Soa3::gather(|k| lanes[k].frame.b);
+    let n = Soa3::gather(|k| lanes[k].frame.n);
+    let ng = Soa3::gather(|k| lanes[k].ng);
+    let wo = Soa3::gather(|k| lanes[k].wo);
+    let d = Soa3::gather(|k| env[k].d);
+    let radiance = Soa3::gather(|k| env[k].radiance);
+    let env_pdf: [f32; LANES] = std::array::from_fn(|k| env[k].pdf);
+    let u: [[f32; 3]; LANES] = std::array::from_fn(|k| lanes[k].u);
+
+    let mut contribution = Soa3::ZERO;
     for k in 0..LANES {
-        if active[k] {
-            material_lane(b, &mut lanes[k], &env[k]);
-        }
+        let (d, wo, pe) = (d.get(k), wo.get(k), env_pdf[k]);
+        let wi = Vec3::new(d.dot(t.get(k)), d.dot(bt.get(k)), d.dot(n.get(k)));
+        let f = b.eval(wi, wo);
+        let w = power_heuristic(pe, b.pdf(wo, wi));
+        let c = f * radiance.get(k) * (wi.z * w / pe);
+        let ok = active[k] && pe > 0.0 && wi.z > MIN_COS && d.dot(ng.get(k)) > 0.0;
+        contribution.set(k, if ok { c } else { Vec3::ZERO });
+    }
+
+    let (mut wi_world, mut weight) = (Soa3::ZERO, Soa3::ZERO);
+    let mut pdf = [0.0f32; LANES];
+    for k in 0..LANES {
+        let (wi, w, p) = match b.sample(wo.get(k), u[k]) {
+            Some(s) => (s.wi, s.weight, s.pdf),
+            None => (Vec3::Z, Vec3::ZERO, 0.0),
+        };
+        let world = t.get(k) * wi.x + bt.get(k) * wi.y + n.get(k) * wi.z;
+        let ok = active[k] && p > 0.0 && w != Vec3::ZERO && world.dot(ng.get(k)) > 0.0;
+        wi_world.set(k, world);
+        weight.set(k, if ok { w } else { Vec3::ZERO });
+        pdf[k] = if ok { p } else { 0.0 };
+    }
+
+    for (k, lane) in lanes.iter_mut().enumerate() {
+        lane.env = contribution.get(k);
+        (lane.bsdf_wi, lane.bsdf_weight, lane.bsdf_pdf) = (wi_world.get(k), weight.get(k), pdf[k]);
     }
 }
 

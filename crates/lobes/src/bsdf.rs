@@ -48,23 +48,24 @@ pub trait Bsdf {
 
 /// A cosine-distributed direction on the upper hemisphere (Malley's method: a uniform point on
 /// the unit disc, concentric mapping of Shirley & Chiu 1997, lifted to the hemisphere).
-#[inline]
+#[inline(always)]
 pub fn cosine_hemisphere(u1: f32, u2: f32) -> Vec3 {
     let (a, b) = (2.0 * u1 - 1.0, 2.0 * u2 - 1.0);
-    let (r, phi) = if a == 0.0 && b == 0.0 {
+    // The polar angle in turns: pi/4 (b/a) is (b/a)/8 of a turn.
+    let (r, turns) = if a == 0.0 && b == 0.0 {
         (0.0, 0.0)
     } else if a.abs() > b.abs() {
-        (a, std::f32::consts::FRAC_PI_4 * (b / a))
+        (a, 0.125 * (b / a))
     } else {
-        (b, std::f32::consts::FRAC_PI_2 - std::f32::consts::FRAC_PI_4 * (a / b))
+        (b, 0.25 - 0.125 * (a / b))
     };
-    let (s, c) = phi.sin_cos();
+    let (s, c) = crate::math::sin_cos_turns(turns);
     let (x, y) = (r * c, r * s);
     Vec3::new(x, y, (1.0 - x * x - y * y).max(0.0).sqrt())
 }
 
 /// The density of [`cosine_hemisphere`]: cos_i / pi above the horizon band, else 0.
-#[inline]
+#[inline(always)]
 pub fn cosine_pdf(wi: Vec3) -> f32 {
     if wi.z > MIN_COS { wi.z * std::f32::consts::FRAC_1_PI } else { 0.0 }
 }

@@ -28,19 +28,20 @@ use crate::rng::Rng;
 use glam::{DVec3, Vec3};
 
 /// Veach's power heuristic (beta = 2) for a sample of the strategy with density `pdf_a` when the
-/// other strategy has density `pdf_b` there: `pdf_a^2 / (pdf_a^2 + pdf_b^2)`, computed without
-/// overflow; 0 when `pdf_a` is 0 and 1 when only `pdf_b` is 0.
-#[inline]
+/// other strategy has density `pdf_b` there: `pdf_a^2 / (pdf_a^2 + pdf_b^2)`, computed as
+/// `1 / (1 + (pdf_b / pdf_a)^2)`, which cannot overflow (a huge ratio gives 1 / inf = 0); 0 when
+/// `pdf_a` is 0 or NaN and 1 when only `pdf_b` is. Straight-line, so loops over lanes vectorise.
+#[inline(always)]
 pub fn power_heuristic(pdf_a: f32, pdf_b: f32) -> f32 {
-    let (a, b) = (pdf_a as f64, pdf_b as f64);
-    if a.is_nan() || a <= 0.0 {
-        return 0.0;
+    let r = pdf_b / pdf_a;
+    let w = 1.0 / (1.0 + r * r);
+    if !(pdf_a > 0.0) {
+        0.0
+    } else if !(pdf_b > 0.0) {
+        1.0
+    } else {
+        w
     }
-    if b.is_nan() || b <= 0.0 {
-        return 1.0;
-    }
-    let r = b / a;
-    (1.0 / (1.0 + r * r)) as f32
 }
 
 /// A Monte Carlo estimate with its standard error (per RGB channel).

@@ -27,7 +27,7 @@ pub const MIN_LOBE_PROBABILITY: f32 = 1e-6;
 /// diffuse terms (both >= 0): `spec / (spec + diffuse)`, 1 when there is no diffuse term, 0 when
 /// there is no specular one, otherwise kept within [`MIN_LOBE_PROBABILITY`] of 0 and 1. With both
 /// estimates 0 (f = 0 everywhere) it is 1: any proper density will do.
-#[inline]
+#[inline(always)]
 pub fn specular_probability(spec: f32, diffuse: f32) -> f32 {
     if diffuse.is_nan() || diffuse <= 0.0 {
         1.0
@@ -38,19 +38,19 @@ pub fn specular_probability(spec: f32, diffuse: f32) -> f32 {
     }
 }
 
-/// The mixture density `p_spec spec() + (1 - p_spec) cos_i / pi`; `spec` is only evaluated when the
-/// specular component can be drawn. The caller has checked that both directions are above the
-/// horizon.
-#[inline]
-pub fn mixture_pdf(p_spec: f32, spec: impl FnOnce() -> f32, wi: Vec3) -> f32 {
-    let s = if p_spec > 0.0 { p_spec * spec() } else { 0.0 };
+/// The mixture density `p_spec spec + (1 - p_spec) cos_i / pi`, where `spec` is the specular
+/// strategy's density at `wi` (ignored, even if NaN, when `p_spec` is 0). The caller has checked
+/// that both directions are above the horizon. Straight-line, so loops over lanes vectorise.
+#[inline(always)]
+pub fn mixture_pdf(p_spec: f32, spec: f32, wi: Vec3) -> f32 {
+    let s = if p_spec > 0.0 { p_spec * spec } else { 0.0 };
     let d = if p_spec < 1.0 { (1.0 - p_spec) * cosine_pdf(wi) } else { 0.0 };
     s + d
 }
 
 /// The mirror direction of `wo` about the unit half vector `h`, `2 (wo.h) h - wo`, renormalised
 /// against rounding. When `wo.h <= 0` it lies below the horizon and the caller's check drops it.
-#[inline]
+#[inline(always)]
 pub fn reflect(wo: Vec3, h: Vec3) -> Vec3 {
     let wi = 2.0 * wo.dot(h) * h - wo;
     let l2 = wi.length_squared();
@@ -66,10 +66,10 @@ pub fn reflect(wo: Vec3, h: Vec3) -> Vec3 {
 /// it describes: `(tan(th) cos(ph), tan(th) sin(ph)) = sqrt(-ln u1) (ax cos(2 pi u2), ay sin(2 pi u2))`.
 /// That is the same h (atan2 takes care of the quadrants) without tan's poles. `u1` enters as
 /// `1 - u1`, which has the same distribution and keeps the logarithm finite for u1 in [0, 1).
-#[inline]
+#[inline(always)]
 pub fn sample_beckmann_h(ax: f32, ay: f32, u1: f32, u2: f32) -> Vec3 {
-    let r = (-(1.0 - u1).ln()).max(0.0).sqrt();
-    let (s, c) = (2.0 * PI * u2).sin_cos();
+    let r = (-crate::math::log2(1.0 - u1) * std::f32::consts::LN_2).max(0.0).sqrt();
+    let (s, c) = crate::math::sin_cos_turns(u2);
     Vec3::new(ax * r * c, ay * r * s, 1.0).normalize()
 }
 
@@ -79,7 +79,7 @@ pub fn sample_beckmann_h(ax: f32, ay: f32, u1: f32, u2: f32) -> Vec3 {
 /// the density is positive exactly where f's specular term is), `hz` = h.z and `wo_h` = wo.h for
 /// the unit h. Callers have both directions above the horizon, so `hz` and `wo_h` are at least
 /// about `MIN_COS`, and the denominator stays positive.
-#[inline]
+#[inline(always)]
 pub fn beckmann_reflection_pdf(e: f32, ax: f32, ay: f32, hz: f32, wo_h: f32) -> f32 {
     if e.is_nan() || e <= 0.0 {
         return 0.0;
@@ -93,7 +93,7 @@ pub fn beckmann_reflection_pdf(e: f32, ax: f32, ay: f32, hz: f32, wo_h: f32) -> 
 /// `D_wo(h) = G1(wo) max(0, wo.h) D(h) / wo.z` (Heitz 2018): stretch `wo` by (ax, ay), sample the
 /// projected hemisphere of the stretched configuration (a disc whose half is shrunk to the visible
 /// part), lift to the hemisphere and unstretch the normal.
-#[inline]
+#[inline(always)]
 pub fn sample_ggx_vndf(wo: Vec3, ax: f32, ay: f32, u1: f32, u2: f32) -> Vec3 {
     // Section 1: the view direction in the stretched (alpha = 1) configuration.
     let vh = Vec3::new(ax * wo.x, ay * wo.y, wo.z).normalize();
@@ -103,7 +103,7 @@ pub fn sample_ggx_vndf(wo: Vec3, ax: f32, ay: f32, u1: f32, u2: f32) -> Vec3 {
     let t2 = vh.cross(t1);
     // Section 4.2: a uniform point on the disc, its lower half squeezed to the visible part.
     let r = u1.sqrt();
-    let (sp, cp) = (2.0 * PI * u2).sin_cos();
+    let (sp, cp) = crate::math::sin_cos_turns(u2);
     let p1 = r * cp;
     let s = 0.5 * (1.0 + vh.z);
     let p2 = (1.0 - s) * (1.0 - p1 * p1).max(0.0).sqrt() + s * (r * sp);

@@ -115,7 +115,7 @@ pub fn pick(u: f32, probs: &[f32]) -> (usize, f32) {
 /// The [`Sample`] for a drawn `wi`, its density `pdf` (the same value [`Bsdf::pdf`] returns) and
 /// `weight = f(wi, wo) cos_i / pdf`; `None` when either direction is within [`MIN_COS`] of the
 /// horizon or below it, or the pdf is not a positive finite number (a lost sample).
-#[inline]
+#[inline(always)]
 pub fn finish<B: Bsdf + ?Sized>(bsdf: &B, wo: Vec3, wi: Vec3, pdf: f32) -> Option<Sample> {
     if wo.z <= MIN_COS || wi.z <= MIN_COS || !(pdf > 0.0 && pdf.is_finite()) || !wi.is_finite() {
         return None;

@@ -24,7 +24,7 @@ pub(super) fn local_hit(radius: f32, o: Vec3, d: Vec3, t: f32) -> LocalHit {
     // cannot put a spawned ray on the wrong side, so the object-space error bound is 0.
     let p = Vec3::new(o.x + t * d.x, o.y + t * d.y, 0.0);
     let rho = p.x.hypot(p.y);
-    let mut phi = p.y.atan2(p.x);
+    let mut phi = lobes::math::atan2(p.y, p.x);
     if phi < 0.0 {
         phi += 2.0 * PI;
     }

@@ -2,6 +2,7 @@
 
 use super::{LocalHit, REL_ERROR};
 use glam::{Vec2, Vec3};
+use lobes::math::atan2;
 use std::f32::consts::PI;
 
 /// The nearest intersection distance of `o + t d` (d not necessarily unit) with the sphere of
@@ -28,17 +29,20 @@ pub(super) fn hit_t(radius: f32, o: Vec3, d: Vec3, t_max: f32) -> Option<f32> {
 }
 
 /// The surface data of the hit at distance `t`.
+#[inline(always)]
 pub(super) fn local_hit(radius: f32, o: Vec3, d: Vec3, t: f32) -> LocalHit {
     let mut p = o + d * t;
     // Project the point back onto the sphere: o + t d is off by rounding, and everything
     // derived from it (uv, normal, the spawn offset) is cleaner exactly on the surface.
     p *= radius / p.length();
-    let mut phi = p.y.atan2(p.x);
+    // The polynomial atan2 (within 3e-7) instead of libm's atan2 and acos: theta as
+    // atan2(rho, z) keeps its precision near the poles, and the whole hit vectorises.
+    let mut phi = atan2(p.y, p.x);
     if phi < 0.0 {
         phi += 2.0 * PI;
     }
-    let cos_theta = (p.z / radius).clamp(-1.0, 1.0);
-    let uv = Vec2::new(phi / (2.0 * PI), cos_theta.acos() / PI);
+    let theta = atan2((p.x * p.x + p.y * p.y).sqrt(), p.z);
+    let uv = Vec2::new(phi / (2.0 * PI), theta / PI);
     let dpdu = Vec3::new(-p.y, p.x, 0.0) * (2.0 * PI);
     LocalHit { p, p_error: REL_ERROR * radius, n: p, ns: None, uv, dpdu, tangent: None }
 }

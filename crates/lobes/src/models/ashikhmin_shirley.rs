@@ -94,7 +94,7 @@ impl Bsdf for AshikhminShirley {
         if !above(wi, wo) {
             return 0.0;
         }
-        mixture_pdf(self.specular_probability(wo), || self.specular_pdf(wo, wi), wi)
+        mixture_pdf(self.specular_probability(wo), self.specular_pdf(wo, wi), wi)
     }
 }
 

@@ -310,7 +310,7 @@ impl CookTorrance {
     /// The chance that [`Bsdf::sample`] draws from the microfacet lobe rather than the cosine: the
     /// lobe's albedo is estimated by F at normal-ish incidence, F(wo.z) (the microfacet lobe without
     /// F reflects at most 1), the diffuse term's by lum(diffuse).
-    #[inline]
+    #[inline(always)]
     pub fn specular_probability(&self, wo: Vec3) -> f32 {
         let d = lum(self.diffuse);
         if d.is_nan() || d <= 0.0 {
@@ -320,7 +320,7 @@ impl CookTorrance {
     }
 
     /// The density of the microfacet strategy at `wi`; both above the horizon.
-    #[inline]
+    #[inline(always)]
     fn specular_pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         // The half vector exactly as `eval_with` computes it.
         let h = (wi + wo).normalize();
@@ -351,6 +351,7 @@ impl Bsdf for CookTorrance {
 
     /// `u[2]` picks the strategy (microfacet with [`CookTorrance::specular_probability`]), `u[0]`,
     /// `u[1]` draw the direction.
+    #[inline(always)]
     fn sample(&self, wo: Vec3, u: [f32; 3]) -> Option<Sample> {
         if wo.z.is_nan() || wo.z <= MIN_COS {
             return None;
@@ -368,11 +369,12 @@ impl Bsdf for CookTorrance {
         finish(self, wo, wi, self.pdf(wo, wi))
     }
 
+    #[inline(always)]
     fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         if !above(wi, wo) {
             return 0.0;
         }
-        mixture_pdf(self.specular_probability(wo), || self.specular_pdf(wo, wi), wi)
+        mixture_pdf(self.specular_probability(wo), self.specular_pdf(wo, wi), wi)
     }
 }
 

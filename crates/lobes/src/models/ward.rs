@@ -161,7 +161,7 @@ impl Bsdf for Ward {
         if !above(wi, wo) {
             return 0.0;
         }
-        mixture_pdf(self.specular_probability(), || self.specular_pdf(wo, wi), wi)
+        mixture_pdf(self.specular_probability(), self.specular_pdf(wo, wi), wi)
     }
 }
 
