@@ -11,6 +11,14 @@
 //! Pipelines are cached per shader text, so evaluating the same material again skips the shader
 //! compile. Batches larger than the device's buffer or dispatch limits are split.
 //! `tests/agreement.rs` checks the results against the CPU batch evaluator.
+//!
+//! [`Gpu::prepare_scene`] and [`Gpu::render`] (module [`render`]) render a `lobes-render` scene
+//! on the device; `tests/render_agreement.rs` checks the images against the CPU renderer's.
+
+mod bvh;
+pub mod render;
+
+pub use render::{GpuRendered, GpuScene, check_scene};
 
 use glam::Vec3;
 use lobes::Material;
@@ -55,6 +63,10 @@ pub enum GpuError {
     NonFinite { label: String, adapter: String, index: usize, value: Vec3 },
     #[error("GPU {what} failed on {adapter}: {message}")]
     Run { what: &'static str, adapter: String, message: String },
+    #[error("the GPU renderer does not support {what}; render this scene on the CPU (without --gpu)")]
+    Unsupported { what: String },
+    #[error("the render was cancelled")]
+    Cancelled,
 }
 
 /// A headless GPU device with the pipelines compiled on it so far.

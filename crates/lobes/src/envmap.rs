@@ -748,6 +748,15 @@ impl EnvMap {
         (radiance, (pdf_uv / (2.0 * PI * PI * sin_theta)) as f32)
     }
 
+    /// The sampling tables, for a sampler outside this crate that must draw exactly as
+    /// [`EnvMap::sample`] does (the GPU renderer uploads them): the marginal cumulative
+    /// distribution over the patch rows (`height` entries, 0 to 1), each patch's alias-table entry
+    /// (keep threshold, alias column; `width x (height - 1)`, row-major) and each patch's density
+    /// in (u, v) (same order).
+    pub fn sampling_tables(&self) -> (&[f64], Vec<(f32, u32)>, &[f32]) {
+        (&self.marginal, self.alias.iter().map(|a| (a.threshold, a.alias)).collect(), &self.patch_pdf_uv)
+    }
+
     /// Asks the processor to start loading what [`EnvMap::eval_pdf_at`] will read for `loc`, so
     /// that a caller with many lookups to make can overlap their cache misses.
     #[inline]
