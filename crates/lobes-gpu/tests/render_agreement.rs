@@ -66,22 +66,294 @@ fn agree(name: &str, text: &str) {
     assert!(mean <= 0.002 && p999 <= 0.02, "{name}: mean |diff| {mean}, p999 {p999}");
 }
 
-const FILM: &str = "[film]\nwidth = 48\nheight = 48\nfilter = \"gaussian\"\n";
+/// Film and render settings of the point-light scenes: 1024 samples per pixel put the
+/// pixel-filter noise of both renderers well inside the bounds (its spread halves at 4096,
+/// which is how it was told apart from bias while writing these tests).
+fn point_scene(width: u32, height: u32, rest: &str) -> String {
+    format!(
+        "[film]\nwidth = {width}\nheight = {height}\nfilter = \"gaussian\"\n[render]\nspp = 1024\nintegrator = \"direct\"\n{rest}"
+    )
+}
+
+/// A sphere with a rotated uv field (Ward) and an OBJ mesh with a radial field
+/// (Ashikhmin-Shirley) on a Lambert floor, under a point and a directional light.
+const SPHERE_AND_MESH: &str = r#"
+[camera]
+position = [0, 1.2, 4.5]
+look_at = [0, 0, 0]
+fov = 40
+[[lights]]
+type = "point"
+position = [3, 4, 3]
+intensity = [12, 11, 10]
+[[lights]]
+type = "directional"
+direction = [0.5, -1, -0.3]
+irradiance = 0.6
+[[shapes]]
+type = "sphere"
+radius = 0.8
+translate = [-0.9, 0, 0]
+rotate = { axis = [1, 0, 0], angle = -90 }
+tangent = "uv"
+tangent_rotation = 30
+material = { model = "ward", diffuse = 0.15, specular = 0.2, alpha_x = 0.15, alpha_y = 0.4 }
+[[shapes]]
+type = "mesh"
+file = "meshes/blob.obj"
+scale = 0.8
+translate = [0.9, 0, 0]
+tangent = { type = "radial", axis = [0, 1, 0] }
+material = { model = "ashikhmin_shirley", rd = [0.3, 0.2, 0.1], rs = 0.2, nu = 10, nv = 80 }
+[[shapes]]
+type = "plane"
+rotate = { axis = [1, 0, 0], angle = -90 }
+translate = [0, -0.8, 0]
+material = { model = "lambert", albedo = 0.4 }
+"#;
+
+/// The three plates of scenes/tangent-map.toml (a tangent map, a concentric field with a
+/// rotation map, a uv field with a rotation map), Ward plates, under a point light.
+const TANGENT_MAPS: &str = r#"
+[camera]
+position = [0, 2.4, 7.6]
+look_at = [0, 0.7, 0]
+fov = 44
+[[lights]]
+type = "point"
+position = [1.5, 3.5, 6]
+intensity = 25
+[[shapes]]
+name = "floor"
+type = "plane"
+rotate = { axis = [1, 0, 0], angle = -90 }
+material = { model = "lambert", albedo = 0.3 }
+[[shapes]]
+name = "engine-turned plate"
+type = "quad"
+width = 1.6
+height = 1.6
+rotate = [{ axis = [1, 0, 0], angle = -35 }, { axis = [0, 1, 0], angle = 12 }]
+translate = [-2.0, 0.75, 0]
+material = { model = "ward", diffuse = 0.1, specular = 0.25, alpha_x = 0.12, alpha_y = 0.45 }
+tangent = { type = "map", file = "textures/tangent-engine-turned.png" }
+[[shapes]]
+name = "ringed disc"
+type = "disc"
+radius = 0.85
+rotate = { axis = [1, 0, 0], angle = -35 }
+translate = [0, 0.75, 0]
+material = { model = "ward", diffuse = 0.1, specular = 0.25, alpha_x = 0.12, alpha_y = 0.45 }
+tangent = { type = "concentric" }
+tangent_rotation = { file = "textures/rotation-rings.png", scale = 90 }
+[[shapes]]
+name = "parquet plate"
+type = "quad"
+width = 1.6
+height = 1.6
+rotate = [{ axis = [1, 0, 0], angle = -35 }, { axis = [0, 1, 0], angle = -12 }]
+translate = [2.0, 0.75, 0]
+material = { model = "ward", diffuse = [0.2, 0.15, 0.05], specular = [0.25, 0.2, 0.1], alpha_x = 0.12, alpha_y = 0.45 }
+tangent = "uv"
+tangent_rotation = { file = "textures/rotation-parquet.png", channel = "r", scale = 90 }
+"#;
+
+/// scenes/furry-sphere.toml without its environment: fake fur with a density texture.
+const FURRY_SPHERE: &str = r#"
+[camera]
+position = [0, 0.6, 4]
+look_at = [0, 0, 0]
+fov = 34
+[[lights]]
+type = "point"
+position = [4, 3, 2.5]
+intensity = [30, 27, 22]
+[[shapes]]
+name = "tiger ball"
+type = "sphere"
+radius = 1
+rotate = { axis = [1, 0, 0], angle = -90 }
+tangent = "uv"
+tangent_rotation = -90
+material = { model = "fakefur", skin = { model = "lambert", albedo = [0.035, 0.03, 0.028] }, kd = [0.5, 0.22, 0.05], ks = [0.35, 0.3, 0.25], exponent = 40, rho_reflect = 1.0, rho_transmit = 0.5, rho_surface = 0.6, theta_min = 20, theta_max = 85, density = 240, hair_length = 1, radius_base = 0.008, radius_top = 0.004, hair_shadow = 0.5, hair_elevation = 25 }
+fur = { density = { file = "textures/tiger-stripes.png", channel = "r", scale = 240 } }
+[[shapes]]
+name = "floor"
+type = "plane"
+size = 40
+rotate = { axis = [1, 0, 0], angle = -90 }
+translate = [0, -1, 0]
+material = { model = "lambert", albedo = 0.45 }
+"#;
+
+/// scenes/furry-mesh.toml without its environment: fake fur on a glTF knot with mikktspace
+/// tangents and a hair-length texture.
+const FURRY_MESH: &str = r#"
+[camera]
+position = [0, -0.8, 3.6]
+look_at = [0.05, 0, 0]
+fov = 44
+[[lights]]
+type = "point"
+position = [-3, 2, 3]
+intensity = [14, 16, 20]
+[[shapes]]
+name = "furry knot"
+type = "mesh"
+file = "meshes/knot.gltf"
+tangent = "mikktspace"
+material = { model = "fakefur", skin = { model = "lambert", albedo = [0.05, 0.04, 0.035] }, kd = [0.6, 0.55, 0.45], ks = [0.3, 0.3, 0.32], exponent = 40, rho_reflect = 1.0, rho_transmit = 0.6, rho_surface = 0.6, theta_min = 20, theta_max = 85, density = 250, hair_length = 1, radius_base = 0.008, radius_top = 0.003, hair_shadow = 0.5, hair_elevation = 35 }
+fur = { hair_length = { file = "textures/knot-rings.png", channel = "r", scale = 1.2 } }
+[[shapes]]
+name = "floor"
+type = "plane"
+size = 40
+rotate = { axis = [1, 0, 0], angle = -90 }
+translate = [0, -1.3, 0]
+material = { model = "lambert", albedo = 0.45 }
+"#;
 
 #[test]
 fn sphere_and_mesh_under_point_and_directional_lights() {
-    agree(
-        "sphere-mesh",
-        &format!(
-            "{FILM}[render]\nspp = 1024\nintegrator = \"direct\"\n
-[camera]\nposition = [0, 1.2, 4.5]\nlook_at = [0, 0, 0]\nfov = 40\n
-[[lights]]\ntype = \"point\"\nposition = [3, 4, 3]\nintensity = [40, 36, 30]\n
-[[lights]]\ntype = \"directional\"\ndirection = [0.5, -1, -0.3]\nirradiance = 1.5\n
-[[shapes]]\ntype = \"sphere\"\nradius = 0.8\ntranslate = [-0.9, 0, 0]\nrotate = {{ axis = [1, 0, 0], angle = -90 }}
-tangent = \"uv\"\ntangent_rotation = 30\nmaterial = \"brushed_aluminium\"\n
-[[shapes]]\ntype = \"mesh\"\nfile = \"meshes/blob.obj\"\nscale = 0.8\ntranslate = [0.9, 0, 0]
-tangent = {{ type = \"radial\", axis = [0, 1, 0] }}\nmaterial = {{ model = \"ashikhmin_shirley\", rd = [0.3, 0.2, 0.1], rs = 0.3, nu = 20, nv = 300 }}\n
-[[shapes]]\ntype = \"plane\"\nrotate = {{ axis = [1, 0, 0], angle = -90 }}\ntranslate = [0, -0.8, 0]\nmaterial = {{ model = \"lambert\", albedo = 0.4 }}\n"
+    agree("sphere-mesh", &point_scene(48, 48, SPHERE_AND_MESH));
+}
+
+#[test]
+fn tangent_and_rotation_maps() {
+    agree("tangent-maps", &point_scene(64, 32, TANGENT_MAPS));
+}
+
+#[test]
+fn fur_with_textured_density_on_a_sphere() {
+    agree("furry-sphere", &point_scene(48, 48, FURRY_SPHERE));
+}
+
+#[test]
+fn fur_with_textured_length_on_a_mesh() {
+    agree("furry-mesh", &point_scene(48, 48, FURRY_MESH));
+}
+
+/// A rough anisotropic sphere and a Ward mesh on a floor under the studio environment alone.
+const ENVIRONMENT: &str = r#"
+[film]
+width = 32
+height = 32
+filter = "gaussian"
+[render]
+spp = 256
+integrator = "direct"
+[camera]
+position = [0, 1.0, 4.5]
+look_at = [0, 0, 0]
+fov = 40
+[environment]
+file = "env/studio.exr"
+rotation = 30
+[[shapes]]
+type = "sphere"
+radius = 0.8
+translate = [-0.9, 0, 0]
+tangent = "uv"
+material = { model = "cook_torrance", distribution = "ggx", alpha_x = 0.2, alpha_y = 0.45, fresnel = "none", shadowing = "smith_separable" }
+[[shapes]]
+type = "mesh"
+file = "meshes/blob.obj"
+scale = 0.8
+translate = [0.9, 0, 0]
+tangent = { type = "axis", direction = [0, 1, 0] }
+material = { model = "ward", diffuse = [0.3, 0.2, 0.1], specular = 0.2, alpha_x = 0.2, alpha_y = 0.5 }
+[[shapes]]
+type = "plane"
+rotate = { axis = [1, 0, 0], angle = -90 }
+translate = [0, -0.8, 0]
+material = { model = "lambert", albedo = 0.4 }
+"#;
+
+fn with_seed(s: &Scene, seed: u64) -> Scene {
+    Scene { seed, ..s.clone() }
+}
+
+/// Per pixel and channel, the values of an image.
+fn values(i: &Image) -> Vec<f64> {
+    i.pixels.iter().flat_map(|p| p.to_array()).map(f64::from).collect()
+}
+
+fn mean_sq(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / a.len() as f64
+}
+
+/// Two independent renders on each side measure each renderer's per-pixel variance; the GPU
+/// and CPU images must then differ by no more than that noise (mean square), and the mean of
+/// each image quadrant and channel must agree within four standard errors.
+#[test]
+fn environment_agrees_within_the_noise() {
+    let g = gpu();
+    let s = scene("environment", ENVIRONMENT);
+    let c1 = values(&cpu_image(&with_seed(&s, 1)));
+    let c2 = values(&cpu_image(&with_seed(&s, 2)));
+    let prepared = g.prepare_scene(&s).unwrap();
+    let cancel = AtomicBool::new(false);
+    let gr1 = prepared.render(&g, s.spp, 1, &|_, _| {}, &cancel).unwrap();
+    let gr2 = prepared.render(&g, s.spp, 2, &|_, _| {}, &cancel).unwrap();
+    assert_eq!(gr1.bad_samples + gr2.bad_samples, 0);
+    let (g1, g2) = (values(&gr1.image), values(&gr2.image));
+    // Per-value variances of one render.
+    let var_c = mean_sq(&c1, &c2) / 2.0;
+    let var_g = mean_sq(&g1, &g2) / 2.0;
+    let msd = mean_sq(&g1, &c1);
+    let mean_value = c1.iter().sum::<f64>() / c1.len() as f64;
+    println!("environment: mean value {mean_value:.4}, var CPU {var_c:.3e}, GPU {var_g:.3e}, mean sq diff {msd:.3e}");
+    assert!(mean_value > 0.05, "the scene is too dark to test anything");
+    // Without bias E[msd] = var_c + var_g; the estimates themselves scatter by some percent.
+    assert!(msd <= 1.3 * (var_c + var_g), "mean square GPU - CPU {msd:e} exceeds the noise {:e}", var_c + var_g);
+    // Quadrant means per channel: (g1 + g2) / 2 against (c1 + c2) / 2.
+    let (w, h) = (s.film.width as usize, s.film.height as usize);
+    for q in 0..4 {
+        for ch in 0..3 {
+            let idx: Vec<usize> =
+                (0..w * h).filter(|&p| ((p % w) * 2 / w) + 2 * ((p / w) * 2 / h) == q).map(|p| 3 * p + ch).collect();
+            let n = idx.len() as f64;
+            let mean = |v: &[f64], u: &[f64]| idx.iter().map(|&i| (v[i] + u[i]) / 2.0).sum::<f64>() / n;
+            let d = mean(&g1, &g2) - mean(&c1, &c2);
+            let local = |v: &[f64], u: &[f64]| idx.iter().map(|&i| (v[i] - u[i]).powi(2)).sum::<f64>() / (2.0 * n);
+            // Variance of a two-render mean of one value is var / 2; of the quadrant mean, / n.
+            let se = ((local(&g1, &g2) + local(&c1, &c2)) / (2.0 * n)).sqrt();
+            assert!(d.abs() <= 4.0 * se, "quadrant {q}, channel {ch}: GPU - CPU mean {d:e}, standard error {se:e}");
+        }
+    }
+}
+
+#[test]
+fn unsupported_scenes_are_errors_naming_the_feature() {
+    let base = "[film]\nwidth = 8\nheight = 8\n[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 40\n";
+    let cases = [
+        (
+            "[render]\nintegrator = \"path\"\n[[shapes]]\ntype = \"sphere\"\nmaterial = { model = \"lambert\" }\n",
+            "integrator \"path\"",
         ),
-    );
+        ("[[shapes]]\ntype = \"torus\"\nmaterial = { model = \"lambert\" }\n", "torus"),
+        (
+            "[[lights]]\ntype = \"quad\"\ncorner = [0, 2, 0]\nedge_u = [1, 0, 0]\nedge_v = [0, 0, 1]\nradiance = 1\n\
+             [[shapes]]\ntype = \"sphere\"\nmaterial = { model = \"lambert\" }\n",
+            "quad area lights",
+        ),
+    ];
+    for (extra, what) in cases {
+        let s = scene("unsupported", &format!("{base}{extra}"));
+        match lobes_gpu::check_scene(&s) {
+            Err(e @ GpuError::Unsupported { .. }) => {
+                let text = e.to_string();
+                assert!(text.contains(what) && text.contains("without --gpu"), "{text}");
+            }
+            other => panic!("{what}: expected an Unsupported error, got {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn a_set_cancel_flag_stops_the_render() {
+    let g = gpu();
+    let s = scene("cancel", &point_scene(8, 8, SPHERE_AND_MESH));
+    let e = g.render(&s, &|_, _| {}, &AtomicBool::new(true)).unwrap_err();
+    assert!(matches!(e, GpuError::Cancelled), "{e}");
 }
