@@ -1,9 +1,17 @@
-//! `lobes bench`: batch-evaluation throughput, the median of several timed runs after a warm-up.
+//! `lobes bench`: batch-evaluation throughput, the median of several timed runs after a warm-up;
+//! with `--gpu`, the GPU renderer's frames per second.
 
 use anyhow::Result;
+use glam::{Affine3A, Vec3};
 use lobes::Material;
 use lobes::batch::{SoaVec, eval_batch};
 use lobes::rng::Rng;
+use lobes_render::camera::Camera;
+use lobes_render::film::Filter;
+use lobes_render::geometry::{Geometry, Instance, Shape};
+use lobes_render::light::Light;
+use lobes_render::scene::{FilmSettings, Integrator, Object, Scene};
+use lobes_render::tangent::{Rotation, TangentField, TangentSource};
 use std::time::Instant;
 
 /// Uniform random pairs on the upper hemisphere, as the Mitsuba anchor draws them.
@@ -104,6 +112,102 @@ pub fn run(materials: &[String], json: bool, pairs: usize, runs: usize, sampling
     }
     if json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
+    }
+    Ok(())
+}
+
+/// `WIDTHxHEIGHT` for `--size`: each side in 1..=16384 (the renderer's limit).
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("expected WIDTHxHEIGHT in pixels such as 1920x1080, got {s:?}");
+    let (w, h) = s.trim().split_once(['x', 'X']).ok_or_else(bad)?;
+    let (w, h): (u32, u32) = (w.trim().parse().map_err(|_| bad())?, h.trim().parse().map_err(|_| bad())?);
+    let max = lobes_render::scene::MAX_SIDE;
+    if w == 0 || h == 0 || w > max || h > max {
+        return Err(format!("size {w}x{h} is out of range: each side must be in 1..={max}"));
+    }
+    Ok((w, h))
+}
+
+/// The GPU benchmark scene: a unit sphere (pole toward the camera, uv tangents, as
+/// scenes/bench-sphere.toml) filling the frame, lit by one point light up and to the right.
+pub fn gpu_bench_scene(material: Material, name: &str, (width, height): (u32, u32)) -> Result<Scene> {
+    let camera = Camera::look_at(Vec3::new(0.0, 0.0, 4.0), Vec3::ZERO, Vec3::Y, 30.0, width, height)
+        .map_err(|e| anyhow::anyhow!("bench camera: {e}"))?;
+    Ok(Scene {
+        camera,
+        film: FilmSettings { width, height, filter: Filter::Box, exposure: 0.0 },
+        integrator: Integrator::Direct,
+        spp: 1,
+        seed: 0,
+        geometry: Geometry::new(vec![Instance::new(Shape::Sphere { radius: 1.0 }, Affine3A::IDENTITY)]),
+        objects: vec![Object {
+            name: name.to_string(),
+            material,
+            tangent: TangentField { source: TangentSource::Uv, rotation: Rotation::None },
+            fur: None,
+            emitter: None,
+        }],
+        lights: vec![Light::Point { position: Vec3::new(3.0, 3.0, 4.0), intensity: Vec3::splat(30.0) }],
+        environment: None,
+    })
+}
+
+/// `lobes bench --gpu`: per material, the shader compile time and the median frames per second
+/// of `frames` timed one-sample frames after one warm-up.
+pub fn run_gpu(materials: &[String], json: bool, size: (u32, u32), frames: usize) -> Result<()> {
+    anyhow::ensure!(frames > 0, "--frames must be positive");
+    let names: Vec<String> = if materials.is_empty() {
+        lobes::presets::REPRESENTATIVE.iter().map(|s| s.to_string()).collect()
+    } else {
+        materials.to_vec()
+    };
+    let mats: Vec<Material> = names.iter().map(|n| Material::from_source(n)).collect::<Result<_, _>>()?;
+    let gpu = lobes_gpu::Gpu::new()?;
+    if !json {
+        println!(
+            "GPU renderer on {}: {}x{}, sphere and a point light, 1 sample per pixel per frame, median of {frames} \
+             frames after one warm-up",
+            gpu.adapter_name(),
+            size.0,
+            size.1
+        );
+    }
+    let mut rows = Vec::new();
+    for (name, m) in names.iter().zip(mats) {
+        let scene = gpu_bench_scene(m, name, size)?;
+        let prepared = gpu.prepare_scene(&scene)?;
+        let mut times = Vec::with_capacity(frames);
+        for f in 0..=frames {
+            let dt = prepared.frame(&gpu, f as u64)?;
+            if f > 0 {
+                times.push(dt);
+            }
+        }
+        times.sort_by(f64::total_cmp);
+        let median = times[times.len() / 2];
+        let fps = 1.0 / median;
+        if json {
+            rows.push(serde_json::json!({
+                "material": name,
+                "fps": (fps * 100.0).round() / 100.0,
+                "frame_ms": (median * 1e4).round() / 10.0,
+                "compile_s": (prepared.compile_s * 1000.0).round() / 1000.0,
+            }));
+        } else {
+            println!(
+                "  {name:32} {fps:9.2} frames/s ({:8.1} ms a frame; shader compile {:.2} s)",
+                median * 1e3,
+                prepared.compile_s
+            );
+        }
+    }
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(
+                &serde_json::json!({"adapter": gpu.adapter_name(), "width": size.0, "height": size.1, "frames": frames, "materials": rows})
+            )?
+        );
     }
     Ok(())
 }

@@ -121,6 +121,16 @@ enum Cmd {
         /// Time importance sampling (M samples/s) instead of evaluation.
         #[arg(long)]
         sample: bool,
+        /// Frames per second of the GPU renderer: each material on a sphere lit by a point light,
+        /// one sample per pixel per frame.
+        #[arg(long)]
+        gpu: bool,
+        /// Frame size for --gpu, WIDTHxHEIGHT.
+        #[arg(long, default_value = "1920x1080", value_parser = bench::parse_size)]
+        size: (u32, u32),
+        /// Timed frames per material for --gpu (the median is reported), after one warm-up.
+        #[arg(long, default_value_t = 5)]
+        frames: usize,
     },
     /// Four-panel PNG of one material for one incident direction.
     ///
@@ -171,6 +181,10 @@ enum Cmd {
         /// No progress bar or timing line.
         #[arg(long, short)]
         quiet: bool,
+        /// Render on the GPU (wgpu compute shader; direct integrator, point and directional lights,
+        /// environment, fur) instead of the CPU.
+        #[arg(long)]
+        gpu: bool,
     },
     /// A self-contained GLSL fragment shader for MATERIAL with a point light (docs/glsl.md).
     ExportGlsl(export_glsl::Args),
@@ -247,13 +261,19 @@ fn run(cli: Cli) -> Result<()> {
         Cmd::Albedo { material, phi, plot, samples, seed, json } => {
             albedo::run(&albedo::Args { material, phi, plot, samples, seed, json })
         }
-        Cmd::Bench { materials, json, pairs, runs, sample } => bench::run(&materials, json, pairs, runs, sample),
+        Cmd::Bench { materials, json, pairs, runs, sample, gpu, size, frames } => {
+            if gpu {
+                bench::run_gpu(&materials, json, size, frames)
+            } else {
+                bench::run(&materials, json, pairs, runs, sample)
+            }
+        }
         Cmd::Plot { material, theta_i, phi_i, output, size, log } => {
             plot::plot(&material, theta_i, phi_i, &output, size, log)
         }
         Cmd::Diff { a, b, json } => diff::run(&a, &b, json),
-        Cmd::Render { scene, output, spp, seed, threads, exposure, quiet } => {
-            render::run(&render::Args { scene, output, spp, seed, threads, exposure, quiet })
+        Cmd::Render { scene, output, spp, seed, threads, exposure, quiet, gpu } => {
+            render::run(&render::Args { scene, output, spp, seed, threads, exposure, quiet, gpu })
         }
         Cmd::ExportGlsl(args) => export_glsl::run(&args),
         Cmd::Gallery { output, spp, size, theta_i, phi_i, plot_size, log } => {

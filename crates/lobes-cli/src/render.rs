@@ -1,4 +1,5 @@
-//! `lobes render`: a scene file to an image, with a progress bar.
+//! `lobes render`: a scene file to an image, with a progress bar, on the CPU or (`--gpu`) on a
+//! GPU through wgpu (`lobes_gpu::render`).
 
 use anyhow::{Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -17,6 +18,8 @@ pub struct Args {
     pub threads: Option<usize>,
     pub exposure: Option<f32>,
     pub quiet: bool,
+    /// Render on the GPU (lobes-gpu) instead of the CPU.
+    pub gpu: bool,
 }
 
 pub fn run(a: &Args) -> Result<()> {
@@ -37,30 +40,34 @@ pub fn run(a: &Args) -> Result<()> {
         }
         scene.film.exposure = e;
     }
-    let pool = {
-        let mut b = rayon::ThreadPoolBuilder::new();
-        if let Some(n) = a.threads {
-            if n == 0 || n > 4096 {
-                bail!("--threads must be in [1, 4096], found {n}");
-            }
-            b = b.num_threads(n);
+    let (image, bad_samples, tangent_fallbacks) = if a.gpu {
+        if a.threads.is_some() {
+            bail!("--threads sets the CPU renderer's worker threads; it does not apply with --gpu");
         }
-        b.build()?
+        let r = render_gpu(&scene, a.quiet)?;
+        (r.image, r.bad_samples, r.tangent_fallbacks)
+    } else {
+        let pool = {
+            let mut b = rayon::ThreadPoolBuilder::new();
+            if let Some(n) = a.threads {
+                if n == 0 || n > 4096 {
+                    bail!("--threads must be in [1, 4096], found {n}");
+                }
+                b = b.num_threads(n);
+            }
+            b.build()?
+        };
+        let r = pool.install(|| render_with_progress(&scene, a.quiet))?;
+        (r.image, r.stats.bad_samples, r.stats.tangent_fallbacks)
     };
-    let rendered = pool.install(|| render_with_progress(&scene, a.quiet))?;
-    rendered.image.save(&a.output, scene.film.exposure).map_err(anyhow::Error::msg)?;
-    let s = rendered.stats;
-    if s.bad_samples > 0 {
-        eprintln!(
-            "warning: {} samples were NaN or infinite and were dropped (not written into the image)",
-            s.bad_samples
-        );
+    image.save(&a.output, scene.film.exposure).map_err(anyhow::Error::msg)?;
+    if bad_samples > 0 {
+        eprintln!("warning: {bad_samples} samples were NaN or infinite and were dropped (not written into the image)");
     }
-    if s.tangent_fallbacks > 0 {
+    if tangent_fallbacks > 0 {
         eprintln!(
-            "note: the tangent field was undefined at {} shading points (e.g. a pole or a field's centre); \
-             a frame from the normal alone was used there",
-            s.tangent_fallbacks
+            "note: the tangent field was undefined at {tangent_fallbacks} shading points (e.g. a pole or a field's \
+             centre); a frame from the normal alone was used there"
         );
     }
     Ok(())
@@ -100,6 +107,43 @@ pub fn render_with_progress(scene: &Scene, quiet: bool) -> Result<render::Render
             scene.film.height,
             scene.spp,
             rendered.samples as f64 / secs / 1e6
+        );
+    }
+    Ok(rendered)
+}
+
+/// Renders on the first GPU adapter with a progress bar over the samples (one step per
+/// dispatch) and prints the adapter, compile and render times.
+pub fn render_gpu(scene: &Scene, quiet: bool) -> Result<lobes_gpu::GpuRendered> {
+    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::Relaxed));
+    let gpu = lobes_gpu::Gpu::new()?;
+    let t = Instant::now();
+    let prepared = gpu.prepare_scene(scene)?;
+    let prepare_s = t.elapsed().as_secs_f64();
+    let total = scene.film.width as u64 * scene.film.height as u64 * scene.spp as u64;
+    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {percent}% of the samples, ETA {eta}")
+            .expect("the template is valid"),
+    );
+    let t = Instant::now();
+    let rendered = prepared.render(&gpu, scene.spp, scene.seed, &|done, _| bar.set_position(done), &INTERRUPTED);
+    bar.finish_and_clear();
+    let rendered = match rendered {
+        Err(lobes_gpu::GpuError::Cancelled) => bail!("interrupted: the render was stopped and no image was written"),
+        r => r?,
+    };
+    let secs = t.elapsed().as_secs_f64();
+    if !quiet {
+        eprintln!(
+            "rendered {}x{} at {} spp on {} in {secs:.3} s ({:.2} M samples/s, {} dispatches; shader compile and \
+             upload {prepare_s:.2} s)",
+            scene.film.width,
+            scene.film.height,
+            scene.spp,
+            gpu.adapter_name(),
+            rendered.samples as f64 / secs / 1e6,
+            rendered.dispatches
         );
     }
     Ok(rendered)
