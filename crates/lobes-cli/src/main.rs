@@ -181,8 +181,8 @@ enum Cmd {
         /// No progress bar or timing line.
         #[arg(long, short)]
         quiet: bool,
-        /// Render on the GPU (wgpu compute shader; direct integrator, point and directional lights,
-        /// environment, fur) instead of the CPU.
+        /// Render on the GPU (wgpu compute shader; every scene feature but the torus) instead of
+        /// the CPU.
         #[arg(long)]
         gpu: bool,
     },

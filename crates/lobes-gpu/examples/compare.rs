@@ -43,9 +43,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     abs.sort_unstable_by(f32::total_cmp);
     let mean = abs.iter().map(|&x| x as f64).sum::<f64>() / abs.len() as f64;
     let p999 = abs[((abs.len() - 1) as f64 * 0.999).round() as usize];
+    let signed = cpu.image.pixels.iter().zip(&g.image.pixels).map(|(a, b)| (*b - *a).as_dvec3()).sum::<glam::DVec3>()
+        / cpu.image.pixels.len() as f64;
     println!(
-        "mean |GPU - CPU| {mean:.5}, p999 {p999:.5}; bad samples {}, tangent fallbacks GPU {} CPU {}",
-        g.bad_samples, g.tangent_fallbacks, cpu.stats.tangent_fallbacks
+        "mean |GPU - CPU| {mean:.5}, p999 {p999:.5}, mean GPU - CPU per channel {:.6} {:.6} {:.6}; bad samples {}, \
+         tangent fallbacks GPU {} CPU {}",
+        signed.x, signed.y, signed.z, g.bad_samples, g.tangent_fallbacks, cpu.stats.tangent_fallbacks
     );
     Ok(())
 }

@@ -3,25 +3,26 @@
 //! [`Gpu::prepare_scene`] checks that the scene uses only what the GPU path supports, packs the
 //! scene into one buffer of 32-bit words (layouts below), generates the shader (the model
 //! library, one constant struct per distinct material, `material_eval` choosing among them, the
-//! scene's constants, then `shaders/render/direct.glsl`) and compiles it. [`GpuScene::render`]
-//! then accumulates samples in dispatches of about [`TARGET_DISPATCH_S`] each (whole images, or
-//! bands of rows at one sample when an image at one sample takes longer), so that no dispatch runs
-//! long enough for a driver's watchdog, and reads the image back.
+//! scene's constants, then `shaders/render/integrator.glsl`) and compiles it.
+//! [`GpuScene::render`] then accumulates samples in dispatches of about [`TARGET_DISPATCH_S`]
+//! each (whole images, or bands of rows at one sample when an image at one sample takes longer),
+//! so that no dispatch runs long enough for a driver's watchdog, and reads the image back.
 //!
-//! What it renders is `Integrator::Direct` of the CPU renderer (`docs/glsl.md`, "The GPU
-//! renderer", says how the two were shown to agree): spheres, discs, quads, planes, cylinders and
-//! triangle meshes under instance transforms; every tangent source and rotation (tangent and
-//! rotation maps included); point and directional lights, exact with shadow rays; the environment
-//! map by MIS of its own importance sampling (the same tables) and cosine-weighted hemisphere
-//! sampling; fake fur with constant or textured density, length and radii. The path integrator,
-//! quad area lights and the torus are refused with [`GpuError::Unsupported`].
+//! It renders what the CPU renderer does (`docs/glsl.md`, "The GPU renderer", says how the two
+//! were shown to agree): both integrators (direct lighting, and the path tracer with next-event
+//! estimation, MIS and Russian roulette); spheres, discs, quads, planes, cylinders and triangle
+//! meshes under instance transforms; every tangent source and rotation (tangent and rotation maps
+//! included); point and directional lights (exact, with shadow rays), quad area lights and the
+//! environment map (MIS of their own sampling, the map's with the same tables, against a
+//! cosine-weighted BSDF side, which also continues paths); fake fur with constant or textured
+//! density, length and radii. The torus is refused with [`GpuError::Unsupported`].
 //!
 //! # Word layouts
 //! Offsets of each table are constants of the generated shader (`OFF_*`). `NONE` (all ones)
 //! marks an absent offset.
 //! - instance (`INST_WORDS`): kind (0 sphere, 1 disc, 2 quad, 3 cylinder, 4 mesh), mesh index,
 //!   two shape parameters (radius; width, height; radius, height), mirrors (0/1), material index,
-//!   unused, fur record offset or `NONE`; to-world (4 columns of 3: linear part, translation) at
+//!   the light it emits as (a quad light's index) or `NONE`, fur record offset or `NONE`; to-world (4 columns of 3: linear part, translation) at
 //!   `INST_TO_WORLD`, to-object at `INST_TO_OBJECT`, the normal matrix (3 columns) at
 //!   `INST_NORMAL`, the largest row sum of |linear part| at `INST_ROW_SUM`, the world box at
 //!   `INST_BOUNDS`;
@@ -31,8 +32,9 @@
 //! - tangent field (`FIELD_WORDS`, one per instance): see `field_tangent` in the shader;
 //! - texture: width, height, wrap, v origin, texel offset (RGBA floats);
 //! - scalar (4 words): kind (0 constant, 1 texture), value or texture offset, channel, scale;
-//! - light (`LIGHT_WORDS`): kind (0 point, 1 directional), position or direction, intensity or
-//!   irradiance;
+//! - light (`LIGHT_WORDS`): kind (0 point, 1 directional, 2 quad); a point's position and
+//!   intensity, a directional light's direction and irradiance, or a quad's corner, edges,
+//!   radiance and two-sidedness (0/1);
 //! - environment: RGB texels, the marginal CDF as (hi, lo) float pairs, the alias table as
 //!   (threshold, column) pairs, each patch's density in (u, v).
 
@@ -42,7 +44,7 @@ use lobes::Material;
 use lobes_render::film::{Filter, Image};
 use lobes_render::geometry::{MeshAccel, Shape};
 use lobes_render::light::Light;
-use lobes_render::scene::{Integrator, Scene};
+use lobes_render::scene::Scene;
 use lobes_render::tangent::{Rotation, TangentSource};
 use lobes_render::texture::{Scalar, Texture, VOrigin, Wrap};
 use std::collections::HashMap;
@@ -51,8 +53,8 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-/// `shaders/render/direct.glsl`: the integrator.
-pub const DIRECT_GLSL: &str = include_str!("../../../shaders/render/direct.glsl");
+/// `shaders/render/integrator.glsl`: the integrator.
+pub const INTEGRATOR_GLSL: &str = include_str!("../../../shaders/render/integrator.glsl");
 
 /// Seconds one dispatch aims at: short enough for any driver's watchdog (about 2 s on desktop
 /// systems) and for responsive progress and Ctrl-C, long enough that submitting costs nothing.
@@ -69,7 +71,7 @@ const INST_ROW_SUM: u32 = 41;
 const INST_BOUNDS: u32 = 42;
 const MESH_WORDS: u32 = 8;
 const FIELD_WORDS: u32 = 16;
-const LIGHT_WORDS: u32 = 8;
+const LIGHT_WORDS: u32 = 16;
 
 /// What [`GpuScene::render`] produced.
 #[derive(Debug, Clone)]
@@ -105,22 +107,17 @@ pub struct GpuScene {
 /// Refuses what the GPU renderer does not support, naming it.
 pub fn check_scene(scene: &Scene) -> Result<(), GpuError> {
     let unsupported = |what: String| Err(GpuError::Unsupported { what });
-    if let Integrator::Path { max_depth } = scene.integrator {
-        return unsupported(format!(
-            "integrator \"path\" (max_depth {max_depth}); the GPU renderer has the \"direct\" integrator only"
-        ));
-    }
-    for light in &scene.lights {
-        if let Light::Quad { .. } = light {
-            return unsupported("quad area lights; the GPU renderer has point and directional lights only".into());
-        }
-    }
     for (inst, object) in scene.geometry.instances().iter().zip(&scene.objects) {
         if let Shape::Torus { .. } = inst.shape {
             return unsupported(format!("the torus of shape \"{}\"; use a mesh instead", object.name));
         }
-        if object.emitter.is_some() {
-            return unsupported(format!("the emitter \"{}\" (quad area lights)", object.name));
+        if let Some(e) = object.emitter
+            && !matches!(scene.lights.get(e as usize), Some(Light::Quad { .. }))
+        {
+            return unsupported(format!(
+                "shape \"{}\" as the emitter of light {e}, which is not a quad light",
+                object.name
+            ));
         }
         lobes::glsl::check(&object.material).map_err(|e| GpuError::NoShader {
             model: object.material.info().name.into(),
@@ -347,7 +344,17 @@ impl Gpu {
             let row_sum = (m.x_axis.abs() + m.y_axis.abs() + m.z_axis.abs()).max_element();
             let bounds = inst.world_bounds();
             let mut rec = Packer { words: Vec::with_capacity(INST_WORDS as usize), textures: HashMap::new() };
-            rec.words.extend([kind, mesh_of[i], a.to_bits(), b.to_bits(), mirrors as u32, material_index[i], 0, fur]);
+            let emitter = object.emitter.unwrap_or(NONE);
+            rec.words.extend([
+                kind,
+                mesh_of[i],
+                a.to_bits(),
+                b.to_bits(),
+                mirrors as u32,
+                material_index[i],
+                emitter,
+                fur,
+            ]);
             rec.affine(&to_world);
             rec.affine(&to_object);
             for c in [normal.x_axis, normal.y_axis, normal.z_axis] {
@@ -398,15 +405,25 @@ impl Gpu {
 
         let off_lights = p.at();
         for light in &scene.lights {
-            let (kind, v, c) = match *light {
-                Light::Point { position, intensity } => (0, position, intensity),
-                Light::Directional { direction, irradiance } => (1, direction, irradiance),
-                Light::Quad { .. } => unreachable!("check_scene refuses quad lights"),
-            };
-            p.words.push(kind);
-            p.v3(v);
-            p.v3(c);
-            p.words.push(0);
+            let start = p.at();
+            match *light {
+                Light::Point { position, intensity } => {
+                    p.words.push(0);
+                    p.v3(position);
+                    p.v3(intensity);
+                }
+                Light::Directional { direction, irradiance } => {
+                    p.words.push(1);
+                    p.v3(direction);
+                    p.v3(irradiance);
+                }
+                Light::Quad { corner, edge_u, edge_v, radiance, two_sided, .. } => {
+                    p.words.push(2);
+                    [corner, edge_u, edge_v, radiance].into_iter().for_each(|v| p.v3(v));
+                    p.words.push(two_sided as u32);
+                }
+            }
+            p.pad_to(start, LIGHT_WORDS);
         }
 
         let (mut env_consts, mut off_env) = (String::new(), [0u32; 4]);
@@ -462,7 +479,7 @@ impl Gpu {
         use lobes::glsl::float_literal as fl;
         let header = format!(
             "const uint FILM_W = {}u;\nconst uint FILM_H = {}u;\nconst uint N_INST = {n_inst}u;\nconst uint N_LIGHTS = {}u;\n\
-             const bool HAS_ENV = {};\nconst uint OFF_MESHES = {off_meshes}u;\nconst uint OFF_INST = {off_inst}u;\n\
+             const bool HAS_ENV = {};\nconst uint MAX_DEPTH = {}u;\nconst bool HAS_EMITTERS = {};\nconst uint OFF_MESHES = {off_meshes}u;\nconst uint OFF_INST = {off_inst}u;\n\
              const uint OFF_FIELDS = {off_fields}u;\nconst uint OFF_LIGHTS = {off_lights}u;\n\
              const uint OFF_ENV_TEX = {}u;\nconst uint OFF_ENV_MARG = {}u;\nconst uint OFF_ENV_ALIAS = {}u;\n\
              const uint OFF_ENV_PDF = {}u;\n{env_consts}const uint INST_WORDS = {INST_WORDS}u;\n\
@@ -477,6 +494,8 @@ impl Gpu {
             scene.film.height,
             scene.lights.len(),
             scene.environment.is_some(),
+            scene.integrator.max_depth(),
+            scene.lights.iter().any(|l| matches!(l, Light::Quad { .. })),
             off_env[0],
             off_env[1],
             off_env[2],
@@ -492,7 +511,7 @@ impl Gpu {
         let seed_consts = "layout(std140, set = 0, binding = 4) uniform Seed { uint SEED_LO; uint SEED_HI; };\n";
         let source = format!(
             "#version 450\n// Generated by lobes-gpu for one scene (crates/lobes-gpu/src/render.rs).\n{library}\n\
-             {header}{seed_consts}{materials}\n{DIRECT_GLSL}"
+             {header}{seed_consts}{materials}\n{INTEGRATOR_GLSL}"
         );
         self.upload_scene(scene, &source, p.words)
     }

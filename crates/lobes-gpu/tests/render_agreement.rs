@@ -3,8 +3,8 @@
 //! With point and directional lights only, both renderers estimate the same pixel integrals over
 //! the pixel filter, and at a few thousand samples per pixel the filter noise is far below the
 //! issue's bounds: mean |GPU - CPU| <= 0.002 and 99.9th percentile <= 0.02 (linear). With the
-//! environment, the GPU's mean difference must lie within the noise the two estimates carry,
-//! measured from per-pixel spreads of independent renders.
+//! environment and for path tracing with a quad light, the GPU's difference must lie within the
+//! noise the two estimates carry, measured from the spread of independent renders.
 
 use lobes_gpu::{Gpu, GpuError};
 use lobes_render::film::Image;
@@ -66,12 +66,12 @@ fn agree(name: &str, text: &str) {
     assert!(mean <= 0.002 && p999 <= 0.02, "{name}: mean |diff| {mean}, p999 {p999}");
 }
 
-/// Film and render settings of the point-light scenes: 1024 samples per pixel put the
-/// pixel-filter noise of both renderers well inside the bounds (its spread halves at 4096,
-/// which is how it was told apart from bias while writing these tests).
-fn point_scene(width: u32, height: u32, rest: &str) -> String {
+/// Film and render settings of the point-light scenes: 512 or 1024 samples per pixel put the
+/// pixel-filter noise of both renderers inside the bounds (its spread halves at four times the
+/// samples, which is how it was told apart from bias while writing these tests).
+fn point_scene(width: u32, height: u32, spp: u32, rest: &str) -> String {
     format!(
-        "[film]\nwidth = {width}\nheight = {height}\nfilter = \"gaussian\"\n[render]\nspp = 1024\nintegrator = \"direct\"\n{rest}"
+        "[film]\nwidth = {width}\nheight = {height}\nfilter = \"gaussian\"\n[render]\nspp = {spp}\nintegrator = \"direct\"\n{rest}"
     )
 }
 
@@ -215,22 +215,22 @@ material = { model = "lambert", albedo = 0.45 }
 
 #[test]
 fn sphere_and_mesh_under_point_and_directional_lights() {
-    agree("sphere-mesh", &point_scene(48, 48, SPHERE_AND_MESH));
+    agree("sphere-mesh", &point_scene(48, 48, 512, SPHERE_AND_MESH));
 }
 
 #[test]
 fn tangent_and_rotation_maps() {
-    agree("tangent-maps", &point_scene(64, 32, TANGENT_MAPS));
+    agree("tangent-maps", &point_scene(64, 32, 512, TANGENT_MAPS));
 }
 
 #[test]
 fn fur_with_textured_density_on_a_sphere() {
-    agree("furry-sphere", &point_scene(48, 48, FURRY_SPHERE));
+    agree("furry-sphere", &point_scene(40, 40, 1024, FURRY_SPHERE));
 }
 
 #[test]
 fn fur_with_textured_length_on_a_mesh() {
-    agree("furry-mesh", &point_scene(48, 48, FURRY_MESH));
+    agree("furry-mesh", &point_scene(40, 40, 1024, FURRY_MESH));
 }
 
 /// A rough anisotropic sphere and a Ward mesh on a floor under the studio environment alone.
@@ -282,13 +282,61 @@ fn mean_sq(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / a.len() as f64
 }
 
+/// Path tracing (depth 4) of a Ward sphere, a Lambert mesh, a floor and a wall lit by a quad area
+/// light (and a point light): emitter hits, the quad's MIS and Russian roulette.
+const PATH_AND_QUAD_LIGHT: &str = r#"
+[film]
+width = 32
+height = 24
+filter = "gaussian"
+[render]
+spp = 256
+integrator = "path"
+max_depth = 4
+[camera]
+position = [0, 2.0, 5.5]
+look_at = [0, 0.4, 0]
+fov = 45
+[[lights]]
+type = "quad"
+corner = [-1.0, 3.0, -1.5]
+edge_u = [2.0, 0, 0]
+edge_v = [0, -0.3, 2.0]
+radiance = [6, 5.6, 5]
+[[lights]]
+type = "point"
+position = [-3, 2, 3]
+intensity = 4
+[[shapes]]
+type = "plane"
+rotate = { axis = [1, 0, 0], angle = -90 }
+material = { model = "lambert", albedo = 0.5 }
+[[shapes]]
+type = "quad"
+width = 10
+height = 6
+translate = [0, 3, -2.5]
+material = { model = "lambert", albedo = [0.5, 0.3, 0.2] }
+[[shapes]]
+type = "sphere"
+radius = 0.6
+translate = [-0.9, 0.6, 0]
+tangent = "uv"
+material = { model = "ward", diffuse = 0.2, specular = 0.2, alpha_x = 0.3, alpha_y = 0.6 }
+[[shapes]]
+type = "mesh"
+file = "meshes/blob.obj"
+scale = 0.6
+translate = [0.9, 0.6, 0]
+material = { model = "lambert", albedo = [0.2, 0.5, 0.3] }
+"#;
+
 /// Two independent renders on each side measure each renderer's per-pixel variance; the GPU
 /// and CPU images must then differ by no more than that noise (mean square), and the mean of
 /// each image quadrant and channel must agree within four standard errors.
-#[test]
-fn environment_agrees_within_the_noise() {
+fn within_noise(name: &str, text: &str) {
     let g = gpu();
-    let s = scene("environment", ENVIRONMENT);
+    let s = scene(name, text);
     let c1 = values(&cpu_image(&with_seed(&s, 1)));
     let c2 = values(&cpu_image(&with_seed(&s, 2)));
     let prepared = g.prepare_scene(&s).unwrap();
@@ -302,10 +350,14 @@ fn environment_agrees_within_the_noise() {
     let var_g = mean_sq(&g1, &g2) / 2.0;
     let msd = mean_sq(&g1, &c1);
     let mean_value = c1.iter().sum::<f64>() / c1.len() as f64;
-    println!("environment: mean value {mean_value:.4}, var CPU {var_c:.3e}, GPU {var_g:.3e}, mean sq diff {msd:.3e}");
-    assert!(mean_value > 0.05, "the scene is too dark to test anything");
+    println!("{name}: mean value {mean_value:.4}, var CPU {var_c:.3e}, GPU {var_g:.3e}, mean sq diff {msd:.3e}");
+    assert!(mean_value > 0.05, "{name}: the scene is too dark to test anything");
     // Without bias E[msd] = var_c + var_g; the estimates themselves scatter by some percent.
-    assert!(msd <= 1.3 * (var_c + var_g), "mean square GPU - CPU {msd:e} exceeds the noise {:e}", var_c + var_g);
+    assert!(
+        msd <= 1.3 * (var_c + var_g),
+        "{name}: mean square GPU - CPU {msd:e} exceeds the noise {:e}",
+        var_c + var_g
+    );
     // Quadrant means per channel: (g1 + g2) / 2 against (c1 + c2) / 2.
     let (w, h) = (s.film.width as usize, s.film.height as usize);
     for q in 0..4 {
@@ -318,26 +370,29 @@ fn environment_agrees_within_the_noise() {
             let local = |v: &[f64], u: &[f64]| idx.iter().map(|&i| (v[i] - u[i]).powi(2)).sum::<f64>() / (2.0 * n);
             // Variance of a two-render mean of one value is var / 2; of the quadrant mean, / n.
             let se = ((local(&g1, &g2) + local(&c1, &c2)) / (2.0 * n)).sqrt();
-            assert!(d.abs() <= 4.0 * se, "quadrant {q}, channel {ch}: GPU - CPU mean {d:e}, standard error {se:e}");
+            println!("  quadrant {q} channel {ch}: GPU - CPU {d:+.2e} (standard error {se:.2e})");
+            assert!(
+                d.abs() <= 4.0 * se,
+                "{name}: quadrant {q}, channel {ch}: GPU - CPU mean {d:e}, standard error {se:e}"
+            );
         }
     }
 }
 
 #[test]
-fn unsupported_scenes_are_errors_naming_the_feature() {
+fn environment_agrees_within_the_noise() {
+    within_noise("environment", ENVIRONMENT);
+}
+
+#[test]
+fn path_tracing_with_a_quad_light_agrees_within_the_noise() {
+    within_noise("path-quad", PATH_AND_QUAD_LIGHT);
+}
+
+#[test]
+fn the_torus_is_an_error_naming_it() {
     let base = "[film]\nwidth = 8\nheight = 8\n[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 40\n";
-    let cases = [
-        (
-            "[render]\nintegrator = \"path\"\n[[shapes]]\ntype = \"sphere\"\nmaterial = { model = \"lambert\" }\n",
-            "integrator \"path\"",
-        ),
-        ("[[shapes]]\ntype = \"torus\"\nmaterial = { model = \"lambert\" }\n", "torus"),
-        (
-            "[[lights]]\ntype = \"quad\"\ncorner = [0, 2, 0]\nedge_u = [1, 0, 0]\nedge_v = [0, 0, 1]\nradiance = 1\n\
-             [[shapes]]\ntype = \"sphere\"\nmaterial = { model = \"lambert\" }\n",
-            "quad area lights",
-        ),
-    ];
+    let cases = [("[[shapes]]\ntype = \"torus\"\nmaterial = { model = \"lambert\" }\n", "torus")];
     for (extra, what) in cases {
         let s = scene("unsupported", &format!("{base}{extra}"));
         match lobes_gpu::check_scene(&s) {
@@ -353,7 +408,7 @@ fn unsupported_scenes_are_errors_naming_the_feature() {
 #[test]
 fn a_set_cancel_flag_stops_the_render() {
     let g = gpu();
-    let s = scene("cancel", &point_scene(8, 8, SPHERE_AND_MESH));
+    let s = scene("cancel", &point_scene(8, 8, 16, SPHERE_AND_MESH));
     let e = g.render(&s, &|_, _| {}, &AtomicBool::new(true)).unwrap_err();
     assert!(matches!(e, GpuError::Cancelled), "{e}");
 }

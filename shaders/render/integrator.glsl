@@ -1,6 +1,6 @@
-// lobes GPU renderer: direct lighting with MIS, one invocation per pixel, `sample_count` samples
-// each per dispatch, the mirror of crates/lobes-render/src/integrator.rs (Integrator::Direct) and
-// render.rs. crates/lobes-gpu/src/render.rs puts in front of this file: the model library, the
+// lobes GPU renderer: path tracing with next-event estimation and MIS (direct lighting at
+// MAX_DEPTH 2), one invocation per pixel, `sample_count` samples each per dispatch, the mirror of
+// crates/lobes-render/src/integrator.rs and render.rs. crates/lobes-gpu/src/render.rs puts in front of this file: the model library, the
 // scene's constants (sizes, offsets into `words`, camera, film, seed; see there), and
 // `vec3 material_eval(uint id, float coverage, vec3 wi, vec3 wo)`.
 //
@@ -9,8 +9,8 @@
 // the CPU, none of which changes the expected value of a pixel:
 // - random numbers: a 32-bit PCG (LCG step, RXS-M-XS output) per (seed, pixel, sample) instead of
 //   one PCG32 stream per pixel;
-// - the BSDF-side strategy of the environment's MIS is cosine-weighted hemisphere sampling (the
-//   models' own samplers are Rust only);
+// - the BSDF-side strategy (the MIS partner of the environment and the quad lights, and the path's
+//   continuation) is cosine-weighted hemisphere sampling (the models' own samplers are Rust only);
 // - triangles are intersected by Moller-Trumbore (the CPU's watertight test needs f64 for its
 //   fallback); instances are tested one after another behind their world boxes.
 
@@ -785,49 +785,40 @@ vec2 filter_offset(vec2 u) {
     return clamp(vec2(r * cos(phi), r * sin(phi)), vec2(-radius), vec2(radius));
 }
 
-vec3 radiance(vec3 ro, vec3 rd) {
-    Hit h;
-    if (!intersect(ro, rd, h)) {
-        return HAS_ENV ? env_eval_pdf(rd).xyz : vec3(0.0);
+// The quad light record lb's emitted radiance (xyz) toward -d at a point reached along d from
+// `dist` away, and the density (w) with which light sampling picks it (light.rs quad_emission).
+vec4 quad_emission(uint lb, vec3 d, float dist) {
+    vec3 c = cross(wv3(lb + 4u), wv3(lb + 7u));
+    float area = lobes_length(c);
+    vec3 n = c / area;
+    float cos_l = -dot(d, n);
+    cos_l = words[lb + 13u] != 0u ? abs(cos_l) : cos_l;
+    if (!(cos_l > 0.0)) {
+        return vec4(0.0);
     }
-    vec3 wo_w = -rd;
-    vec3 n = h.n;
-    vec3 ng = h.ng;
-    if (dot(wo_w, h.ng) < 0.0) {
-        n = -n;
-        ng = -ng;
-    }
-    uint ib = OFF_INST + INST_WORDS * h.inst;
-    vec4 t = field_tangent(OFF_FIELDS + FIELD_WORDS * h.inst, h, n);
-    LobesFrame fr;
-    if (t.w != 0.0) {
-        fr = LobesFrame(t.xyz, cross(n, t.xyz), n);
-    } else {
-        tangent_fallbacks += 1u;
-        fr = lobes_frame_from_normal(n);
-    }
-    uint material = words[ib + 5u];
-    uint fur = words[ib + 7u];
-    float coverage = -1.0;
-    if (fur != NONE) {
-        // HairLayer::with_coverage: D l (r_base + r_top) / 2.
-        float density = scalar_eval(fur, h.uv);
-        float len = scalar_eval(fur + 4u, h.uv);
-        float rb = scalar_eval(fur + 8u, h.uv);
-        float rt = scalar_eval(fur + 12u, h.uv);
-        coverage = density * (len * (rb + rt) / 2.0);
-    }
-    vec3 wo = lobes_to_local(fr, wo_w);
-    if (wo.z <= LOBES_MIN_COS) {
-        return vec3(0.0);
-    }
+    return vec4(wv3(lb + 10u), dist * dist / (cos_l * area));
+}
+
+// The BSDF-side density: cosine-weighted hemisphere sampling (the models' own samplers are Rust
+// only; any density covering the hemisphere gives the same expected image).
+float bsdf_pdf(vec3 wi) {
+    return max(wi.z, 0.0) * LOBES_FRAC_1_PI;
+}
+
+// Light sampling at a shading point: every light once and the environment once, MIS against
+// the BSDF-side density for the quads and the environment (integrator.rs direct).
+vec3 direct(Hit h, LobesFrame fr, vec3 ng, uint material, float coverage, vec3 wo) {
     vec3 l = vec3(0.0);
     for (uint k = 0u; k < N_LIGHTS; ++k) {
         uint lb = OFF_LIGHTS + LIGHT_WORDS * k;
+        uint kind = words[lb];
+        float u0 = uniform1();
+        float u1 = uniform1();
         vec3 wi_w;
-        vec3 li;
+        vec3 li_over_pdf;
         float dist;
-        if (words[lb] == 0u) {
+        float pdf = lobes_infinity();
+        if (kind == 0u) {
             vec3 dv = wv3(lb + 1u) - h.p;
             float d2 = dot(dv, dv);
             if (!(d2 > 0.0)) {
@@ -835,11 +826,26 @@ vec3 radiance(vec3 ro, vec3 rd) {
             }
             dist = sqrt(d2);
             wi_w = dv / dist;
-            li = wv3(lb + 4u) / d2;
-        } else {
+            li_over_pdf = wv3(lb + 4u) / d2;
+        } else if (kind == 1u) {
             wi_w = -wv3(lb + 1u);
-            li = wv3(lb + 4u);
+            li_over_pdf = wv3(lb + 4u);
             dist = lobes_infinity();
+        } else {
+            vec3 q = wv3(lb + 1u) + wv3(lb + 4u) * u0 + wv3(lb + 7u) * u1;
+            vec3 dv = q - h.p;
+            float d2 = dot(dv, dv);
+            if (!(d2 > 0.0)) {
+                continue;
+            }
+            dist = sqrt(d2);
+            wi_w = dv / dist;
+            vec4 e = quad_emission(lb, wi_w, dist);
+            if (!(e.w > 0.0)) {
+                continue;
+            }
+            pdf = e.w;
+            li_over_pdf = e.xyz / pdf;
         }
         vec3 wi = lobes_to_local(fr, wi_w);
         if (wi.z <= LOBES_MIN_COS || dot(wi_w, ng) <= 0.0) {
@@ -852,10 +858,10 @@ vec3 radiance(vec3 ro, vec3 rd) {
         if (occluded(spawn(h, wi_w), wi_w, dist * SHADOW_SHORTEN)) {
             continue;
         }
-        l += f * li * wi.z;
+        float w = kind == 2u ? power_heuristic(pdf, bsdf_pdf(wi)) : 1.0;
+        l += f * li_over_pdf * (wi.z * w);
     }
     if (HAS_ENV) {
-        // Light side: the map's own importance sampling, weighed against the cosine density.
         vec3 wi_w;
         vec4 s = env_sample(vec2(uniform1(), uniform1()), wi_w);
         if (s.w > 0.0) {
@@ -863,27 +869,105 @@ vec3 radiance(vec3 ro, vec3 rd) {
             if (wi.z > LOBES_MIN_COS && dot(wi_w, ng) > 0.0) {
                 vec3 f = material_eval(material, coverage, wi, wo);
                 if (f != vec3(0.0) && !occluded(spawn(h, wi_w), wi_w, lobes_infinity())) {
-                    float w = power_heuristic(s.w, wi.z * LOBES_FRAC_1_PI);
+                    float w = power_heuristic(s.w, bsdf_pdf(wi));
                     l += f * s.xyz * (wi.z * w / s.w);
                 }
             }
         }
-        // BSDF side: cosine-weighted hemisphere, weighed against the map's density.
+    }
+    return l;
+}
+
+// The radiance arriving along the camera ray: a path tracer with next-event estimation and MIS,
+// depth counted as Mitsuba does (MAX_DEPTH 2 is Integrator::Direct), Russian roulette from the
+// fourth vertex (integrator.rs radiance).
+vec3 radiance(vec3 ro, vec3 rd) {
+    vec3 l = vec3(0.0);
+    vec3 throughput = vec3(1.0);
+    // Density of the BSDF sample that produced the ray; negative for the camera ray, whose
+    // emitter hits are not weighted.
+    float prev_pdf = -1.0;
+    for (uint depth = 1u;; ++depth) {
+        Hit h;
+        if (!intersect(ro, rd, h)) {
+            if (HAS_ENV) {
+                vec4 e = env_eval_pdf(rd);
+                l += throughput * e.xyz * (prev_pdf < 0.0 ? 1.0 : power_heuristic(prev_pdf, e.w));
+            }
+            break;
+        }
+        uint ib = OFF_INST + INST_WORDS * h.inst;
+        uint emitter = words[ib + 6u];
+        if (emitter != NONE) {
+            vec4 e = quad_emission(OFF_LIGHTS + LIGHT_WORDS * emitter, rd, h.t);
+            l += throughput * e.xyz * (prev_pdf < 0.0 ? 1.0 : power_heuristic(prev_pdf, e.w));
+        }
+        if (depth >= MAX_DEPTH) {
+            break;
+        }
+        vec3 wo_w = -rd;
+        vec3 n = h.n;
+        vec3 ng = h.ng;
+        if (dot(wo_w, h.ng) < 0.0) {
+            n = -n;
+            ng = -ng;
+        }
+        vec4 t = field_tangent(OFF_FIELDS + FIELD_WORDS * h.inst, h, n);
+        LobesFrame fr;
+        if (t.w != 0.0) {
+            fr = LobesFrame(t.xyz, cross(n, t.xyz), n);
+        } else {
+            tangent_fallbacks += 1u;
+            fr = lobes_frame_from_normal(n);
+        }
+        uint material = words[ib + 5u];
+        uint fur = words[ib + 7u];
+        float coverage = -1.0;
+        if (fur != NONE) {
+            // HairLayer::with_coverage: D l (r_base + r_top) / 2.
+            float density = scalar_eval(fur, h.uv);
+            float len = scalar_eval(fur + 4u, h.uv);
+            float rb = scalar_eval(fur + 8u, h.uv);
+            float rt = scalar_eval(fur + 12u, h.uv);
+            coverage = density * (len * (rb + rt) / 2.0);
+        }
+        vec3 wo = lobes_to_local(fr, wo_w);
+        if (wo.z <= LOBES_MIN_COS) {
+            break;
+        }
+        l += throughput * direct(h, fr, ng, material, coverage, wo);
+        // The next vertex adds only what it sees of emitters and the environment, and then only
+        // through the BSDF sample; without either, and with no bounce after it, it adds nothing.
+        if (depth + 1u >= MAX_DEPTH && !HAS_ENV && !HAS_EMITTERS) {
+            break;
+        }
         float u1 = uniform1();
         float u2 = uniform1();
         float r = sqrt(u1);
         float phi = 2.0 * LOBES_PI * u2;
         vec3 wi = vec3(r * cos(phi), r * sin(phi), sqrt(max(1.0 - u1, 0.0)));
-        vec3 bw = lobes_to_world(fr, wi);
-        if (wi.z > LOBES_MIN_COS && dot(bw, ng) > 0.0) {
-            vec3 f = material_eval(material, coverage, wi, wo);
-            if (f != vec3(0.0) && !occluded(spawn(h, bw), bw, lobes_infinity())) {
-                vec4 e = env_eval_pdf(bw);
-                float pdf = wi.z * LOBES_FRAC_1_PI;
-                // f cos / pdf = pi f for the cosine density.
-                l += f * LOBES_PI * e.xyz * power_heuristic(pdf, e.w);
-            }
+        if (wi.z <= LOBES_MIN_COS) {
+            break;
         }
+        vec3 f = material_eval(material, coverage, wi, wo);
+        // f cos / pdf = pi f for the cosine density.
+        vec3 weight = f * LOBES_PI;
+        vec3 wi_w = lobes_to_world(fr, wi);
+        if (weight == vec3(0.0) || dot(wi_w, ng) <= 0.0) {
+            break;
+        }
+        throughput *= weight;
+        if (depth >= 4u) {
+            float q = min(dot(throughput, vec3(0.2126, 0.7152, 0.0722)), 0.95);
+            // A NaN throughput ends the path (its sample is then counted as bad).
+            if (lobes_is_nan(q) || uniform1() >= q) {
+                break;
+            }
+            throughput /= q;
+        }
+        prev_pdf = bsdf_pdf(wi);
+        ro = spawn(h, wi_w);
+        rd = wi_w;
     }
     return l;
 }
