@@ -519,7 +519,7 @@ impl Gpu {
     fn upload_scene(&self, scene: &Scene, source: &str, words: Vec<u32>) -> Result<GpuScene, GpuError> {
         let scene_bytes = words.len() as u64 * 4;
         let limits = self.device.limits();
-        let binding = u64::from(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
+        let binding = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
         let pixels = scene.film.width as u64 * scene.film.height as u64;
         for (what, bytes) in [("scene data", scene_bytes), ("image accumulator", pixels * 16)] {
             if bytes > binding {
