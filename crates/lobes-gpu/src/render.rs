@@ -96,8 +96,6 @@ pub struct GpuScene {
     stats: wgpu::Buffer,
     width: u32,
     height: u32,
-    spp: u32,
-    seed: u64,
     /// Seconds the shader took to translate and compile.
     pub compile_s: f64,
     /// Bytes of scene data on the device.
@@ -581,8 +579,6 @@ impl Gpu {
             stats,
             width: scene.film.width,
             height: scene.film.height,
-            spp: scene.spp,
-            seed: scene.seed,
             compile_s,
             scene_bytes,
         })
@@ -600,15 +596,6 @@ impl Gpu {
 }
 
 impl GpuScene {
-    /// The scene's own samples per pixel and seed.
-    pub fn spp(&self) -> u32 {
-        self.spp
-    }
-
-    pub fn seed(&self) -> u64 {
-        self.seed
-    }
-
     /// Renders with `spp` samples per pixel and `seed`; `progress(samples_done, samples_total)`
     /// is called after each dispatch. Setting `cancel` stops at the next dispatch with
     /// [`GpuError::Cancelled`].
