@@ -213,6 +213,45 @@ translate = [0, -1.3, 0]
 material = { model = "lambert", albedo = 0.45 }
 "#;
 
+/// A Ward cylinder (uv field) and a Banks disc (radial field) under a rotation and a
+/// non-uniform scale, on a floor, under a point light.
+const CYLINDER_AND_DISC: &str = r#"
+[camera]
+position = [0, 1.5, 4.5]
+look_at = [0, 0.3, 0]
+fov = 40
+[[lights]]
+type = "point"
+position = [2, 4, 3]
+intensity = 15
+[[shapes]]
+type = "cylinder"
+radius = 0.5
+height = 1.2
+rotate = { axis = [1, 0, 0], angle = -90 }
+translate = [-0.7, -0.5, 0]
+tangent = "uv"
+material = { model = "ward", diffuse = 0.2, specular = 0.2, alpha_x = 0.15, alpha_y = 0.4 }
+[[shapes]]
+type = "disc"
+radius = 0.6
+rotate = [{ axis = [1, 0, 0], angle = -60 }, { axis = [0, 1, 0], angle = -20 }]
+translate = [0.8, 0.2, 0]
+scale = [1, 0.7, 1]
+tangent = { type = "radial" }
+material = { model = "banks", kd = 0.3, ks = 0.3, exponent = 20 }
+[[shapes]]
+type = "plane"
+rotate = { axis = [1, 0, 0], angle = -90 }
+translate = [0, -0.5, 0]
+material = { model = "lambert", albedo = 0.4 }
+"#;
+
+#[test]
+fn cylinder_and_scaled_disc() {
+    agree("cylinder-disc", &point_scene(40, 40, 512, CYLINDER_AND_DISC));
+}
+
 #[test]
 fn sphere_and_mesh_under_point_and_directional_lights() {
     agree("sphere-mesh", &point_scene(48, 48, 512, SPHERE_AND_MESH));
