@@ -617,16 +617,16 @@ impl GpuScene {
         let (mut done_spp, mut dispatches) = (0u32, 0u32);
         while done_spp < spp {
             let target = (rate * TARGET_DISPATCH_S).max(1.0);
-            let (k, band) = if target >= pixels as f64 {
-                (((target / pixels as f64) as u32).clamp(1, spp - done_spp), h)
-            } else {
-                (1, ((target / w as f64) as u32).clamp(1, h))
-            };
+            // Several samples of the whole image, or one sample of a band of rows whose height
+            // follows the rate measured on the band before.
+            let k =
+                if target >= pixels as f64 { ((target / pixels as f64) as u32).clamp(1, spp - done_spp) } else { 1 };
             let mut row = 0;
             while row < h {
                 if cancel.load(Ordering::Relaxed) {
                     return Err(GpuError::Cancelled);
                 }
+                let band = if k > 1 { h } else { ((rate * TARGET_DISPATCH_S / w as f64) as u32).max(1) };
                 let rows = band.min(h - row);
                 let t = Instant::now();
                 self.dispatch(gpu, &bind, done_spp, k, row, rows)?;
