@@ -4,6 +4,9 @@
 // scene's constants (sizes, offsets into `words`, camera, film, seed; see there), and
 // `vec3 material_eval(uint id, float coverage, vec3 wi, vec3 wo)`.
 //
+// With LOBES_TORUS defined, shaders/render/torus.glsl comes before this file and the torus
+// (instance kind 5) is intersected in double precision.
+//
 // Scene data is one array of 32-bit words (floats through uintBitsToFloat); the record layouts
 // are documented next to the Rust code that writes them (render.rs `Packer`). Differences from
 // the CPU, none of which changes the expected value of a pixel:
@@ -346,6 +349,11 @@ vec3 instance_hit(uint ib, vec3 ro, vec3 rd, float t_max, bool any, out uint slo
     } else if (kind == 3u) {
         return vec3(cylinder_t(a, b, o, d, t_max), 0.0, 0.0);
     }
+#ifdef LOBES_TORUS
+    if (kind == 5u) {
+        return vec3(torus_t(a, b, o, d, t_max), 0.0, 0.0);
+    }
+#endif
     return mesh_hit(OFF_MESHES + MESH_WORDS * words[ib + 1u], o, d, t_max, any, slot);
 }
 
@@ -460,6 +468,11 @@ Hit finish(vec3 ro, vec3 rd, vec3 c, uint inst, uint slot) {
         dpdu = vec3(-p.y, p.x, 0.0) * (2.0 * LOBES_PI);
         p_err = REL_ERROR * a;
         n = vec3(p.x, p.y, 0.0);
+#ifdef LOBES_TORUS
+    } else if (kind == 5u) {
+        p = torus_local(a, b, o, d, t, n, uv, dpdu);
+        p_err = REL_ERROR * (a + b);
+#endif
     } else {
         uint mesh = OFF_MESHES + MESH_WORDS * words[ib + 1u];
         uint tb = words[mesh + 1u] + 12u * slot;

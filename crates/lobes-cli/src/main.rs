@@ -181,8 +181,7 @@ enum Cmd {
         /// No progress bar or timing line.
         #[arg(long, short)]
         quiet: bool,
-        /// Render on the GPU (wgpu compute shader; every scene feature but the torus) instead of
-        /// the CPU.
+        /// Render on the GPU (wgpu compute shader) instead of the CPU.
         #[arg(long)]
         gpu: bool,
     },

@@ -57,11 +57,13 @@ fn bad_combinations_are_refused_and_write_nothing() {
     std::fs::write(&plain, scene("")).unwrap();
     let out = lobes(&["render", plain.to_str().unwrap(), "-o", o, "--gpu", "--threads", "2"]);
     assert!(!out.status.success() && stderr(&out).contains("--threads"), "{}", stderr(&out));
-    let torus = dir.join("torus.toml");
-    std::fs::write(&torus, scene("[[shapes]]\ntype = \"torus\"\nmaterial = \"satin\"\n")).unwrap();
-    let out = lobes(&["render", torus.to_str().unwrap(), "-o", o, "--gpu"]);
-    assert!(!out.status.success(), "a torus rendered on the GPU");
-    assert!(stderr(&out).contains("torus") && stderr(&out).contains("without --gpu"), "{}", stderr(&out));
+    // Fur over fur five deep has no GLSL form (four hair layers at most).
+    let fur = "{ model = \"fakefur\", skin = ".repeat(5) + "\"white_lambert\"" + &" }".repeat(5);
+    let deep = dir.join("deep-fur.toml");
+    std::fs::write(&deep, scene(&format!("[[shapes]]\ntype = \"disc\"\nmaterial = {fur}\n"))).unwrap();
+    let out = lobes(&["render", deep.to_str().unwrap(), "-o", o, "--gpu"]);
+    assert!(!out.status.success(), "fur five deep rendered on the GPU");
+    assert!(stderr(&out).contains("no GLSL form") && stderr(&out).contains("FAKEFUR_MAX_LAYERS"), "{}", stderr(&out));
     assert!(!out_file.exists());
 }
 

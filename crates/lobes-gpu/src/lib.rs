@@ -167,7 +167,8 @@ impl Gpu {
         let info = adapter.get_info();
         let desc = wgpu::DeviceDescriptor {
             label: Some("lobes-gpu"),
-            required_features: wgpu::Features::empty(),
+            // 64-bit floats where the adapter has them: the renderer's torus needs them.
+            required_features: adapter.features() & wgpu::Features::SHADER_F64,
             required_limits: adapter.limits(),
             experimental_features: wgpu::ExperimentalFeatures::disabled(),
             memory_hints: wgpu::MemoryHints::Performance,
@@ -223,6 +224,12 @@ impl Gpu {
     /// The adapter's name and backend, e.g. "llvmpipe (LLVM 19.1.7, 256 bits) (Vulkan)".
     pub fn adapter_name(&self) -> String {
         format!("{} ({:?})", self.info.name, self.info.backend)
+    }
+
+    /// Whether the device has 64-bit floats (wgpu's `SHADER_F64`), which the renderer's torus
+    /// needs.
+    pub fn has_f64(&self) -> bool {
+        self.device.features().contains(wgpu::Features::SHADER_F64)
     }
 
     /// The adapter's full description (vendor, device type, driver).

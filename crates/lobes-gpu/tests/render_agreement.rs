@@ -428,19 +428,57 @@ fn path_tracing_with_a_quad_light_agrees_within_the_noise() {
     within_noise("path-quad", PATH_AND_QUAD_LIGHT);
 }
 
+/// A Ward torus (uv field, tilted) on a floor under a point light: the double-precision quartic.
+const TORUS: &str = r#"
+[camera]
+position = [0, 2.2, 3.8]
+look_at = [0, 0, 0]
+fov = 40
+[[lights]]
+type = "point"
+position = [2, 4, 3]
+intensity = 15
+[[shapes]]
+type = "torus"
+major = 1.0
+minor = 0.35
+rotate = { axis = [1, 0, 0], angle = -70 }
+tangent = "uv"
+material = { model = "ward", diffuse = 0.2, specular = 0.2, alpha_x = 0.15, alpha_y = 0.4 }
+[[shapes]]
+type = "plane"
+rotate = { axis = [1, 0, 0], angle = -90 }
+translate = [0, -0.6, 0]
+material = { model = "lambert", albedo = 0.4 }
+"#;
+
 #[test]
-fn the_torus_is_an_error_naming_it() {
-    let base = "[film]\nwidth = 8\nheight = 8\n[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 40\n";
-    let cases = [("[[shapes]]\ntype = \"torus\"\nmaterial = { model = \"lambert\" }\n", "torus")];
-    for (extra, what) in cases {
-        let s = scene("unsupported", &format!("{base}{extra}"));
-        match lobes_gpu::check_scene(&s) {
-            Err(e @ GpuError::Unsupported { .. }) => {
-                let text = e.to_string();
-                assert!(text.contains(what) && text.contains("without --gpu"), "{text}");
-            }
-            other => panic!("{what}: expected an Unsupported error, got {other:?}"),
+fn torus() {
+    let g = gpu();
+    if !g.has_f64() {
+        let s = scene("torus", &point_scene(8, 8, 1, TORUS));
+        let e = g.prepare_scene(&s).err().expect("a torus without 64-bit floats is refused");
+        assert!(matches!(e, GpuError::Unsupported { .. }) && e.to_string().contains("64-bit"), "{e}");
+        return;
+    }
+    agree("torus", &point_scene(40, 40, 512, TORUS));
+}
+
+#[test]
+fn a_material_without_a_glsl_form_is_an_error_naming_the_shape() {
+    // Fur over fur five deep: the GLSL Fakefur holds four hair layers.
+    let fur = "{ model = \"fakefur\", skin = ".repeat(5) + "\"white_lambert\"" + &" }".repeat(5);
+    let text = format!(
+        "[film]\nwidth = 8\nheight = 8\n[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 40\n\
+         [[shapes]]\nname = \"deep fur\"\ntype = \"sphere\"\nmaterial = {fur}\n"
+    );
+    let s = scene("deep-fur", &text);
+    match lobes_gpu::check_scene(&s) {
+        Err(e @ GpuError::NoShader { .. }) => {
+            let text = e.to_string();
+            assert!(text.contains("deep fur") && text.contains("FAKEFUR_MAX_LAYERS"), "{text}");
         }
+        other => panic!("expected a NoShader error, got {other:?}"),
     }
 }
 
