@@ -11,6 +11,14 @@
 //! Pipelines are cached per shader text, so evaluating the same material again skips the shader
 //! compile. Batches larger than the device's buffer or dispatch limits are split.
 //! `tests/agreement.rs` checks the results against the CPU batch evaluator.
+//!
+//! [`Gpu::prepare_scene`] and [`Gpu::render`] (module [`render`]) render a `lobes-render` scene
+//! on the device; `tests/render_agreement.rs` checks the images against the CPU renderer's.
+
+mod bvh;
+pub mod render;
+
+pub use render::{GpuRendered, GpuScene, check_scene};
 
 use glam::Vec3;
 use lobes::Material;
@@ -55,6 +63,10 @@ pub enum GpuError {
     NonFinite { label: String, adapter: String, index: usize, value: Vec3 },
     #[error("GPU {what} failed on {adapter}: {message}")]
     Run { what: &'static str, adapter: String, message: String },
+    #[error("the GPU renderer does not support {what}; render this scene on the CPU (without --gpu)")]
+    Unsupported { what: String },
+    #[error("the render was cancelled")]
+    Cancelled,
 }
 
 /// A headless GPU device with the pipelines compiled on it so far.
@@ -155,7 +167,8 @@ impl Gpu {
         let info = adapter.get_info();
         let desc = wgpu::DeviceDescriptor {
             label: Some("lobes-gpu"),
-            required_features: wgpu::Features::empty(),
+            // 64-bit floats where the adapter has them: the renderer's torus needs them.
+            required_features: adapter.features() & wgpu::Features::SHADER_F64,
             required_limits: adapter.limits(),
             experimental_features: wgpu::ExperimentalFeatures::disabled(),
             memory_hints: wgpu::MemoryHints::Performance,
@@ -211,6 +224,12 @@ impl Gpu {
     /// The adapter's name and backend, e.g. "llvmpipe (LLVM 19.1.7, 256 bits) (Vulkan)".
     pub fn adapter_name(&self) -> String {
         format!("{} ({:?})", self.info.name, self.info.backend)
+    }
+
+    /// Whether the device has 64-bit floats (wgpu's `SHADER_F64`), which the renderer's torus
+    /// needs.
+    pub fn has_f64(&self) -> bool {
+        self.device.features().contains(wgpu::Features::SHADER_F64)
     }
 
     /// The adapter's full description (vendor, device type, driver).

@@ -778,6 +778,16 @@ impl EnvMap {
             out[k] = if ok { (radiance, pdf) } else { (Vec3::ZERO, 0.0) };
         }
     }
+
+    /// The sampling tables, for a sampler outside this crate that must draw exactly as
+    /// [`EnvMap::sample`] does (the GPU renderer uploads them): the texel records (r, g, b and
+    /// the density's node value q; row-major, `width x height`), the alias table over the patch
+    /// rows (keep threshold, alias row; `height - 1` entries) and each row's alias table over its
+    /// patches (keep threshold, alias column; `width x (height - 1)`, row-major).
+    pub fn sampling_tables(&self) -> (&[[f32; 4]], Vec<(f32, u32)>, Vec<(f32, u32)>) {
+        let pairs = |t: &[Alias]| t.iter().map(|a| (a.threshold, a.alias)).collect();
+        (&self.texels, pairs(&self.row_alias), pairs(&self.patch_alias))
+    }
 }
 
 /// The size rules: no larger than the maximum, width = 2 x height, at least 2 rows (the lookup puts
