@@ -2,8 +2,9 @@
 # The render race: scenes/bench-sphere.toml (exactly ../shared/anchors/mitsuba_render.py's scene)
 # rendered at 64 spp by lobes and, when Mitsuba 3 is installed, by Mitsuba's llvm_ad_rgb variant,
 # alternating ROUNDS times on this machine. Prints each renderer's median time and samples per
-# second and their ratio, the RMSE of each image against a high-spp lobes reference, and the mean
-# difference between the two renderers' images (with its noise level).
+# second and their ratio, the RMSE of each round's image against a high-spp lobes reference (and
+# its mean over the rounds; each round renders another seed), and the mean difference between the
+# two renderers' images (with its noise level).
 # Mitsuba: as ../shared/anchors/README.md installs it ($MITSUBA_PYTHON, default /tmp/mitsuba-venv).
 # Outputs under out/race/ (the reference is kept and reused while the scene is unchanged).
 set -euo pipefail
@@ -29,15 +30,20 @@ have_mitsuba=0
 if [ -x "$PY" ] && "$PY" -c 'import mitsuba' 2>/dev/null; then have_mitsuba=1; fi
 [ "$have_mitsuba" = 1 ] || echo "Mitsuba 3 not found at $PY: timing lobes alone"
 
-lobes_times=() mitsuba_times=()
+rmse() { "$LOBES" diff "$1" "$2" --json | python3 -c 'import json,sys; print("%.5f" % json.load(sys.stdin)["rmse"])'; }
+lobes_times=() mitsuba_times=() lobes_rmse=() mitsuba_rmse=()
 for r in $(seq "$ROUNDS"); do
   line=$("$LOBES" render scenes/bench-sphere.toml --spp 64 --seed "$r" -o "$OUT/lobes.exr" 2>&1 | tail -1)
   lobes_times+=("$(echo "$line" | sed -E 's/.* in ([0-9.]+) s.*/\1/')")
-  msg="round $r: lobes ${lobes_times[-1]} s"
+  lobes_rmse+=("$(rmse "$ref" "$OUT/lobes.exr")")
+  msg="round $r: lobes ${lobes_times[-1]} s (RMSE ${lobes_rmse[-1]})"
   if [ "$have_mitsuba" = 1 ]; then
-    m=$("$PY" "$ANCHORS/mitsuba_render.py" --spp 64 --runs 1 --out "$OUT/mitsuba.exr" --env "$OUT/mitsuba-env.exr")
+    # The anchor renders seeds 0 (a warm-up, untimed) to --runs and keeps the last image, so
+    # round r's image is Mitsuba's seed r: each round's RMSE comes from a different image.
+    m=$("$PY" "$ANCHORS/mitsuba_render.py" --spp 64 --runs "$r" --out "$OUT/mitsuba.exr" --env "$OUT/mitsuba-env.exr")
     mitsuba_times+=("$(echo "$m" | sed -E 's/.*: ([0-9.]+) s .*/\1/')")
-    msg="$msg, mitsuba ${mitsuba_times[-1]} s"
+    mitsuba_rmse+=("$(rmse "$ref" "$OUT/mitsuba.exr")")
+    msg="$msg, mitsuba ${mitsuba_times[-1]} s (RMSE ${mitsuba_rmse[-1]})"
   fi
   echo "$msg"
 done
@@ -54,9 +60,9 @@ if sys.argv[3].strip():
     print(f"mitsuba: median {mt:.3f} s, {n / mt / 1e6:.2f} M samples/s (llvm_ad_rgb)")
     print(f"ratio lobes / mitsuba samples per second: {mt / lt:.2f}")
 PY
-rmse() { "$LOBES" diff "$1" "$2" --json | python3 -c 'import json,sys; print("%.5f" % json.load(sys.stdin)["rmse"])'; }
-echo "RMSE against the $REF_SPP-spp lobes reference: lobes $(rmse "$ref" "$OUT/lobes.exr")$(
-  [ "$have_mitsuba" = 1 ] && echo ", mitsuba $(rmse "$ref" "$OUT/mitsuba.exr")")"
+mean() { python3 -c 'import sys, statistics; print("%.5f" % statistics.mean(float(x) for x in sys.argv[1:]))' "$@"; }
+echo "RMSE against the $REF_SPP-spp lobes reference, mean over the rounds' images: lobes $(mean "${lobes_rmse[@]}")$(
+  [ "$have_mitsuba" = 1 ] && echo ", mitsuba $(mean "${mitsuba_rmse[@]}")")"
 if [ "$have_mitsuba" = 1 ]; then
   if cmp -s <("$LOBES" diff scenes/env/bench-sky.exr "$OUT/mitsuba-env.exr" --json) \
             <(echo '{"mean": [0e0, 0e0, 0e0], "rmse": 0e0, "mean_abs": 0e0, "p999": 0e0}'); then

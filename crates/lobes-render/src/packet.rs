@@ -127,10 +127,12 @@ fn packet(scene: &Scene, px: u32, py: u32, n: usize, rng: &mut Rng, stats: &mut 
     let mut escape_d = [Vec3::Z; LANES];
     let mut escape_weight = [Vec3::ZERO; LANES];
     let mut escape_pdf = [0.0f32; LANES];
-    let camera_hits = scene.geometry.intersect_lanes(&rays, &std::array::from_fn(|k| k < n));
+    let mut live = [false; LANES];
+    live[..n].fill(true);
+    scene.geometry.intersect_lanes(&rays, &live, &mut hits);
     for k in 0..n {
         let ray = rays[k];
-        let Some(hit) = camera_hits[k] else {
+        let Some(hit) = hits[k] else {
             (escape_d[k], escape_weight[k], escape_pdf[k]) = (ray.d, Vec3::ONE, -1.0);
             continue;
         };
@@ -140,15 +142,18 @@ fn packet(scene: &Scene, px: u32, py: u32, n: usize, rng: &mut Rng, stats: &mut 
         }
         let wo_world = -ray.d;
         let inst = &scene.geometry.instances()[hit.instance as usize];
-        let Some(shading) = Shading::new(&hit, &object.tangent, &inst.to_world, wo_world, stats) else { continue };
+        let Some(shading) = Shading::new(&hit, &object.tangent, &inst.to_world, wo_world, stats) else {
+            hits[k] = None;
+            continue;
+        };
         let wo = shading.frame.to_local(wo_world);
         if wo.z <= MIN_COS {
+            hits[k] = None;
             continue;
         }
         lanes[k] =
             MaterialLane { frame: shading.frame, ng: shading.ng, wo, u: [u[k][4], u[k][5], u[k][6]], ..EMPTY_LANE };
         object_of[k] = hit.instance as usize;
-        hits[k] = Some(hit);
     }
 
     // Stage 4: the material, monomorphised when every shaded lane has the same plain material.
@@ -192,13 +197,13 @@ fn packet(scene: &Scene, px: u32, py: u32, n: usize, rng: &mut Rng, stats: &mut 
     }
     let go: [bool; LANES] = std::array::from_fn(|k| hits[k].is_some() && lanes[k].bsdf_pdf > 0.0);
     let next: [Ray; LANES] = std::array::from_fn(|k| spawn(k, lanes[k].bsdf_wi));
-    let next_hits = scene.geometry.intersect_lanes(&next, &go);
+    let (next_t, next_instance) = scene.geometry.first_hit_lanes(&next, &go);
     for k in (0..LANES).filter(|&k| go[k]) {
         let lane = &lanes[k];
-        match &next_hits[k] {
-            Some(h) => {
-                if let Some(e) = scene.objects[h.instance as usize].emitter {
-                    let (le, light_pdf) = scene.lights[e as usize].quad_emission(next[k].d, h.t);
+        match scene.objects.get(next_instance[k] as usize) {
+            Some(object) => {
+                if let Some(e) = object.emitter {
+                    let (le, light_pdf) = scene.lights[e as usize].quad_emission(next[k].d, next_t[k]);
                     values[k] += lane.bsdf_weight * le * power_heuristic(lane.bsdf_pdf, light_pdf);
                 }
             }

@@ -341,6 +341,9 @@ fn bilerp(c00: f32, c10: f32, c01: f32, c11: f32, fx: f32, fy: f32) -> f32 {
     top * (1.0 - fy) + bottom * fy
 }
 
+/// An alias table as (keep threshold, alias index) pairs ([`EnvMap::sampling_tables`]).
+pub type AliasPairs = Vec<(f32, u32)>;
+
 /// What [`EnvMap::sample_lane`] draws: a world direction, its radiance and its solid-angle
 /// density; `pdf` is 0 where no direction was drawn (the other fields are then meaningless).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -784,7 +787,7 @@ impl EnvMap {
     /// the density's node value q; row-major, `width x height`), the alias table over the patch
     /// rows (keep threshold, alias row; `height - 1` entries) and each row's alias table over its
     /// patches (keep threshold, alias column; `width x (height - 1)`, row-major).
-    pub fn sampling_tables(&self) -> (&[[f32; 4]], Vec<(f32, u32)>, Vec<(f32, u32)>) {
+    pub fn sampling_tables(&self) -> (&[[f32; 4]], AliasPairs, AliasPairs) {
         let pairs = |t: &[Alias]| t.iter().map(|a| (a.threshold, a.alias)).collect();
         (&self.texels, pairs(&self.row_alias), pairs(&self.patch_alias))
     }

@@ -35,9 +35,9 @@ use glam::{DVec3, Vec3};
 pub fn power_heuristic(pdf_a: f32, pdf_b: f32) -> f32 {
     let r = pdf_b / pdf_a;
     let w = 1.0 / (1.0 + r * r);
-    if !(pdf_a > 0.0) {
+    if pdf_a.is_nan() || pdf_a <= 0.0 {
         0.0
-    } else if !(pdf_b > 0.0) {
+    } else if pdf_b.is_nan() || pdf_b <= 0.0 {
         1.0
     } else {
         w

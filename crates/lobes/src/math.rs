@@ -151,7 +151,7 @@ pub fn sin_cos_turns(t: f32) -> (f32, f32) {
     // t - q/4 is exact: q/4 is within 1/8 of t and both are multiples of t's ulp or coarser.
     let r = t - q * 0.25;
     let z = r * r;
-    let s = r * (6.283_185_3 + z * (-41.341_66 + z * (81.592_354 + z * -75.393_56)));
+    let s = r * (std::f32::consts::TAU + z * (-41.341_66 + z * (81.592_354 + z * -75.393_56)));
     let c = 1.0 + z * (-19.739_208 + z * (64.939_316 + z * (-85.442_85 + z * 59.220_406)));
     // Quarter turns rotate (s, c): q mod 4 = 0: (s, c); 1: (c, -s); 2: (-s, -c); 3: (-c, s).
     let k = (q as i32) & 3;

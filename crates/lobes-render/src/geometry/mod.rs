@@ -364,28 +364,56 @@ impl Geometry {
         Geometry { instances, top, brute_force }
     }
 
-    /// [`Geometry::intersect`] of every active lane (`t_max` infinite); inactive lanes get `None`.
+    /// [`Geometry::intersect`] of every active lane (`t_max` infinite) into `out`; inactive lanes
+    /// get `None`.
     #[inline(always)]
-    pub fn intersect_lanes<const N: usize>(&self, rays: &[Ray; N], active: &[bool; N]) -> [Option<Hit>; N] {
+    pub fn intersect_lanes<const N: usize>(&self, rays: &[Ray; N], active: &[bool; N], out: &mut [Option<Hit>; N]) {
         if !self.brute_force {
-            return std::array::from_fn(|k| if active[k] { self.intersect(&rays[k], f32::INFINITY) } else { None });
+            for k in 0..N {
+                out[k] = if active[k] { self.intersect(&rays[k], f32::INFINITY) } else { None };
+            }
+            return;
         }
         let (t, instance) = self.nearest_lanes(rays, active, &[f32::INFINITY; N]);
-        std::array::from_fn(|k| {
+        for k in 0..N {
             let i = instance[k] as usize;
-            (i < self.instances.len())
-                .then(|| self.instances[i].finish(&rays[k], Candidate { t: t[k], prim: 0, bary: Vec2::ZERO }, i as u32))
-        })
+            out[k] = (i < self.instances.len()).then(|| {
+                self.instances[i].finish(&rays[k], Candidate { t: t[k], prim: 0, bary: Vec2::ZERO }, i as u32)
+            });
+        }
+    }
+
+    /// The distance and instance of each active lane's nearest hit (`t_max` infinite), without
+    /// the surface data: `u32::MAX` where the ray hits nothing or the lane is inactive.
+    #[inline(always)]
+    pub fn first_hit_lanes<const N: usize>(&self, rays: &[Ray; N], active: &[bool; N]) -> ([f32; N], [u32; N]) {
+        if !self.brute_force {
+            let (mut t, mut instance) = ([f32::INFINITY; N], [u32::MAX; N]);
+            for k in (0..N).filter(|&k| active[k]) {
+                if let Some(h) = self.intersect(&rays[k], f32::INFINITY) {
+                    (t[k], instance[k]) = (h.t, h.instance);
+                }
+            }
+            return (t, instance);
+        }
+        self.nearest_lanes(rays, active, &[f32::INFINITY; N])
     }
 
     /// [`Geometry::occluded`] of every active lane with its own `t_max`; inactive lanes are not.
     #[inline(always)]
     pub fn occluded_lanes<const N: usize>(&self, rays: &[Ray; N], active: &[bool; N], t_max: &[f32; N]) -> [bool; N] {
+        let mut blocked = [false; N];
         if !self.brute_force {
-            return std::array::from_fn(|k| active[k] && self.occluded(&rays[k], t_max[k]));
+            for k in (0..N).filter(|&k| active[k]) {
+                blocked[k] = self.occluded(&rays[k], t_max[k]);
+            }
+            return blocked;
         }
         let (_, instance) = self.nearest_lanes(rays, active, t_max);
-        std::array::from_fn(|k| (instance[k] as usize) < self.instances.len())
+        for k in 0..N {
+            blocked[k] = (instance[k] as usize) < self.instances.len();
+        }
+        blocked
     }
 
     /// The nearest hit distance and instance of each active lane with a finite ray, below its
@@ -400,7 +428,10 @@ impl Geometry {
         let mut best = *t_max;
         let mut instance = [u32::MAX; N];
         // A ray with a non-finite origin or direction hits nothing, as in `intersect`.
-        let usable: [bool; N] = std::array::from_fn(|k| active[k] && rays[k].o.is_finite() && rays[k].d.is_finite());
+        let mut usable = [false; N];
+        for k in 0..N {
+            usable[k] = active[k] && rays[k].o.is_finite() && rays[k].d.is_finite();
+        }
         for (i, inst) in self.instances.iter().enumerate() {
             let m = &inst.to_object;
             for k in 0..N {
