@@ -198,6 +198,8 @@ pub struct Instance {
     normal_to_world: Mat3A,
     /// Whether `to_world` mirrors (negative determinant): tangent handedness flips.
     mirrors: bool,
+    /// |linear part| (element by element), for the hit points' rounding-error bounds.
+    abs_linear: Mat3A,
 }
 
 /// What a shape reports about a hit before its surface data are computed: enough to pick the
@@ -237,12 +239,14 @@ impl Instance {
     /// Places `shape` with `to_world`, which must be invertible (checked by the scene reader).
     pub fn new(shape: Shape, to_world: Affine3A) -> Instance {
         let to_object = to_world.inverse();
+        let m = to_world.matrix3;
         Instance {
             shape,
             to_world,
             to_object,
             normal_to_world: to_object.matrix3.transpose(),
             mirrors: to_world.matrix3.determinant() < 0.0,
+            abs_linear: Mat3A::from_cols(m.x_axis.abs(), m.y_axis.abs(), m.z_axis.abs()),
         }
     }
 
@@ -268,6 +272,36 @@ impl Instance {
             }
             Shape::Torus { major, minor } => analytic(torus::hit_t(*major, *minor, o.into(), d.into(), t_max)),
             Shape::Mesh(accel) => accel.intersect(o, d, t_max),
+        }
+    }
+
+    /// Lowers `best[k]` (and sets `instance[k]` to `index`) for every usable lane whose ray, in
+    /// object space, `hit_t(o, d, best[k])` hits closer.
+    #[inline(always)]
+    fn nearest_in_lanes<const N: usize>(
+        &self,
+        rays: &[Ray; N],
+        usable: &[bool; N],
+        best: &mut [f32; N],
+        instance: &mut [u32; N],
+        index: usize,
+        hit_t: impl Fn(Vec3, Vec3, f32) -> Option<f32>,
+    ) {
+        let m = &self.to_object;
+        let (mx, my, mz, mt) = (
+            Vec3::from(m.matrix3.x_axis),
+            Vec3::from(m.matrix3.y_axis),
+            Vec3::from(m.matrix3.z_axis),
+            Vec3::from(m.translation),
+        );
+        for k in 0..N {
+            let (o, d) = (rays[k].o, rays[k].d);
+            let o = mx * o.x + my * o.y + mz * o.z + mt;
+            let d = mx * d.x + my * d.y + mz * d.z;
+            let t = hit_t(o, d, best[k]).unwrap_or(f32::INFINITY);
+            let closer = usable[k] && t < best[k];
+            best[k] = if closer { t } else { best[k] };
+            instance[k] = if closer { index as u32 } else { instance[k] };
         }
     }
 
@@ -312,8 +346,7 @@ impl Instance {
             None => ng,
         };
         let p = self.to_world.transform_point3(local.p);
-        let m = self.to_world.matrix3;
-        let abs_m = Mat3A::from_cols(m.x_axis.abs(), m.y_axis.abs(), m.z_axis.abs());
+        let abs_m = self.abs_linear;
         // Rounding of the transform itself (each output coordinate sums three products and the
         // translation), plus the object-space error amplified by the linear part.
         let magnitude = abs_m * Vec3A::from(local.p.abs()) + self.to_world.translation.abs();
@@ -433,25 +466,30 @@ impl Geometry {
             usable[k] = active[k] && rays[k].o.is_finite() && rays[k].d.is_finite();
         }
         for (i, inst) in self.instances.iter().enumerate() {
-            let m = &inst.to_object;
-            for k in 0..N {
-                let (o, d) = (rays[k].o, rays[k].d);
-                let o = Vec3::from(m.matrix3.x_axis) * o.x
-                    + Vec3::from(m.matrix3.y_axis) * o.y
-                    + Vec3::from(m.matrix3.z_axis) * o.z
-                    + Vec3::from(m.translation);
-                let d = Vec3::from(m.matrix3.x_axis) * d.x
-                    + Vec3::from(m.matrix3.y_axis) * d.y
-                    + Vec3::from(m.matrix3.z_axis) * d.z;
-                let t = match inst.shape {
-                    Shape::Sphere { radius } => sphere::hit_t(radius, o, d, best[k]),
-                    Shape::Disc { radius } => disc::hit_t(radius, o, d, best[k]),
-                    Shape::Quad { width, height } => quad::hit_t(width, height, o, d, best[k]),
-                    _ => inst.candidate(&rays[k], best[k]).map(|c| c.t),
-                };
-                if let Some(t) = t.filter(|_| usable[k]) {
-                    best[k] = t;
-                    instance[k] = i as u32;
+            // One loop per shape, with the shape's test inlined and no `match` left inside, so
+            // that the loop over lanes vectorises.
+            match inst.shape {
+                Shape::Sphere { radius } => {
+                    inst.nearest_in_lanes(rays, &usable, &mut best, &mut instance, i, |o, d, t| {
+                        sphere::hit_t(radius, o, d, t)
+                    })
+                }
+                Shape::Disc { radius } => {
+                    inst.nearest_in_lanes(rays, &usable, &mut best, &mut instance, i, |o, d, t| {
+                        disc::hit_t(radius, o, d, t)
+                    })
+                }
+                Shape::Quad { width, height } => {
+                    inst.nearest_in_lanes(rays, &usable, &mut best, &mut instance, i, |o, d, t| {
+                        quad::hit_t(width, height, o, d, t)
+                    })
+                }
+                _ => {
+                    for k in (0..N).filter(|&k| usable[k]) {
+                        if let Some(c) = inst.candidate(&rays[k], best[k]) {
+                            (best[k], instance[k]) = (c.t, i as u32);
+                        }
+                    }
                 }
             }
         }
@@ -500,6 +538,7 @@ impl Hit {
     /// geometric normal, to the side `d` leaves on, by twice the bound on the hit point's
     /// rounding error ([`Hit::p_error`]) and then one more ulp per coordinate, so that it starts
     /// strictly on that side and does not hit the surface it leaves through rounding.
+    #[inline(always)]
     pub fn spawn(&self, d: Vec3) -> Ray {
         let away = if d.dot(self.ng) >= 0.0 { self.ng } else { -self.ng };
         let o = self.p + away * (2.0 * self.p_error);

@@ -37,10 +37,8 @@ pub(super) fn local_hit(radius: f32, o: Vec3, d: Vec3, t: f32) -> LocalHit {
     p *= radius / p.length();
     // The polynomial atan2 (within 3e-7) instead of libm's atan2 and acos: theta as
     // atan2(rho, z) keeps its precision near the poles, and the whole hit vectorises.
-    let mut phi = atan2(p.y, p.x);
-    if phi < 0.0 {
-        phi += 2.0 * PI;
-    }
+    let phi = atan2(p.y, p.x);
+    let phi = if phi < 0.0 { phi + 2.0 * PI } else { phi };
     let theta = atan2((p.x * p.x + p.y * p.y).sqrt(), p.z);
     let uv = Vec2::new(phi / (2.0 * PI), theta / PI);
     let dpdu = Vec3::new(-p.y, p.x, 0.0) * (2.0 * PI);
