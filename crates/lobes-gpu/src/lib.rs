@@ -344,30 +344,7 @@ impl Gpu {
         if let Some(p) = cache.get(source) {
             return Ok(p.clone());
         }
-        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(label),
-            source: wgpu::ShaderSource::Glsl {
-                shader: source.into(),
-                stage: wgpu::naga::ShaderStage::Compute,
-                defines: &[],
-            },
-        });
-        let pipeline = self.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(label),
-            layout: Some(&self.pipeline_layout),
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: wgpu::PipelineCompilationOptions::default(),
-            cache: None,
-        });
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(GpuError::Shader {
-                label: label.into(),
-                adapter: self.adapter_name(),
-                message: error_text(&e),
-            });
-        }
+        let pipeline = self.compile(label, source, &self.pipeline_layout)?;
         let pipeline = Arc::new(pipeline);
         cache.insert(source.to_string(), pipeline.clone());
         Ok(pipeline)
