@@ -15,7 +15,6 @@
 //! [`Gpu::prepare_scene`] and [`Gpu::render`] (module [`render`]) render a `lobes-render` scene
 //! on the device; `tests/render_agreement.rs` checks the images against the CPU renderer's.
 
-mod bvh;
 pub mod render;
 
 pub use render::{GpuRendered, GpuScene, check_scene};

@@ -294,16 +294,16 @@ impl Gpu {
         for (k, accel) in meshes.iter().enumerate() {
             let mesh = accel.mesh();
             let corners: Vec<[Vec3; 3]> = mesh.indices.iter().map(|t| t.map(|i| mesh.positions[i as usize])).collect();
-            let (nodes, order) = crate::bvh::build(&corners);
+            let (nodes, order) = accel.bvh();
             let node_at = p.at();
-            for n in &nodes {
+            for n in nodes {
                 p.v3(n.min);
                 p.words.push(n.first);
                 p.v3(n.max);
                 p.words.push(n.count);
             }
             let tri_at = p.at();
-            for &t in &order {
+            for &t in order {
                 for c in corners[t as usize] {
                     p.v3(c);
                 }
@@ -504,7 +504,7 @@ impl Gpu {
             off_env[0],
             off_env[1],
             off_env[2],
-            crate::bvh::STACK,
+            lobes_render::geometry::BVH_STACK,
             fl(stddev),
             glsl_vec3(cam_o),
             glsl_vec3(cam_f),

@@ -18,14 +18,15 @@ use super::aabb::{Aabb, SlabRay};
 use glam::{Vec3, Vec3A};
 
 /// One node: a leaf when `count > 0` (primitives `first .. first + count` of the order),
-/// otherwise an interior node with children `first` and `first + 1`.
+/// otherwise an interior node with children `first` and `first + 1`. Public (as
+/// `geometry::BvhNode`) for the GPU renderer, which traverses the same nodes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(C)]
-struct Node {
-    min: Vec3,
-    first: u32,
-    max: Vec3,
-    count: u32,
+pub struct Node {
+    pub min: Vec3,
+    pub first: u32,
+    pub max: Vec3,
+    pub count: u32,
 }
 
 impl Node {
@@ -56,7 +57,7 @@ const TRAVERSAL_COST: f32 = 1.0;
 /// stack) even for inputs that make the SAH peel one primitive at a time.
 const SAH_DEPTH: u32 = 48;
 /// Traversal stack size: SAH_DEPTH + log2(2^32) levels, each pushing at most one node.
-const STACK: usize = 96;
+pub const STACK: usize = 96;
 
 struct Task {
     node: usize,
@@ -126,6 +127,11 @@ impl Bvh {
             tasks.push(Task { node: left, start: task.start, end: task.start + mid, depth });
         }
         Bvh { nodes, order }
+    }
+
+    /// The nodes, root first.
+    pub fn nodes(&self) -> &[Node] {
+        &self.nodes
     }
 
     /// The root's box, or `None` for an empty hierarchy.

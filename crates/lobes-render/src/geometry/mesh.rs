@@ -188,6 +188,13 @@ impl MeshAccel {
         &self.mesh
     }
 
+    /// The BVH over the triangles: its nodes (root first) and the triangle in each leaf slot
+    /// (slot `s` holds triangle `order[s]`), for renderers that traverse it elsewhere (the GPU).
+    /// Traversal needs a stack of [`super::BVH_STACK`] entries.
+    pub fn bvh(&self) -> (&[super::BvhNode], &[u32]) {
+        (self.bvh.nodes(), &self.bvh.order)
+    }
+
     /// The mesh's bounds in its own coordinates.
     pub fn bounds(&self) -> Aabb {
         self.bvh.bounds().unwrap_or(Aabb::EMPTY)

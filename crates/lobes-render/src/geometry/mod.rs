@@ -61,6 +61,7 @@ mod torus;
 mod triangle;
 
 pub use aabb::Aabb;
+pub use bvh::{Node as BvhNode, STACK as BVH_STACK};
 pub use error::GeometryError;
 pub use mesh::{MAX_TRIANGLES, Mesh, MeshAccel};
 
