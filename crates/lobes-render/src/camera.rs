@@ -1,7 +1,8 @@
 //! The perspective pinhole camera.
 
-use crate::geometry::Ray;
+use crate::geometry::{Ray, RayLanes};
 use glam::Vec3;
+use lobes::batch::Lanes3;
 
 /// A pinhole camera at `position` looking at `target`, `up` giving the image's vertical.
 /// `fov_deg` is the full field of view across the image's width (Mitsuba's default `fov_axis =
@@ -63,9 +64,19 @@ impl Camera {
     }
 
     /// The ray through film position (x, y), both in [0, 1] from the top-left corner.
-    #[inline]
+    #[inline(always)]
     pub fn ray(&self, x: f32, y: f32) -> Ray {
         let d = self.forward + self.right * (2.0 * x - 1.0) + self.up * (1.0 - 2.0 * y);
         Ray { o: self.position, d: d.normalize() }
+    }
+
+    /// [`Camera::ray`] for N film positions (`x[k]`, `y[k]`).
+    #[inline(always)]
+    pub fn ray_lanes<const N: usize>(&self, x: &[f32; N], y: &[f32; N]) -> RayLanes<N> {
+        let mut rays = RayLanes { o: Lanes3::splat(self.position), d: Lanes3::ZERO };
+        for k in 0..N {
+            rays.d.set(k, self.ray(x[k], y[k]).d);
+        }
+        rays
     }
 }

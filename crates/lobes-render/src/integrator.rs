@@ -13,7 +13,7 @@
 //! viewer's side of both the shading and the geometric normal to contribute, so that interpolated
 //! normals cannot leak light through a surface.
 
-use crate::geometry::{Hit, Ray};
+use crate::geometry::{Hit, Ray, spawn};
 use crate::light::Light;
 use crate::scene::{Scene, Shader};
 use crate::tangent::{SurfacePoint, TangentField};
@@ -171,7 +171,7 @@ fn direct(
     env_sample: Option<EnvSample>,
     rng: &mut Rng,
 ) -> Vec3 {
-    let mut l = light_sampling(scene, hit, shading, material, wo, rng);
+    let mut l = light_sampling(scene, hit.p, hit.p_error, shading, material, wo, rng);
     if let Some((wi_world, le, pdf)) = env_sample {
         let wi = shading.frame.to_local(wi_world);
         if wi.z > MIN_COS && wi_world.dot(shading.ng) > 0.0 {
@@ -185,11 +185,13 @@ fn direct(
     l
 }
 
-/// Every light of the scene (not the environment) sampled once at a hit.
+/// Every light of the scene (not the environment) sampled once at a hit at `p`, whose rounding
+/// error is bounded by `p_error` ([`Hit::p_error`]).
 #[inline]
 pub(crate) fn light_sampling(
     scene: &Scene,
-    hit: &Hit,
+    p: Vec3,
+    p_error: f32,
     shading: &Shading,
     material: &Shader,
     wo: Vec3,
@@ -198,7 +200,7 @@ pub(crate) fn light_sampling(
     let mut l = Vec3::ZERO;
     for light in &scene.lights {
         let u = [rng.uniform(), rng.uniform()];
-        let Some(ls) = light.sample(hit.p, u) else { continue };
+        let Some(ls) = light.sample(p, u) else { continue };
         let wi = shading.frame.to_local(ls.wi);
         if wi.z <= MIN_COS || ls.wi.dot(shading.ng) <= 0.0 {
             continue;
@@ -207,7 +209,7 @@ pub(crate) fn light_sampling(
         if f == Vec3::ZERO {
             continue;
         }
-        let shadow = hit.spawn(ls.wi);
+        let shadow = spawn(p, shading.ng, p_error, ls.wi);
         if scene.geometry.occluded(&shadow, ls.distance * SHADOW_SHORTEN) {
             continue;
         }

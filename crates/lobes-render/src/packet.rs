@@ -4,32 +4,36 @@
 //! ([`crate::integrator::radiance`]) at depth 2: at the camera ray's hit, every light is sampled
 //! once, the environment once by its own importance sampler, and the material once; the
 //! environment sample and the material sample that escapes to the environment are weighted by the
-//! power heuristic. The work runs stage by stage over all lanes, each stage's data in arrays
-//! indexed by lane:
+//! power heuristic. The work runs stage by stage over all lanes, each stage's data in
+//! structure-of-arrays form (one array per component, indexed by lane):
 //!
 //! 1. uniform numbers (one generator per pixel, drawn lane after lane), camera rays;
 //! 2. environment samples (they do not depend on the hits);
-//! 3. hits and shading frames (the scalar BVH, lane by lane);
-//! 4. the material: its value and density toward each environment sample, and its own sample; when
-//!    every lane hit the same plain material the loop is monomorphised for that model;
-//! 5. shadow rays, the material samples' rays, point, directional and area lights (lane by lane);
+//! 3. hits and shading frames: in a scene of a few spheres, discs and quads whose objects need no
+//!    texture coordinates ([`Plan`]) lane by lane over arrays, one loop per object; elsewhere with
+//!    the scalar BVH and [`Shading::new`], one lane after another;
+//! 4. the material, one loop per object over the lanes that hit it, monomorphised for its model
+//!    (a material with textured hair sizes goes lane by lane);
+//! 5. shadow rays, the material samples' rays, point, directional and area lights;
 //! 6. the environment's radiance and density for the rays that escaped.
 //!
-//! Stages 2, 4 and 6 are loops of straight-line code over independent lanes, so their table reads
-//! overlap instead of stalling one after another, and the compiler can vectorise them; the whole
-//! packet is compiled for AVX-512 and for AVX2 as well as the baseline target, and the widest one
-//! the processor runs is picked at run time, as the batch evaluator does
-//! ([`lobes::batch::simd_level`]).
+//! The loops are straight-line code over independent lanes, so their table reads overlap instead
+//! of stalling one after another, and the compiler vectorises them; the whole packet is compiled
+//! for AVX-512 and for AVX2 as well as the baseline target, and the widest one the processor runs
+//! is picked at run time, as the batch evaluator does ([`lobes::batch::simd_level`]). Both forms
+//! of stage 3 give the same numbers, bit for bit (tested), so the choice changes only the speed.
 
 use crate::film::Filter;
-use crate::geometry::{Hit, Ray};
+use crate::geometry::{RayLanes, SurfaceLanes, spawn};
 use crate::integrator::{Shading, Stats, light_sampling};
-use crate::scene::Scene;
-use glam::Vec3;
+use crate::scene::{Object, Scene};
+use crate::tangent::{Rotation, TangentSource, from_axis, project_to_tangent_plane};
+use glam::{Vec2, Vec3};
 use lobes::Frame;
-use lobes::batch::{SimdLevel, simd_level};
+use lobes::batch::{Lanes3, SimdLevel, simd_level};
 use lobes::bsdf::{Bsdf, MIN_COS};
-use lobes::envmap::{EnvSample, NO_SAMPLE};
+use lobes::envmap::EnvLanes;
+use lobes::frame::rotate_about_normal;
 use lobes::lighting::power_heuristic;
 use lobes::material::Material;
 use lobes::models::cook_torrance::{CookTorrance, Distribution, Fresnel, Shadowing};
@@ -38,194 +42,238 @@ use lobes::rng::Rng;
 /// Samples per packet: one AVX-512 register of `f32` lanes.
 pub const LANES: usize = 16;
 
-/// What stage 4 needs of a lane and gives back.
-#[derive(Clone, Copy)]
-struct MaterialLane {
-    frame: Frame,
-    /// The geometric normal on the viewer's side.
-    ng: Vec3,
-    /// The outgoing direction, local frame.
-    wo: Vec3,
-    /// The material's uniform numbers.
-    u: [f32; 3],
-    /// The environment sample's contribution before its shadow test (zero when there is none).
-    env: Vec3,
-    /// The material sample: world direction, f cos / pdf, and density (0: no sample).
-    bsdf_wi: Vec3,
-    bsdf_weight: Vec3,
-    bsdf_pdf: f32,
+type L3 = Lanes3<LANES>;
+type Mask = [bool; LANES];
+
+/// How a scene's packets find their shading points, decided once per render.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Plan {
+    /// Stage 3 over arrays: every shape a sphere, disc or quad
+    /// ([`crate::geometry::Geometry::analytic_lanes`]), every object's material plain (no
+    /// textured hair sizes) and its tangent field free of texture lookups.
+    analytic: bool,
 }
 
-const EMPTY_LANE: MaterialLane = MaterialLane {
-    frame: Frame { t: Vec3::X, b: Vec3::Y, n: Vec3::Z },
-    ng: Vec3::Z,
-    wo: Vec3::Z,
-    u: [0.0; 3],
-    env: Vec3::ZERO,
-    bsdf_wi: Vec3::Z,
-    bsdf_weight: Vec3::ZERO,
-    bsdf_pdf: 0.0,
-};
+impl Plan {
+    pub fn new(scene: &Scene) -> Plan {
+        let lane_ready = |o: &Object| {
+            plain(o)
+                && matches!(
+                    o.tangent.source,
+                    TangentSource::Uv
+                        | TangentSource::Radial { .. }
+                        | TangentSource::Concentric { .. }
+                        | TangentSource::Axis(_)
+                )
+                && matches!(o.tangent.rotation, Rotation::None | Rotation::Constant(_))
+        };
+        Plan { analytic: scene.geometry.analytic_lanes() && scene.objects.iter().all(lane_ready) }
+    }
+
+    /// The plan that finds every shading point with the scalar BVH and [`Shading::new`] (the
+    /// reference the array form is tested against).
+    pub fn scalar() -> Plan {
+        Plan { analytic: false }
+    }
+}
+
+/// Whether the object's material is the same at every point (not fur with textured sizes).
+fn plain(o: &Object) -> bool {
+    o.fur.is_none() || !matches!(o.material, Material::Fakefur(_))
+}
+
+/// The shading points of a packet, lane by lane.
+struct Points {
+    /// Lanes with a shading point whose viewer lies above the surface.
+    shaded: Mask,
+    /// The instance (= object) of each shaded lane.
+    object: [u32; LANES],
+    p: L3,
+    p_error: [f32; LANES],
+    /// The frame and the geometric normal, turned to the viewer's side.
+    t: L3,
+    b: L3,
+    n: L3,
+    ng: L3,
+    /// The outgoing direction, local frame.
+    wo: L3,
+    /// Texture coordinates (filled by the scalar stage 3 only: the array form serves objects
+    /// that do not read them).
+    uv: [Vec2; LANES],
+}
+
+impl Points {
+    fn frame(&self, k: usize) -> Frame {
+        Frame { t: self.t.get(k), b: self.b.get(k), n: self.n.get(k) }
+    }
+}
+
+/// What stage 4 gives for each lane: the environment sample's contribution before its shadow
+/// test (zero when there is none), and the material sample: world direction, f cos / pdf and
+/// density (0: no sample).
+struct MaterialOut {
+    env: L3,
+    wi: L3,
+    weight: L3,
+    pdf: [f32; LANES],
+}
+
+/// Where a packet's sample paths leave the scene: direction, throughput and the density of the
+/// material sample that left (-1 for camera rays, which are not weighted).
+struct Escapes {
+    d: L3,
+    weight: L3,
+    pdf: [f32; LANES],
+}
 
 /// The sum of the radiances of `n` (at most [`LANES`]) samples of pixel (`px`, `py`).
-pub fn direct_packet(scene: &Scene, px: u32, py: u32, n: usize, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
+pub fn direct_packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
     #[cfg(target_arch = "x86_64")]
     match simd_level() {
         // SAFETY: the CPU supports the features these functions were compiled for (checked by
         // simd_level).
-        SimdLevel::Avx512 => return unsafe { packet_avx512(scene, px, py, n, rng, stats) },
-        SimdLevel::Avx2 => return unsafe { packet_avx2(scene, px, py, n, rng, stats) },
+        SimdLevel::Avx512 => return unsafe { packet_avx512(scene, plan, px, py, n, rng, stats) },
+        SimdLevel::Avx2 => return unsafe { packet_avx2(scene, plan, px, py, n, rng, stats) },
         SimdLevel::Baseline => {}
     }
-    packet(scene, px, py, n, rng, stats)
+    packet(scene, plan, px, py, n, rng, stats)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2,fma,bmi2")]
-fn packet_avx512(scene: &Scene, px: u32, py: u32, n: usize, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
-    packet(scene, px, py, n, rng, stats)
+fn packet_avx512(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
+    packet(scene, plan, px, py, n, rng, stats)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn packet_avx2(scene: &Scene, px: u32, py: u32, n: usize, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
-    packet(scene, px, py, n, rng, stats)
+fn packet_avx2(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
+    packet(scene, plan, px, py, n, rng, stats)
 }
 
 #[inline(always)]
-fn packet(scene: &Scene, px: u32, py: u32, n: usize, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
+fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
     let n = n.min(LANES);
     // Stage 1: seven uniform numbers per lane (film 2, environment 2, material 3), camera rays.
-    let mut u = [[0.0f32; 7]; LANES];
-    for uk in u.iter_mut().take(n) {
-        for x in uk.iter_mut() {
-            *x = rng.uniform();
+    let mut u = [[0.0f32; LANES]; 7];
+    for k in 0..n {
+        for uk in u.iter_mut() {
+            uk[k] = rng.uniform();
         }
     }
     let (w, h) = (scene.film.width as f32, scene.film.height as f32);
-    let mut rays = [Ray { o: Vec3::ZERO, d: Vec3::Z }; LANES];
-    for (ray, uk) in rays.iter_mut().zip(&u) {
-        let [dx, dy] = match scene.film.filter {
-            Filter::Box => [uk[0] - 0.5, uk[1] - 0.5],
-            f => f.offset([uk[0], uk[1]]),
-        };
-        *ray = scene.camera.ray((px as f32 + 0.5 + dx) / w, (py as f32 + 0.5 + dy) / h);
+    let (mut fx, mut fy) = ([0.0f32; LANES], [0.0f32; LANES]);
+    match scene.film.filter {
+        Filter::Box => {
+            for k in 0..LANES {
+                fx[k] = (px as f32 + 0.5 + (u[0][k] - 0.5)) / w;
+                fy[k] = (py as f32 + 0.5 + (u[1][k] - 0.5)) / h;
+            }
+        }
+        f => {
+            for k in 0..LANES {
+                let [dx, dy] = f.offset([u[0][k], u[1][k]]);
+                (fx[k], fy[k]) = ((px as f32 + 0.5 + dx) / w, (py as f32 + 0.5 + dy) / h);
+            }
+        }
     }
+    let rays = scene.camera.ray_lanes(&fx, &fy);
 
     // Stage 2: environment samples.
-    let mut env_samples = [NO_SAMPLE; LANES];
-    if let Some(env) = &scene.environment {
-        env.sample_lanes(&std::array::from_fn(|k| [u[k][2], u[k][3]]), &mut env_samples);
-    }
+    let env = match &scene.environment {
+        Some(env) => env.sample_lanes(&u[2], &u[3]),
+        None => EnvLanes { d: L3::splat(Vec3::Y), radiance: L3::ZERO, pdf: [0.0; LANES] },
+    };
 
-    // Stage 3: hits and frames. Lanes whose camera ray escapes go straight to stage 6 with weight
+    // Stage 3: shading points. Lanes whose camera ray escapes go straight to stage 6 with weight
     // 1 and no MIS (escape density -1).
-    let mut values = [Vec3::ZERO; LANES];
-    let mut hits: [Option<Hit>; LANES] = [None; LANES];
-    let mut lanes = [EMPTY_LANE; LANES];
-    let mut object_of = [usize::MAX; LANES];
-    let mut escape_d = [Vec3::Z; LANES];
-    let mut escape_weight = [Vec3::ZERO; LANES];
-    let mut escape_pdf = [0.0f32; LANES];
-    let mut live = [false; LANES];
-    live[..n].fill(true);
-    scene.geometry.intersect_lanes(&rays, &live, &mut hits);
-    for k in 0..n {
-        let ray = rays[k];
-        let Some(hit) = hits[k] else {
-            (escape_d[k], escape_weight[k], escape_pdf[k]) = (ray.d, Vec3::ONE, -1.0);
-            continue;
-        };
-        let object = &scene.objects[hit.instance as usize];
-        if let Some(e) = object.emitter {
-            values[k] += scene.lights[e as usize].quad_emission(ray.d, hit.t).0;
-        }
-        let wo_world = -ray.d;
-        let inst = &scene.geometry.instances()[hit.instance as usize];
-        let Some(shading) = Shading::new(&hit, &object.tangent, &inst.to_world, wo_world, stats) else {
-            hits[k] = None;
-            continue;
-        };
-        let wo = shading.frame.to_local(wo_world);
-        if wo.z <= MIN_COS {
-            hits[k] = None;
-            continue;
-        }
-        lanes[k] =
-            MaterialLane { frame: shading.frame, ng: shading.ng, wo, u: [u[k][4], u[k][5], u[k][6]], ..EMPTY_LANE };
-        object_of[k] = hit.instance as usize;
-    }
+    let mut values = L3::ZERO;
+    let mut escapes = Escapes { d: rays.d, weight: L3::ZERO, pdf: [0.0; LANES] };
+    let points = if plan.analytic {
+        analytic_points(scene, &rays, n, &mut values, &mut escapes, stats)
+    } else {
+        scalar_points(scene, &rays, n, &mut values, &mut escapes, stats)
+    };
 
-    // Stage 4: the material, monomorphised when every shaded lane has the same plain material.
-    let shaded = |k: usize| object_of[k] != usize::MAX;
-    let first = (0..n).find(|&k| shaded(k));
-    if let Some(f) = first {
-        let object = &scene.objects[object_of[f]];
-        let uniform = (0..n).all(|k| !shaded(k) || object_of[k] == object_of[f]);
-        let plain = object.fur.is_none() || !matches!(object.material, Material::Fakefur(_));
-        let active: [bool; LANES] = std::array::from_fn(shaded);
-        if uniform && plain {
-            material_lanes(&object.material, &active, &mut lanes, &env_samples);
+    // Stage 4: the material, one pass per object over the lanes that hit it.
+    let mut out = MaterialOut { env: L3::ZERO, wi: L3::splat(Vec3::Z), weight: L3::ZERO, pdf: [0.0; LANES] };
+    let mut todo = points.shaded;
+    while let Some(f) = todo.iter().position(|&x| x) {
+        let id = points.object[f];
+        let active: Mask = std::array::from_fn(|k| todo[k] && points.object[k] == id);
+        for k in 0..LANES {
+            todo[k] &= !active[k];
+        }
+        let object = &scene.objects[id as usize];
+        if plain(object) {
+            material_lanes(&object.material, &active, &points, &[u[4], u[5], u[6]], &env, &mut out);
         } else {
-            for k in (0..n).filter(|&k| shaded(k)) {
-                let hit = hits[k].as_ref().expect("shaded lanes have hits");
-                let shader = scene.objects[object_of[k]].shader(hit.uv);
-                material_lane(&shader, &mut lanes[k], &env_samples[k]);
+            for k in (0..LANES).filter(|&k| active[k]) {
+                let shader = object.shader(points.uv[k]);
+                material_lane(&shader, &points, k, [u[4][k], u[5][k], u[6][k]], &env, &mut out);
             }
         }
     }
 
     // Stage 5: shadow rays toward the environment samples, the other lights, the material
     // samples' rays.
-    let spawn = |k: usize, d: Vec3| hits[k].as_ref().map_or(Ray { o: Vec3::ZERO, d }, |h| h.spawn(d));
-    let want: [bool; LANES] = std::array::from_fn(|k| hits[k].is_some() && lanes[k].env != Vec3::ZERO);
-    let shadows: [Ray; LANES] = std::array::from_fn(|k| spawn(k, env_samples[k].d));
-    let blocked = scene.geometry.occluded_lanes(&shadows, &want, &[f32::INFINITY; LANES]);
+    let spawn_lanes = |d: &L3| {
+        let mut r = RayLanes { o: L3::ZERO, d: *d };
+        for k in 0..LANES {
+            r.o.set(k, spawn(points.p.get(k), points.ng.get(k), points.p_error[k], d.get(k)).o);
+        }
+        r
+    };
+    let want: Mask = std::array::from_fn(|k| points.shaded[k] && out.env.get(k) != Vec3::ZERO);
+    let blocked = scene.geometry.occluded_lanes(&spawn_lanes(&env.d), &want, &[f32::INFINITY; LANES]);
     for k in 0..LANES {
         if want[k] && !blocked[k] {
-            values[k] += lanes[k].env;
+            values.set(k, values.get(k) + out.env.get(k));
         }
     }
     if !scene.lights.is_empty() {
-        for k in 0..n {
-            let Some(hit) = &hits[k] else { continue };
-            let lane = &lanes[k];
-            let shading = Shading { frame: lane.frame, ng: lane.ng };
-            let shader = scene.objects[object_of[k]].shader(hit.uv);
-            values[k] += light_sampling(scene, hit, &shading, &shader, lane.wo, rng);
+        for k in (0..n).filter(|&k| points.shaded[k]) {
+            let shading = Shading { frame: points.frame(k), ng: points.ng.get(k) };
+            let shader = scene.objects[points.object[k] as usize].shader(points.uv[k]);
+            let l = light_sampling(scene, points.p.get(k), points.p_error[k], &shading, &shader, points.wo.get(k), rng);
+            values.set(k, values.get(k) + l);
         }
     }
-    let go: [bool; LANES] = std::array::from_fn(|k| hits[k].is_some() && lanes[k].bsdf_pdf > 0.0);
-    let next: [Ray; LANES] = std::array::from_fn(|k| spawn(k, lanes[k].bsdf_wi));
+    let go: Mask = std::array::from_fn(|k| points.shaded[k] && out.pdf[k] > 0.0);
+    let next = spawn_lanes(&out.wi);
     let (next_t, next_instance) = scene.geometry.first_hit_lanes(&next, &go);
     for k in (0..LANES).filter(|&k| go[k]) {
-        let lane = &lanes[k];
+        let (wi, weight, pdf) = (out.wi.get(k), out.weight.get(k), out.pdf[k]);
         match scene.objects.get(next_instance[k] as usize) {
             Some(object) => {
                 if let Some(e) = object.emitter {
-                    let (le, light_pdf) = scene.lights[e as usize].quad_emission(next[k].d, next_t[k]);
-                    values[k] += lane.bsdf_weight * le * power_heuristic(lane.bsdf_pdf, light_pdf);
+                    let (le, light_pdf) = scene.lights[e as usize].quad_emission(wi, next_t[k]);
+                    values.set(k, values.get(k) + weight * le * power_heuristic(pdf, light_pdf));
                 }
             }
-            None => (escape_d[k], escape_weight[k], escape_pdf[k]) = (lane.bsdf_wi, lane.bsdf_weight, lane.bsdf_pdf),
+            None => {
+                escapes.d.set(k, wi);
+                escapes.weight.set(k, weight);
+                escapes.pdf[k] = pdf;
+            }
         }
     }
 
     // Stage 6: the environment seen by the escaped rays.
     if let Some(env) = &scene.environment {
-        let mut seen = [(Vec3::ZERO, 0.0); LANES];
-        env.eval_pdf_lanes(&escape_d, &mut seen);
+        let (le, env_pdf) = env.eval_pdf_lanes(&escapes.d);
         for k in 0..LANES {
-            let (le, env_pdf) = seen[k];
-            let w = if escape_pdf[k] < 0.0 { 1.0 } else { power_heuristic(escape_pdf[k], env_pdf) };
-            values[k] += escape_weight[k] * le * w;
+            let p = escapes.pdf[k];
+            let w = if p < 0.0 { 1.0 } else { power_heuristic(p, env_pdf[k]) };
+            values.set(k, values.get(k) + escapes.weight.get(k) * le.get(k) * w);
         }
     }
 
     let mut sum = Vec3::ZERO;
-    for v in &values[..n] {
+    for k in 0..n {
+        let v = values.get(k);
         if v.is_finite() {
-            sum += *v;
+            sum += v;
         } else {
             stats.bad_samples += 1;
         }
@@ -233,20 +281,212 @@ fn packet(scene: &Scene, px: u32, py: u32, n: usize, rng: &mut Rng, stats: &mut 
     sum
 }
 
+/// No shading point yet in any lane.
+fn no_points() -> Points {
+    Points {
+        shaded: [false; LANES],
+        object: [u32::MAX; LANES],
+        p: L3::ZERO,
+        p_error: [0.0; LANES],
+        t: L3::splat(Vec3::X),
+        b: L3::splat(Vec3::Y),
+        n: L3::splat(Vec3::Z),
+        ng: L3::splat(Vec3::Z),
+        wo: L3::splat(Vec3::Z),
+        uv: [Vec2::ZERO; LANES],
+    }
+}
+
+/// Stage 3 with the scalar BVH and [`Shading::new`], lane after lane.
+fn scalar_points(
+    scene: &Scene,
+    rays: &RayLanes<LANES>,
+    n: usize,
+    values: &mut L3,
+    escapes: &mut Escapes,
+    stats: &mut Stats,
+) -> Points {
+    let mut points = no_points();
+    for k in 0..n {
+        let ray = rays.get(k);
+        let Some(hit) = scene.geometry.intersect(&ray, f32::INFINITY) else {
+            escapes.weight.set(k, Vec3::ONE);
+            escapes.pdf[k] = -1.0;
+            continue;
+        };
+        let object = &scene.objects[hit.instance as usize];
+        if let Some(e) = object.emitter {
+            values.set(k, values.get(k) + scene.lights[e as usize].quad_emission(ray.d, hit.t).0);
+        }
+        let wo_world = -ray.d;
+        let inst = &scene.geometry.instances()[hit.instance as usize];
+        let Some(shading) = Shading::new(&hit, &object.tangent, &inst.to_world, wo_world, stats) else { continue };
+        let wo = shading.frame.to_local(wo_world);
+        if wo.z <= MIN_COS {
+            continue;
+        }
+        points.shaded[k] = true;
+        points.object[k] = hit.instance;
+        points.p.set(k, hit.p);
+        points.p_error[k] = hit.p_error;
+        points.t.set(k, shading.frame.t);
+        points.b.set(k, shading.frame.b);
+        points.n.set(k, shading.frame.n);
+        points.ng.set(k, shading.ng);
+        points.wo.set(k, wo);
+        points.uv[k] = hit.uv;
+    }
+    points
+}
+
+/// Stage 3 over arrays ([`Plan`]): the hits' surface data from
+/// [`crate::geometry::Geometry::surface_lanes`], then each object's tangent field in a loop of
+/// its own. Computes what [`scalar_points`] does, operation for operation.
+#[inline(always)]
+fn analytic_points(
+    scene: &Scene,
+    rays: &RayLanes<LANES>,
+    n: usize,
+    values: &mut L3,
+    escapes: &mut Escapes,
+    stats: &mut Stats,
+) -> Points {
+    let live: Mask = std::array::from_fn(|k| k < n);
+    let hits = scene.geometry.surface_lanes(rays, &live);
+    let mut points = no_points();
+    for k in 0..n {
+        match scene.objects.get(hits.instance[k] as usize) {
+            None => {
+                escapes.weight.set(k, Vec3::ONE);
+                escapes.pdf[k] = -1.0;
+            }
+            Some(object) => {
+                if let Some(e) = object.emitter {
+                    let le = scene.lights[e as usize].quad_emission(rays.d.get(k), hits.t[k]).0;
+                    values.set(k, values.get(k) + le);
+                }
+            }
+        }
+    }
+    let instances = scene.geometry.instances();
+    let mut fallback = [false; LANES];
+    for (i, object) in scene.objects.iter().enumerate() {
+        if !hits.instance.contains(&(i as u32)) {
+            continue;
+        }
+        let to_world = &instances[i].to_world;
+        let angle = match object.tangent.rotation {
+            Rotation::Constant(a) => a,
+            _ => 0.0,
+        };
+        // The rotation's (cos, sin), as `TangentField::tangent` computes them.
+        let turn = (angle != 0.0).then(|| rotate_about_normal(Vec3::X, angle));
+        let id = i as u32;
+        // One loop per tangent source, its code inlined (no `match` inside the lane loop).
+        let p = &mut points;
+        match object.tangent.source {
+            TangentSource::Axis(d) => {
+                frames_lanes(p, &mut fallback, &hits, rays, id, turn, |_, n| project_to_tangent_plane(n, d))
+            }
+            TangentSource::Radial { axis, centre } => frames_lanes(p, &mut fallback, &hits, rays, id, turn, |k, n| {
+                let r = from_axis(hits.p_object.get(k), axis, centre)?;
+                project_to_tangent_plane(n, to_world.transform_vector3(r))
+            }),
+            TangentSource::Concentric { axis, centre } => {
+                frames_lanes(p, &mut fallback, &hits, rays, id, turn, |k, n| {
+                    let r = from_axis(hits.p_object.get(k), axis, centre)?;
+                    let d = axis.normalize_or_zero().cross(r);
+                    project_to_tangent_plane(n, to_world.transform_vector3(d))
+                })
+            }
+            // `Plan` admits no other source but the uv one.
+            _ => frames_lanes(p, &mut fallback, &hits, rays, id, turn, |k, n| {
+                project_to_tangent_plane(n, hits.dpdu.get(k))
+            }),
+        }
+    }
+    // Lanes whose field is undefined fall back to a frame from the normal, as `Shading::new` does.
+    for k in 0..n {
+        if fallback[k] {
+            stats.tangent_fallbacks += 1;
+            if let Ok(frame) = Frame::from_normal(points.n.get(k)) {
+                let wo = frame.to_local(-rays.d.get(k));
+                points.t.set(k, frame.t);
+                points.b.set(k, frame.b);
+                points.wo.set(k, wo);
+                points.shaded[k] = wo.z > MIN_COS;
+            }
+        }
+    }
+    points
+}
+
+/// The shading frames of the lanes that hit instance `id`, as [`Shading::new`] computes them for
+/// a shape without shading normals: the normal turned to the viewer, the tangent `source(k, n)`
+/// turned by `turn` (cos, sin) when there is one. Lanes where the tangent is undefined are marked
+/// in `fallback` and left unshaded.
+#[inline(always)]
+fn frames_lanes(
+    points: &mut Points,
+    fallback: &mut Mask,
+    hits: &SurfaceLanes<LANES>,
+    rays: &RayLanes<LANES>,
+    id: u32,
+    turn: Option<Vec3>,
+    source: impl Fn(usize, Vec3) -> Option<Vec3>,
+) {
+    for k in 0..LANES {
+        if hits.instance[k] != id {
+            continue;
+        }
+        let (ng, wo_world) = (hits.ng.get(k), -rays.d.get(k));
+        let ng = if wo_world.dot(ng) < 0.0 { -ng } else { ng };
+        let t = source(k, ng).and_then(|t| match turn {
+            None => Some(t),
+            Some(l) => {
+                let t = t * l.x + ng.cross(t) * l.y;
+                // A NaN angle gives no tangent, as in `TangentField::tangent`.
+                t.is_finite().then_some(t)
+            }
+        });
+        points.object[k] = id;
+        points.p.set(k, hits.p.get(k));
+        points.p_error[k] = hits.p_error[k];
+        points.n.set(k, ng);
+        points.ng.set(k, ng);
+        let t_missing = t.is_none();
+        let t = t.unwrap_or(Vec3::X);
+        let frame = Frame { t, b: ng.cross(t), n: ng };
+        let wo = frame.to_local(wo_world);
+        points.t.set(k, frame.t);
+        points.b.set(k, frame.b);
+        points.wo.set(k, wo);
+        fallback[k] = t_missing;
+        points.shaded[k] = !t_missing && wo.z > MIN_COS;
+    }
+}
+
 /// Stage 4 for a plain material shared by every active lane: one loop per model.
 #[inline(always)]
-fn material_lanes(m: &Material, active: &[bool; LANES], lanes: &mut [MaterialLane; LANES], env: &[EnvSample; LANES]) {
+fn material_lanes(
+    m: &Material,
+    active: &Mask,
+    points: &Points,
+    u: &[[f32; LANES]; 3],
+    env: &EnvLanes<LANES>,
+    out: &mut MaterialOut,
+) {
     match m {
-        Material::Lambert(b) => bsdf_lanes(b, active, lanes, env),
-        Material::Phong(b) => bsdf_lanes(b, active, lanes, env),
-        Material::BlinnPhong(b) => bsdf_lanes(b, active, lanes, env),
-        Material::Lafortune(b) => bsdf_lanes(b, active, lanes, env),
-        Material::Banks(b) => bsdf_lanes(b, active, lanes, env),
-        Material::Ward(b) => bsdf_lanes(b, active, lanes, env),
-        Material::CookTorrance(b) => cook_torrance_lanes(b, active, lanes, env),
-        Material::AshikhminShirley(b) => bsdf_lanes(b, active, lanes, env),
-        Material::KajiyaKay(b) => bsdf_lanes(b, active, lanes, env),
-        Material::Fakefur(b) => bsdf_lanes(b, active, lanes, env),
+        Material::Lambert(b) => bsdf_lanes(b, active, points, u, env, out),
+        Material::Phong(b) => bsdf_lanes(b, active, points, u, env, out),
+        Material::BlinnPhong(b) => bsdf_lanes(b, active, points, u, env, out),
+        Material::Lafortune(b) => bsdf_lanes(b, active, points, u, env, out),
+        Material::Banks(b) => bsdf_lanes(b, active, points, u, env, out),
+        Material::Ward(b) => bsdf_lanes(b, active, points, u, env, out),
+        Material::CookTorrance(b) => cook_torrance_lanes(b, active, points, u, env, out),
+        Material::AshikhminShirley(b) => bsdf_lanes(b, active, points, u, env, out),
+        Material::KajiyaKay(b) => bsdf_lanes(b, active, points, u, env, out),
+        Material::Fakefur(b) => bsdf_lanes(b, active, points, u, env, out),
     }
 }
 
@@ -286,16 +526,18 @@ impl<const D: u8, const S: u8, const F: u8> Bsdf for FixedCookTorrance<D, S, F> 
 #[inline(always)]
 fn cook_torrance_lanes(
     m: &CookTorrance,
-    active: &[bool; LANES],
-    lanes: &mut [MaterialLane; LANES],
-    env: &[EnvSample; LANES],
+    active: &Mask,
+    points: &Points,
+    u: &[[f32; LANES]; 3],
+    env: &EnvLanes<LANES>,
+    out: &mut MaterialOut,
 ) {
     macro_rules! fixed {
         ($d:literal, $s:literal) => {
             match m.fresnel {
-                Fresnel::None => bsdf_lanes(&FixedCookTorrance::<$d, $s, 0>(*m), active, lanes, env),
-                Fresnel::Schlick => bsdf_lanes(&FixedCookTorrance::<$d, $s, 1>(*m), active, lanes, env),
-                Fresnel::Conductor => bsdf_lanes(&FixedCookTorrance::<$d, $s, 2>(*m), active, lanes, env),
+                Fresnel::None => bsdf_lanes(&FixedCookTorrance::<$d, $s, 0>(*m), active, points, u, env, out),
+                Fresnel::Schlick => bsdf_lanes(&FixedCookTorrance::<$d, $s, 1>(*m), active, points, u, env, out),
+                Fresnel::Conductor => bsdf_lanes(&FixedCookTorrance::<$d, $s, 2>(*m), active, points, u, env, out),
             }
         };
     }
@@ -309,99 +551,71 @@ fn cook_torrance_lanes(
     }
 }
 
-/// Three components of a vector per lane.
-#[derive(Clone, Copy)]
-struct Soa3 {
-    x: [f32; LANES],
-    y: [f32; LANES],
-    z: [f32; LANES],
-}
-
-impl Soa3 {
-    const ZERO: Soa3 = Soa3 { x: [0.0; LANES], y: [0.0; LANES], z: [0.0; LANES] };
-
-    #[inline(always)]
-    fn get(&self, k: usize) -> Vec3 {
-        Vec3::new(self.x[k], self.y[k], self.z[k])
-    }
-
-    #[inline(always)]
-    fn set(&mut self, k: usize, v: Vec3) {
-        (self.x[k], self.y[k], self.z[k]) = (v.x, v.y, v.z);
-    }
-
-    #[inline(always)]
-    fn gather(f: impl Fn(usize) -> Vec3) -> Soa3 {
-        let mut s = Soa3::ZERO;
-        for k in 0..LANES {
-            s.set(k, f(k));
-        }
-        s
-    }
-}
-
-/// Stage 4 for one model shared by every active lane, as two loops over structure-of-arrays
-/// data that the compiler vectorises (the models' eval, pdf and sample are inlined, branch-light
-/// arithmetic): the environment samples' contributions, then the material's own samples.
+/// Stage 4 for one model over the active lanes, as two loops that the compiler vectorises (the
+/// models' eval, pdf and sample are inlined, branch-light arithmetic): the environment samples'
+/// contributions, then the material's own samples.
 #[inline(always)]
-fn bsdf_lanes<B: Bsdf>(b: &B, active: &[bool; LANES], lanes: &mut [MaterialLane; LANES], env: &[EnvSample; LANES]) {
-    let t = Soa3::gather(|k| lanes[k].frame.t);
-    let bt = Soa3::gather(|k| lanes[k].frame.b);
-    let n = Soa3::gather(|k| lanes[k].frame.n);
-    let ng = Soa3::gather(|k| lanes[k].ng);
-    let wo = Soa3::gather(|k| lanes[k].wo);
-    let d = Soa3::gather(|k| env[k].d);
-    let radiance = Soa3::gather(|k| env[k].radiance);
-    let env_pdf: [f32; LANES] = std::array::from_fn(|k| env[k].pdf);
-    let u: [[f32; 3]; LANES] = std::array::from_fn(|k| lanes[k].u);
-
-    let mut contribution = Soa3::ZERO;
+fn bsdf_lanes<B: Bsdf>(
+    b: &B,
+    active: &Mask,
+    points: &Points,
+    u: &[[f32; LANES]; 3],
+    env: &EnvLanes<LANES>,
+    out: &mut MaterialOut,
+) {
+    let (t, bt, n, ng) = (&points.t, &points.b, &points.n, &points.ng);
     for k in 0..LANES {
-        let (d, wo, pe) = (d.get(k), wo.get(k), env_pdf[k]);
+        let (d, wo, pe) = (env.d.get(k), points.wo.get(k), env.pdf[k]);
         let wi = Vec3::new(d.dot(t.get(k)), d.dot(bt.get(k)), d.dot(n.get(k)));
         let f = b.eval(wi, wo);
         let w = power_heuristic(pe, b.pdf(wo, wi));
-        let c = f * radiance.get(k) * (wi.z * w / pe);
-        let ok = active[k] && pe > 0.0 && wi.z > MIN_COS && d.dot(ng.get(k)) > 0.0;
-        contribution.set(k, if ok { c } else { Vec3::ZERO });
+        let c = f * env.radiance.get(k) * (wi.z * w / pe);
+        let ok = pe > 0.0 && wi.z > MIN_COS && d.dot(ng.get(k)) > 0.0;
+        if active[k] {
+            out.env.set(k, if ok { c } else { Vec3::ZERO });
+        }
     }
-
-    let (mut wi_world, mut weight) = (Soa3::ZERO, Soa3::ZERO);
-    let mut pdf = [0.0f32; LANES];
     for k in 0..LANES {
-        let (wi, w, p) = match b.sample(wo.get(k), u[k]) {
+        let (wi, w, p) = match b.sample(points.wo.get(k), [u[0][k], u[1][k], u[2][k]]) {
             Some(s) => (s.wi, s.weight, s.pdf),
             None => (Vec3::Z, Vec3::ZERO, 0.0),
         };
         let world = t.get(k) * wi.x + bt.get(k) * wi.y + n.get(k) * wi.z;
-        let ok = active[k] && p > 0.0 && w != Vec3::ZERO && world.dot(ng.get(k)) > 0.0;
-        wi_world.set(k, world);
-        weight.set(k, if ok { w } else { Vec3::ZERO });
-        pdf[k] = if ok { p } else { 0.0 };
-    }
-
-    for (k, lane) in lanes.iter_mut().enumerate() {
-        lane.env = contribution.get(k);
-        (lane.bsdf_wi, lane.bsdf_weight, lane.bsdf_pdf) = (wi_world.get(k), weight.get(k), pdf[k]);
+        let ok = p > 0.0 && w != Vec3::ZERO && world.dot(ng.get(k)) > 0.0;
+        if active[k] {
+            out.wi.set(k, world);
+            out.weight.set(k, if ok { w } else { Vec3::ZERO });
+            out.pdf[k] = if ok { p } else { 0.0 };
+        }
     }
 }
 
-/// Stage 4 for one lane: the environment sample's contribution before its shadow test (with the
-/// MIS weight against the material's density), and the material's own sample.
-#[inline(always)]
-fn material_lane<B: Bsdf + ?Sized>(b: &B, lane: &mut MaterialLane, env: &EnvSample) {
-    let wi = lane.frame.to_local(env.d);
-    if env.pdf > 0.0 && wi.z > MIN_COS && env.d.dot(lane.ng) > 0.0 {
-        let f = b.eval(wi, lane.wo);
+/// Stage 4 for lane `k` alone: the environment sample's contribution before its shadow test
+/// (with the MIS weight against the material's density), and the material's own sample.
+fn material_lane<B: Bsdf + ?Sized>(
+    b: &B,
+    points: &Points,
+    k: usize,
+    u: [f32; 3],
+    env: &EnvLanes<LANES>,
+    out: &mut MaterialOut,
+) {
+    let (frame, ng, wo) = (points.frame(k), points.ng.get(k), points.wo.get(k));
+    let (d, pdf) = (env.d.get(k), env.pdf[k]);
+    let wi = frame.to_local(d);
+    if pdf > 0.0 && wi.z > MIN_COS && d.dot(ng) > 0.0 {
+        let f = b.eval(wi, wo);
         if f != Vec3::ZERO {
-            let w = power_heuristic(env.pdf, b.pdf(lane.wo, wi));
-            lane.env = f * env.radiance * (wi.z * w / env.pdf);
+            let w = power_heuristic(pdf, b.pdf(wo, wi));
+            out.env.set(k, f * env.radiance.get(k) * (wi.z * w / pdf));
         }
     }
-    if let Some(s) = b.sample(lane.wo, lane.u) {
-        let wi_world = lane.frame.to_world(s.wi);
-        if s.weight != Vec3::ZERO && wi_world.dot(lane.ng) > 0.0 {
-            (lane.bsdf_wi, lane.bsdf_weight, lane.bsdf_pdf) = (wi_world, s.weight, s.pdf);
+    if let Some(s) = b.sample(wo, u) {
+        let wi_world = frame.to_world(s.wi);
+        if s.weight != Vec3::ZERO && wi_world.dot(ng) > 0.0 {
+            out.wi.set(k, wi_world);
+            out.weight.set(k, s.weight);
+            out.pdf[k] = s.pdf;
         }
     }
 }

@@ -6,7 +6,7 @@
 
 use crate::film::Image;
 use crate::integrator::{Stats, radiance};
-use crate::packet::{LANES, direct_packet};
+use crate::packet::{LANES, Plan, direct_packet};
 use crate::scene::{Integrator, Scene};
 use glam::Vec3;
 use lobes::rng::Rng;
@@ -35,6 +35,12 @@ fn pixel_seed(seed: u64, index: u64) -> u64 {
 /// rows finish (from worker threads); setting `cancel` stops the render early (the unfinished
 /// rows stay black): `lobes render` sets it on Ctrl-C and then writes nothing.
 pub fn render(scene: &Scene, progress: &(dyn Fn(u64, u64) + Sync), cancel: &AtomicBool) -> Rendered {
+    render_with(scene, Plan::new(scene), progress, cancel)
+}
+
+/// [`render`] with the packet integrator's plan given ([`Plan::scalar`] renders the same image
+/// through the scalar shading path, for tests).
+pub fn render_with(scene: &Scene, plan: Plan, progress: &(dyn Fn(u64, u64) + Sync), cancel: &AtomicBool) -> Rendered {
     let (w, h) = (scene.film.width, scene.film.height);
     let spp = scene.spp;
     let mut image = Image::new(w, h);
@@ -58,7 +64,7 @@ pub fn render(scene: &Scene, progress: &(dyn Fn(u64, u64) + Sync), cancel: &Atom
                         let mut done = 0;
                         while done < spp {
                             let n = (spp - done).min(LANES as u32) as usize;
-                            sum += direct_packet(scene, x as u32, y as u32, n, &mut rng, &mut stats);
+                            sum += direct_packet(scene, plan, x as u32, y as u32, n, &mut rng, &mut stats);
                             done += n as u32;
                         }
                     }

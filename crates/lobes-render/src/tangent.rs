@@ -154,7 +154,7 @@ impl std::error::Error for TangentFieldError {}
 /// `v` projected onto the plane perpendicular to the unit normal `n` (Gram-Schmidt, applied twice)
 /// and normalised; `None` when `v` is zero, not finite, or within [`MIN_TANGENT_SIN`] of the
 /// normal (module docs).
-#[inline]
+#[inline(always)]
 pub fn project_to_tangent_plane(n: Vec3, v: Vec3) -> Option<Vec3> {
     let len = v.length();
     if !(len.is_finite() && len > 0.0) {
@@ -217,8 +217,8 @@ impl TangentSource {
 
 /// The object-space vector from the axis line (through `centre` along `axis`) to `q`,
 /// perpendicular to the axis; `None` on the line (module docs) or for a zero or non-finite axis.
-#[inline]
-fn from_axis(q: Vec3, axis: Vec3, centre: Vec3) -> Option<Vec3> {
+#[inline(always)]
+pub(crate) fn from_axis(q: Vec3, axis: Vec3, centre: Vec3) -> Option<Vec3> {
     let a = axis.try_normalize()?;
     let d = q - centre;
     let r = d - a * d.dot(a);

@@ -45,6 +45,7 @@
 //! are affected (rounded down); more is an error. A map whose total luminance is zero is an error
 //! (it lights nothing and has no sampling distribution).
 
+use crate::batch::Lanes3;
 use crate::io::{decode_checked, guarded};
 use crate::math::{atan2, sin_cos_turns};
 use glam::{DVec3, Vec3};
@@ -301,9 +302,6 @@ fn prefetch_at<T>(v: &[T], i: usize) {
     let _ = (v, i);
 }
 
-/// What a lane holds where nothing was drawn.
-pub const NO_SAMPLE: EnvSample = EnvSample { d: Vec3::Y, radiance: Vec3::ZERO, pdf: 0.0 };
-
 /// The largest `f32` below 1: keeps a uniform number's leftover fraction inside [0, 1).
 const ONE_BELOW: f32 = 1.0 - f32::EPSILON / 2.0;
 
@@ -351,6 +349,14 @@ pub struct EnvSample {
     pub d: Vec3,
     pub radiance: Vec3,
     pub pdf: f32,
+}
+
+/// What [`EnvMap::sample_lanes`] draws for N lanes: [`EnvSample`]'s fields, lane by lane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnvLanes<const N: usize> {
+    pub d: Lanes3<N>,
+    pub radiance: Lanes3<N>,
+    pub pdf: [f32; N],
 }
 
 impl EnvMap {
@@ -659,54 +665,52 @@ impl EnvMap {
     /// [`EnvMap::sample`] for one lane: `pdf = 0` where it would return `None`.
     #[inline(always)]
     pub fn sample_lane(&self, u0: f32, u1: f32) -> EnvSample {
-        let mut out = [NO_SAMPLE];
-        self.sample_lanes(&[[u0, u1]], &mut out);
-        out[0]
+        let s = self.sample_lanes(&[u0], &[u1]);
+        EnvSample { d: s.d.get(0), radiance: s.radiance.get(0), pdf: s.pdf[0] }
     }
 
-    /// [`EnvMap::sample`] for N lanes at once (`pdf = 0` where it would return `None`). `u[k][0]`
-    /// picks the patch row and then places the point in v, `u[k][1]` picks the patch in the row
+    /// [`EnvMap::sample`] for N lanes at once (`pdf = 0` where it would return `None`). `u0[k]`
+    /// picks the patch row and then places the point in v, `u1[k]` picks the patch in the row
     /// and then places the point in u (each number's leftover fraction after an alias pick is
     /// uniform again). The work runs in three passes over the lanes, each starting the memory
     /// reads the next one needs, so that the lanes' cache misses overlap: the row picks (a small
     /// table), the patch picks, then the blends of the four corners.
     #[inline(always)]
-    pub fn sample_lanes<const N: usize>(&self, u: &[[f32; 2]; N], out: &mut [EnvSample; N]) {
+    pub fn sample_lanes<const N: usize>(&self, u0: &[f32; N], u1: &[f32; N]) -> EnvLanes<N> {
         let (w, rows) = (self.width, self.height - 1);
-        let mut row = [(0usize, 0.0f32); N];
+        let (mut y, mut uy) = ([0usize; N], [0.0f32; N]);
         for k in 0..N {
-            row[k] = alias_pick(&self.row_alias, u[k][0].clamp(0.0, 1.0) * rows as f32);
-            prefetch_at(&self.patch_alias, row[k].0 * w + (u[k][1].clamp(0.0, 1.0) * w as f32) as usize);
+            (y[k], uy[k]) = alias_pick(&self.row_alias, u0[k].clamp(0.0, 1.0) * rows as f32);
+            prefetch_at(&self.patch_alias, y[k] * w + (u1[k].clamp(0.0, 1.0) * w as f32) as usize);
         }
-        let mut patch = [(0usize, 0.0f32); N];
+        let (mut x, mut ux) = ([0usize; N], [0.0f32; N]);
         for k in 0..N {
-            let y = row[k].0;
-            patch[k] = alias_pick(&self.patch_alias[y * w..(y + 1) * w], u[k][1].clamp(0.0, 1.0) * w as f32);
-            prefetch_at(&self.texels, y * w + patch[k].0);
-            prefetch_at(&self.texels, (y + 1) * w + patch[k].0);
+            let row = y[k] * w;
+            (x[k], ux[k]) = alias_pick(&self.patch_alias[row..row + w], u1[k].clamp(0.0, 1.0) * w as f32);
+            prefetch_at(&self.texels, row + x[k]);
+            prefetch_at(&self.texels, row + w + x[k]);
         }
+        let mut out = EnvLanes { d: Lanes3::ZERO, radiance: Lanes3::ZERO, pdf: [0.0; N] };
         for k in 0..N {
-            let ((y, uy), (x, ux)) = (row[k], patch[k]);
-            let [t00, t10, t01, t11] = self.corners(x, y);
+            let [t00, t10, t01, t11] = self.corners(x[k], y[k]);
             // The bilinear density's marginal in fy is linear between the row sums of the corners,
             // its conditional in fx linear between the columns blended at fy.
-            let fy = sample_linear(uy, t00[3] + t10[3], t01[3] + t11[3]);
-            let fx = sample_linear(ux, t00[3] * (1.0 - fy) + t01[3] * fy, t10[3] * (1.0 - fy) + t11[3] * fy);
+            let fy = sample_linear(uy[k], t00[3] + t10[3], t01[3] + t11[3]);
+            let fx = sample_linear(ux[k], t00[3] * (1.0 - fy) + t01[3] * fy, t10[3] * (1.0 - fy) + t11[3] * fy);
             let blend = |c: usize| bilerp(t00[c], t10[c], t01[c], t11[c], fx, fy);
-            let uu = (x as f32 + 0.5 + fx) / w as f32;
-            let vv = (y as f32 + fy) / rows as f32;
+            let uu = (x[k] as f32 + 0.5 + fx) / w as f32;
+            let vv = (y[k] as f32 + fy) / rows as f32;
             let (sin_theta, cos_theta) = sin_cos_turns(0.5 * vv);
             let (sin_phi, cos_phi) = sin_cos_turns(uu);
             let pdf = blend(3) / (2.0 * PI_F32 * PI_F32 * sin_theta);
             let m = Vec3::new(sin_theta * sin_phi, cos_theta, -sin_theta * cos_phi);
-            out[k] = EnvSample {
-                d: self.map_to_world(m),
-                radiance: Vec3::new(blend(0), blend(1), blend(2)) * self.scale,
-                // Zero (not drawn) where the density would be 0, infinite or NaN: on a pole, or a
-                // black patch reached through rounding.
-                pdf: if pdf.is_finite() && pdf > 0.0 && sin_theta > 0.0 { pdf } else { 0.0 },
-            };
+            out.d.set(k, self.map_to_world(m));
+            out.radiance.set(k, Vec3::new(blend(0), blend(1), blend(2)) * self.scale);
+            // Zero (not drawn) where the density would be 0, infinite or NaN: on a pole, or a
+            // black patch reached through rounding.
+            out.pdf[k] = if pdf.is_finite() && pdf > 0.0 && sin_theta > 0.0 { pdf } else { 0.0 };
         }
+        out
     }
 
     /// The four texel records around patch (x, y): (x, y), (x + 1 mod W, y), (x, y + 1),
@@ -735,25 +739,25 @@ impl EnvMap {
     /// [`EnvMap::eval_pdf`] for one lane.
     #[inline(always)]
     pub fn eval_pdf_lane(&self, d: Vec3) -> (Vec3, f32) {
-        let mut out = [(Vec3::ZERO, 0.0)];
-        self.eval_pdf_lanes(&[d], &mut out);
-        out[0]
+        let (radiance, pdf) = self.eval_pdf_lanes(&Lanes3::<1>::splat(d));
+        (radiance.get(0), pdf[0])
     }
 
-    /// [`EnvMap::eval_pdf`] for N lanes at once, in two passes: the texture coordinates (starting
-    /// the reads of the texels around them), then the blends. The coordinates are Mitsuba's,
-    /// computed in `f32` with [`math::atan2`](crate::math::atan2) (theta as atan2(sin, cos),
-    /// which keeps its precision near the poles).
+    /// [`EnvMap::eval_pdf`] for N lanes at once (radiance and density per lane), in two passes:
+    /// the texture coordinates (starting the reads of the texels around them), then the blends.
+    /// The coordinates are Mitsuba's, computed in `f32` with [`math::atan2`](crate::math::atan2)
+    /// (theta as atan2(sin, cos), which keeps its precision near the poles).
     #[inline(always)]
-    pub fn eval_pdf_lanes<const N: usize>(&self, d: &[Vec3; N], out: &mut [(Vec3, f32); N]) {
+    pub fn eval_pdf_lanes<const N: usize>(&self, d: &Lanes3<N>) -> (Lanes3<N>, [f32; N]) {
         let (w, rows) = (self.width, self.height - 1);
         // Per lane: patch (x, y), position (fx, fy) in it, sin(theta), and whether d is usable.
-        let mut at = [(0usize, 0usize, 0.0f32, 0.0f32, 0.0f32, false); N];
+        let (mut x, mut y, mut fx, mut fy) = ([0usize; N], [0usize; N], [0.0f32; N], [0.0f32; N]);
+        let (mut sin_theta, mut ok) = ([0.0f32; N], [false; N]);
         for k in 0..N {
-            let m = self.world_to_map(d[k]);
+            let m = self.world_to_map(d.get(k));
             let len2 = m.length_squared();
-            let ok = len2.is_finite() && len2 > 0.0;
-            let m = if ok { m } else { Vec3::Y };
+            ok[k] = len2.is_finite() && len2 > 0.0;
+            let m = if ok[k] { m } else { Vec3::Y };
             let rho = (m.x * m.x + m.z * m.z).sqrt();
             // On the poles atan2(0, 0) = 0, so u = 0 there, as in Mitsuba.
             let u = atan2(m.x, -m.z) * (0.5 * FRAC_1_PI_F32);
@@ -763,23 +767,26 @@ impl EnvMap {
             // (u below 1/(2W) lies in the patch from column W - 1 to column 0).
             let gx = u * w as f32 - 0.5;
             let fl = gx.floor();
-            let x = if fl < 0.0 { w - 1 } else { (fl as usize).min(w - 1) };
+            x[k] = if fl < 0.0 { w - 1 } else { (fl as usize).min(w - 1) };
             // Rows at v = y / (H - 1); v = 1 is the far edge of the last patch row.
             let gy = v * rows as f32;
-            let y = (gy as usize).min(rows - 1);
-            at[k] = (x, y, (gx - fl).clamp(0.0, 1.0), (gy - y as f32).clamp(0.0, 1.0), rho / len2.sqrt(), ok);
-            prefetch_at(&self.texels, y * w + x);
-            prefetch_at(&self.texels, (y + 1) * w + x);
+            y[k] = (gy as usize).min(rows - 1);
+            (fx[k], fy[k]) = ((gx - fl).clamp(0.0, 1.0), (gy - y[k] as f32).clamp(0.0, 1.0));
+            sin_theta[k] = rho / len2.sqrt();
+            prefetch_at(&self.texels, y[k] * w + x[k]);
+            prefetch_at(&self.texels, (y[k] + 1) * w + x[k]);
         }
+        let (mut radiance, mut pdf) = (Lanes3::ZERO, [0.0f32; N]);
         for k in 0..N {
-            let (x, y, fx, fy, sin_theta, ok) = at[k];
-            let [t00, t10, t01, t11] = self.corners(x, y);
-            let blend = |c: usize| bilerp(t00[c], t10[c], t01[c], t11[c], fx, fy);
-            let radiance = Vec3::new(blend(0), blend(1), blend(2)) * self.scale;
-            let pdf = blend(3) / (2.0 * PI_F32 * PI_F32 * sin_theta);
-            let pdf = if sin_theta > 0.0 && pdf.is_finite() { pdf } else { 0.0 };
-            out[k] = if ok { (radiance, pdf) } else { (Vec3::ZERO, 0.0) };
+            let [t00, t10, t01, t11] = self.corners(x[k], y[k]);
+            let blend = |c: usize| bilerp(t00[c], t10[c], t01[c], t11[c], fx[k], fy[k]);
+            let r = Vec3::new(blend(0), blend(1), blend(2)) * self.scale;
+            let p = blend(3) / (2.0 * PI_F32 * PI_F32 * sin_theta[k]);
+            let p = if sin_theta[k] > 0.0 && p.is_finite() { p } else { 0.0 };
+            radiance.set(k, if ok[k] { r } else { Vec3::ZERO });
+            pdf[k] = if ok[k] { p } else { 0.0 };
         }
+        (radiance, pdf)
     }
 
     /// The sampling tables, for a sampler outside this crate that must draw exactly as

@@ -66,6 +66,7 @@ pub use error::GeometryError;
 pub use mesh::{MAX_TRIANGLES, Mesh, MeshAccel};
 
 use glam::{Affine3A, Mat3A, Vec2, Vec3, Vec3A, Vec4};
+use lobes::batch::Lanes3;
 use std::sync::Arc;
 
 /// A ray `o + t d`, `d` of unit length.
@@ -103,6 +104,34 @@ pub struct Hit {
     pub prim: u32,
     /// A bound on the absolute rounding error of `p` in each coordinate (world units).
     pub p_error: f32,
+}
+
+/// N rays as structure-of-arrays: a packet's lanes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RayLanes<const N: usize> {
+    pub o: Lanes3<N>,
+    pub d: Lanes3<N>,
+}
+
+impl<const N: usize> RayLanes<N> {
+    #[inline(always)]
+    pub fn get(&self, k: usize) -> Ray {
+        Ray { o: self.o.get(k), d: self.d.get(k) }
+    }
+}
+
+/// What [`Geometry::surface_lanes`] gives for each lane: [`Hit`]'s fields that shading and
+/// spawning need on shapes without shading normals or uv-dependent data (n = ng there).
+#[derive(Debug, Clone, Copy)]
+pub struct SurfaceLanes<const N: usize> {
+    pub t: [f32; N],
+    /// The instance hit, `u32::MAX` for none.
+    pub instance: [u32; N],
+    pub p: Lanes3<N>,
+    pub ng: Lanes3<N>,
+    pub dpdu: Lanes3<N>,
+    pub p_object: Lanes3<N>,
+    pub p_error: [f32; N],
 }
 
 /// A shape in its own object space (see the module documentation for each one's
@@ -276,18 +305,9 @@ impl Instance {
         }
     }
 
-    /// Lowers `best[k]` (and sets `instance[k]` to `index`) for every usable lane whose ray, in
-    /// object space, `hit_t(o, d, best[k])` hits closer.
+    /// The lanes' rays in object space.
     #[inline(always)]
-    fn nearest_in_lanes<const N: usize>(
-        &self,
-        rays: &[Ray; N],
-        usable: &[bool; N],
-        best: &mut [f32; N],
-        instance: &mut [u32; N],
-        index: usize,
-        hit_t: impl Fn(Vec3, Vec3, f32) -> Option<f32>,
-    ) {
+    fn object_lanes<const N: usize>(&self, rays: &RayLanes<N>) -> RayLanes<N> {
         let m = &self.to_object;
         let (mx, my, mz, mt) = (
             Vec3::from(m.matrix3.x_axis),
@@ -295,14 +315,63 @@ impl Instance {
             Vec3::from(m.matrix3.z_axis),
             Vec3::from(m.translation),
         );
+        let mut out = RayLanes { o: Lanes3::ZERO, d: Lanes3::ZERO };
         for k in 0..N {
-            let (o, d) = (rays[k].o, rays[k].d);
-            let o = mx * o.x + my * o.y + mz * o.z + mt;
-            let d = mx * d.x + my * d.y + mz * d.z;
-            let t = hit_t(o, d, best[k]).unwrap_or(f32::INFINITY);
+            let (o, d) = (rays.o.get(k), rays.d.get(k));
+            out.o.set(k, mx * o.x + my * o.y + mz * o.z + mt);
+            out.d.set(k, mx * d.x + my * d.y + mz * d.z);
+        }
+        out
+    }
+
+    /// Lowers `best[k]` (and sets `instance[k]` to `index`) for every usable lane whose ray, in
+    /// object space, `hit_t(o, d, best[k])` hits closer.
+    #[inline(always)]
+    fn nearest_in_lanes<const N: usize>(
+        &self,
+        rays: &RayLanes<N>,
+        usable: &[bool; N],
+        best: &mut [f32; N],
+        instance: &mut [u32; N],
+        index: usize,
+        hit_t: impl Fn(Vec3, Vec3, f32) -> Option<f32>,
+    ) {
+        let local = self.object_lanes(rays);
+        for k in 0..N {
+            let t = hit_t(local.o.get(k), local.d.get(k), best[k]).unwrap_or(f32::INFINITY);
             let closer = usable[k] && t < best[k];
             best[k] = if closer { t } else { best[k] };
             instance[k] = if closer { index as u32 } else { instance[k] };
+        }
+    }
+
+    /// The surface data of the lanes that hit this instance (`hits.instance[k] == index`, at
+    /// `hits.t[k]`), written into `hits`; the object-space point, normal, dp/du and error bound
+    /// come from `local(o, d, t)`. This is [`Instance::finish`] for shapes without shading normals,
+    /// lane by lane.
+    #[inline(always)]
+    fn surface_in_lanes<const N: usize>(
+        &self,
+        rays: &RayLanes<N>,
+        hits: &mut SurfaceLanes<N>,
+        index: usize,
+        local: impl Fn(Vec3, Vec3, f32) -> (Vec3, Vec3, Vec3, f32),
+    ) {
+        let ray = self.object_lanes(rays);
+        let to_normal = |v: Vec3| Vec3::from(self.normal_to_world * Vec3A::from(v)).normalize();
+        let (abs_m, translation) = (self.abs_linear, self.to_world.translation.abs());
+        let abs_m_one = (abs_m * Vec3A::ONE).max_element();
+        for k in 0..N {
+            let (p, n, dpdu, p_error) = local(ray.o.get(k), ray.d.get(k), hits.t[k]);
+            if hits.instance[k] != index as u32 {
+                continue;
+            }
+            hits.ng.set(k, to_normal(n));
+            hits.p.set(k, self.to_world.transform_point3(p));
+            let magnitude = abs_m * Vec3A::from(p.abs()) + translation;
+            hits.p_error[k] = REL_ERROR * magnitude.max_element() + p_error * abs_m_one;
+            hits.dpdu.set(k, self.to_world.transform_vector3(dpdu));
+            hits.p_object.set(k, p);
         }
     }
 
@@ -398,33 +467,63 @@ impl Geometry {
         Geometry { instances, top, brute_force }
     }
 
-    /// [`Geometry::intersect`] of every active lane (`t_max` infinite) into `out`; inactive lanes
-    /// get `None`.
+    /// Whether [`Geometry::surface_lanes`] applies: the scene is a few spheres, discs and quads,
+    /// which the packet queries test lane by lane, all of them, without the BVH.
+    pub fn analytic_lanes(&self) -> bool {
+        self.brute_force
+    }
+
+    /// The nearest hit of every active lane (`t_max` infinite) with the surface data shading
+    /// needs (no uv), for a scene where [`Geometry::analytic_lanes`] holds; lanes that hit
+    /// nothing, or are inactive, get `instance = u32::MAX`. Elsewhere every lane is missed.
     #[inline(always)]
-    pub fn intersect_lanes<const N: usize>(&self, rays: &[Ray; N], active: &[bool; N], out: &mut [Option<Hit>; N]) {
-        if !self.brute_force {
-            for k in 0..N {
-                out[k] = if active[k] { self.intersect(&rays[k], f32::INFINITY) } else { None };
+    pub fn surface_lanes<const N: usize>(&self, rays: &RayLanes<N>, active: &[bool; N]) -> SurfaceLanes<N> {
+        let (t, instance) = if self.brute_force {
+            self.nearest_lanes(rays, active, &[f32::INFINITY; N])
+        } else {
+            ([f32::INFINITY; N], [u32::MAX; N])
+        };
+        let mut hits = SurfaceLanes {
+            t,
+            instance,
+            p: Lanes3::ZERO,
+            ng: Lanes3::splat(Vec3::Z),
+            dpdu: Lanes3::ZERO,
+            p_object: Lanes3::ZERO,
+            p_error: [0.0; N],
+        };
+        for (i, inst) in self.instances.iter().enumerate() {
+            if !instance.contains(&(i as u32)) {
+                continue;
             }
-            return;
+            // One loop per shape with its surface inlined (no `match` inside the lane loop).
+            match inst.shape {
+                Shape::Sphere { radius } => inst.surface_in_lanes(rays, &mut hits, i, |o, d, t| {
+                    let p = sphere::surface_point(radius, o, d, t);
+                    (p, p, sphere::dpdu(p), sphere::p_error(radius))
+                }),
+                Shape::Disc { radius } => inst.surface_in_lanes(rays, &mut hits, i, |o, d, t| {
+                    let p = disc::surface_point(o, d, t);
+                    (p, Vec3::Z, disc::dpdu(radius, p), 0.0)
+                }),
+                Shape::Quad { width, .. } => inst.surface_in_lanes(rays, &mut hits, i, |o, d, t| {
+                    (disc::surface_point(o, d, t), Vec3::Z, quad::dpdu(width), 0.0)
+                }),
+                // Not in a brute-force scene, whose nearest hits were all the only ones found.
+                Shape::Cylinder { .. } | Shape::Torus { .. } | Shape::Mesh(_) => {}
+            }
         }
-        let (t, instance) = self.nearest_lanes(rays, active, &[f32::INFINITY; N]);
-        for k in 0..N {
-            let i = instance[k] as usize;
-            out[k] = (i < self.instances.len()).then(|| {
-                self.instances[i].finish(&rays[k], Candidate { t: t[k], prim: 0, bary: Vec2::ZERO }, i as u32)
-            });
-        }
+        hits
     }
 
     /// The distance and instance of each active lane's nearest hit (`t_max` infinite), without
     /// the surface data: `u32::MAX` where the ray hits nothing or the lane is inactive.
     #[inline(always)]
-    pub fn first_hit_lanes<const N: usize>(&self, rays: &[Ray; N], active: &[bool; N]) -> ([f32; N], [u32; N]) {
+    pub fn first_hit_lanes<const N: usize>(&self, rays: &RayLanes<N>, active: &[bool; N]) -> ([f32; N], [u32; N]) {
         if !self.brute_force {
             let (mut t, mut instance) = ([f32::INFINITY; N], [u32::MAX; N]);
             for k in (0..N).filter(|&k| active[k]) {
-                if let Some(h) = self.intersect(&rays[k], f32::INFINITY) {
+                if let Some(h) = self.intersect(&rays.get(k), f32::INFINITY) {
                     (t[k], instance[k]) = (h.t, h.instance);
                 }
             }
@@ -435,11 +534,16 @@ impl Geometry {
 
     /// [`Geometry::occluded`] of every active lane with its own `t_max`; inactive lanes are not.
     #[inline(always)]
-    pub fn occluded_lanes<const N: usize>(&self, rays: &[Ray; N], active: &[bool; N], t_max: &[f32; N]) -> [bool; N] {
+    pub fn occluded_lanes<const N: usize>(
+        &self,
+        rays: &RayLanes<N>,
+        active: &[bool; N],
+        t_max: &[f32; N],
+    ) -> [bool; N] {
         let mut blocked = [false; N];
         if !self.brute_force {
             for k in (0..N).filter(|&k| active[k]) {
-                blocked[k] = self.occluded(&rays[k], t_max[k]);
+                blocked[k] = self.occluded(&rays.get(k), t_max[k]);
             }
             return blocked;
         }
@@ -455,7 +559,7 @@ impl Geometry {
     #[inline(always)]
     fn nearest_lanes<const N: usize>(
         &self,
-        rays: &[Ray; N],
+        rays: &RayLanes<N>,
         active: &[bool; N],
         t_max: &[f32; N],
     ) -> ([f32; N], [u32; N]) {
@@ -464,7 +568,7 @@ impl Geometry {
         // A ray with a non-finite origin or direction hits nothing, as in `intersect`.
         let mut usable = [false; N];
         for k in 0..N {
-            usable[k] = active[k] && rays[k].o.is_finite() && rays[k].d.is_finite();
+            usable[k] = active[k] && rays.o.get(k).is_finite() && rays.d.get(k).is_finite();
         }
         for (i, inst) in self.instances.iter().enumerate() {
             // One loop per shape, with the shape's test inlined and no `match` left inside, so
@@ -487,7 +591,7 @@ impl Geometry {
                 }
                 _ => {
                     for k in (0..N).filter(|&k| usable[k]) {
-                        if let Some(c) = inst.candidate(&rays[k], best[k]) {
+                        if let Some(c) = inst.candidate(&rays.get(k), best[k]) {
                             (best[k], instance[k]) = (c.t, i as u32);
                         }
                     }
@@ -541,18 +645,25 @@ impl Hit {
     /// strictly on that side and does not hit the surface it leaves through rounding.
     #[inline(always)]
     pub fn spawn(&self, d: Vec3) -> Ray {
-        let away = if d.dot(self.ng) >= 0.0 { self.ng } else { -self.ng };
-        let o = self.p + away * (2.0 * self.p_error);
-        let push = |x: f32, dir: f32| {
-            if dir > 0.0 {
-                x.next_up()
-            } else if dir < 0.0 {
-                x.next_down()
-            } else {
-                x
-            }
-        };
-        let o = Vec3::new(push(o.x, away.x), push(o.y, away.y), push(o.z, away.z));
-        Ray { o, d }
+        spawn(self.p, self.ng, self.p_error, d)
     }
+}
+
+/// [`Hit::spawn`] from the fields it reads: the hit point `p`, its geometric normal `ng` (either
+/// side) and the bound `p_error` on the rounding error of `p`.
+#[inline(always)]
+pub fn spawn(p: Vec3, ng: Vec3, p_error: f32, d: Vec3) -> Ray {
+    let away = if d.dot(ng) >= 0.0 { ng } else { -ng };
+    let o = p + away * (2.0 * p_error);
+    let push = |x: f32, dir: f32| {
+        if dir > 0.0 {
+            x.next_up()
+        } else if dir < 0.0 {
+            x.next_down()
+        } else {
+            x
+        }
+    };
+    let o = Vec3::new(push(o.x, away.x), push(o.y, away.y), push(o.z, away.z));
+    Ray { o, d }
 }

@@ -19,9 +19,15 @@ pub(super) fn hit_t(width: f32, height: f32, o: Vec3, d: Vec3, t_max: f32) -> Op
 
 /// The surface data of the hit at distance `t`.
 pub(super) fn local_hit(width: f32, height: f32, o: Vec3, d: Vec3, t: f32) -> LocalHit {
-    // z = 0 exactly; in-plane rounding cannot move a spawned ray across the plane (bound 0).
-    let p = Vec3::new(o.x + t * d.x, o.y + t * d.y, 0.0);
+    // z = 0 exactly, as on the disc (bound 0).
+    let p = super::disc::surface_point(o, d, t);
     // The clamp only absorbs the rounding of the division at the edges.
     let uv = Vec2::new((p.x / width + 0.5).clamp(0.0, 1.0), (p.y / height + 0.5).clamp(0.0, 1.0));
-    LocalHit { p, p_error: 0.0, n: Vec3::Z, ns: None, uv, dpdu: Vec3::new(width, 0.0, 0.0), tangent: None }
+    LocalHit { p, p_error: 0.0, n: Vec3::Z, ns: None, uv, dpdu: dpdu(width), tangent: None }
+}
+
+/// dp/du on the rectangle: (width, 0, 0).
+#[inline(always)]
+pub(super) fn dpdu(width: f32) -> Vec3 {
+    Vec3::new(width, 0.0, 0.0)
 }

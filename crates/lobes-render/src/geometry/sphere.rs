@@ -28,19 +28,36 @@ pub(super) fn hit_t(radius: f32, o: Vec3, d: Vec3, t_max: f32) -> Option<f32> {
     (t > 0.0 && t < t_max).then_some(t)
 }
 
+/// The hit point at distance `t`, projected back onto the sphere: o + t d is off by rounding, and
+/// everything derived from it (uv, normal, the spawn offset) is cleaner exactly on the surface.
+/// It is also the outward normal (not unit: its length is the radius).
+#[inline(always)]
+pub(super) fn surface_point(radius: f32, o: Vec3, d: Vec3, t: f32) -> Vec3 {
+    let p = o + d * t;
+    p * (radius / p.length())
+}
+
+/// dp/du at a point `p` of the sphere: azimuthal, 2 pi (-y, x, 0).
+#[inline(always)]
+pub(super) fn dpdu(p: Vec3) -> Vec3 {
+    Vec3::new(-p.y, p.x, 0.0) * (2.0 * PI)
+}
+
+/// The rounding-error bound of [`surface_point`].
+#[inline(always)]
+pub(super) fn p_error(radius: f32) -> f32 {
+    REL_ERROR * radius
+}
+
 /// The surface data of the hit at distance `t`.
 #[inline(always)]
 pub(super) fn local_hit(radius: f32, o: Vec3, d: Vec3, t: f32) -> LocalHit {
-    let mut p = o + d * t;
-    // Project the point back onto the sphere: o + t d is off by rounding, and everything
-    // derived from it (uv, normal, the spawn offset) is cleaner exactly on the surface.
-    p *= radius / p.length();
+    let p = surface_point(radius, o, d, t);
     // The polynomial atan2 (within 3e-7) instead of libm's atan2 and acos: theta as
     // atan2(rho, z) keeps its precision near the poles, and the whole hit vectorises.
     let phi = atan2(p.y, p.x);
     let phi = if phi < 0.0 { phi + 2.0 * PI } else { phi };
     let theta = atan2((p.x * p.x + p.y * p.y).sqrt(), p.z);
     let uv = Vec2::new(phi / (2.0 * PI), theta / PI);
-    let dpdu = Vec3::new(-p.y, p.x, 0.0) * (2.0 * PI);
-    LocalHit { p, p_error: REL_ERROR * radius, n: p, ns: None, uv, dpdu, tangent: None }
+    LocalHit { p, p_error: p_error(radius), n: p, ns: None, uv, dpdu: dpdu(p), tangent: None }
 }
