@@ -27,7 +27,7 @@ use crate::film::Filter;
 use crate::geometry::{RayLanes, SurfaceLanes, spawn};
 use crate::integrator::{Shading, Stats, light_sampling};
 use crate::scene::{Object, Scene};
-use crate::tangent::{Rotation, TangentSource, from_axis, project_to_tangent_plane};
+use crate::tangent::{Rotation, TangentSource, from_axis_lane, project_lane};
 use glam::{Vec2, Vec3};
 use lobes::Frame;
 use lobes::batch::{Lanes3, SimdLevel, simd_level};
@@ -155,12 +155,7 @@ fn packet_avx2(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut 
 fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
     let n = n.min(LANES);
     // Stage 1: seven uniform numbers per lane (film 2, environment 2, material 3), camera rays.
-    let mut u = [[0.0f32; LANES]; 7];
-    for k in 0..n {
-        for uk in u.iter_mut() {
-            uk[k] = rng.uniform();
-        }
-    }
+    let u: [[f32; LANES]; 7] = rng.uniform_lanes(n);
     let (w, h) = (scene.film.width as f32, scene.film.height as f32);
     let (mut fx, mut fy) = ([0.0f32; LANES], [0.0f32; LANES]);
     match scene.film.filter {
@@ -217,15 +212,11 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
 
     // Stage 5: shadow rays toward the environment samples, the other lights, the material
     // samples' rays.
-    let spawn_lanes = |d: &L3| {
-        let mut r = RayLanes { o: L3::ZERO, d: *d };
-        for k in 0..LANES {
-            r.o.set(k, spawn(points.p.get(k), points.ng.get(k), points.p_error[k], d.get(k)).o);
-        }
-        r
-    };
-    let want: Mask = std::array::from_fn(|k| points.shaded[k] && out.env.get(k) != Vec3::ZERO);
-    let blocked = scene.geometry.occluded_lanes(&spawn_lanes(&env.d), &want, &[f32::INFINITY; LANES]);
+    let mut want = [false; LANES];
+    for k in 0..LANES {
+        want[k] = points.shaded[k] && out.env.get(k) != Vec3::ZERO;
+    }
+    let blocked = scene.geometry.occluded_lanes(&spawn_lanes(&points, &env.d), &want, &[f32::INFINITY; LANES]);
     for k in 0..LANES {
         if want[k] && !blocked[k] {
             values.set(k, values.get(k) + out.env.get(k));
@@ -239,8 +230,11 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
             values.set(k, values.get(k) + l);
         }
     }
-    let go: Mask = std::array::from_fn(|k| points.shaded[k] && out.pdf[k] > 0.0);
-    let next = spawn_lanes(&out.wi);
+    let mut go = [false; LANES];
+    for k in 0..LANES {
+        go[k] = points.shaded[k] && out.pdf[k] > 0.0;
+    }
+    let next = spawn_lanes(&points, &out.wi);
     let (next_t, next_instance) = scene.geometry.first_hit_lanes(&next, &go);
     for k in (0..LANES).filter(|&k| go[k]) {
         let (wi, weight, pdf) = (out.wi.get(k), out.weight.get(k), out.pdf[k]);
@@ -279,6 +273,16 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
         }
     }
     sum
+}
+
+/// Rays leaving every lane's shading point toward `d` ([`spawn`]).
+#[inline(always)]
+fn spawn_lanes(points: &Points, d: &L3) -> RayLanes<LANES> {
+    let mut r = RayLanes { o: L3::ZERO, d: *d };
+    for k in 0..LANES {
+        r.o.set(k, spawn(points.p.get(k), points.ng.get(k), points.p_error[k], d.get(k)).o);
+    }
+    r
 }
 
 /// No shading point yet in any lane.
@@ -351,7 +355,8 @@ fn analytic_points(
     escapes: &mut Escapes,
     stats: &mut Stats,
 ) -> Points {
-    let live: Mask = std::array::from_fn(|k| k < n);
+    let mut live = [false; LANES];
+    live[..n].fill(true);
     let hits = scene.geometry.surface_lanes(rays, &live);
     let mut points = no_points();
     for k in 0..n {
@@ -385,24 +390,24 @@ fn analytic_points(
         // One loop per tangent source, its code inlined (no `match` inside the lane loop).
         let p = &mut points;
         match object.tangent.source {
-            TangentSource::Axis(d) => {
-                frames_lanes(p, &mut fallback, &hits, rays, id, turn, |_, n| project_to_tangent_plane(n, d))
-            }
-            TangentSource::Radial { axis, centre } => frames_lanes(p, &mut fallback, &hits, rays, id, turn, |k, n| {
-                let r = from_axis(hits.p_object.get(k), axis, centre)?;
-                project_to_tangent_plane(n, to_world.transform_vector3(r))
-            }),
-            TangentSource::Concentric { axis, centre } => {
+            TangentSource::Axis(d) => frames_lanes(p, &mut fallback, &hits, rays, id, turn, |_, n| project_lane(n, d)),
+            TangentSource::Radial { axis, centre } | TangentSource::Concentric { axis, centre } => {
+                let concentric = matches!(object.tangent.source, TangentSource::Concentric { .. });
+                // The scene reader refuses a zero or non-finite axis; were one here, every lane
+                // would fall back.
+                let (a, axis_ok) = axis.try_normalize().map_or((Vec3::Z, false), |a| (a, true));
+                // The linear part's columns: `to_world.transform_vector3` in plain `Vec3`s.
+                let m = to_world.matrix3;
+                let (cx, cy, cz) = (Vec3::from(m.x_axis), Vec3::from(m.y_axis), Vec3::from(m.z_axis));
                 frames_lanes(p, &mut fallback, &hits, rays, id, turn, |k, n| {
-                    let r = from_axis(hits.p_object.get(k), axis, centre)?;
-                    let d = axis.normalize_or_zero().cross(r);
-                    project_to_tangent_plane(n, to_world.transform_vector3(d))
+                    let (r, ok) = from_axis_lane(hits.p_object.get(k), a, centre);
+                    let d = if concentric { a.cross(r) } else { r };
+                    let (t, projected) = project_lane(n, cx * d.x + cy * d.y + cz * d.z);
+                    (t, axis_ok && ok && projected)
                 })
             }
             // `Plan` admits no other source but the uv one.
-            _ => frames_lanes(p, &mut fallback, &hits, rays, id, turn, |k, n| {
-                project_to_tangent_plane(n, hits.dpdu.get(k))
-            }),
+            _ => frames_lanes(p, &mut fallback, &hits, rays, id, turn, |k, n| project_lane(n, hits.dpdu.get(k))),
         }
     }
     // Lanes whose field is undefined fall back to a frame from the normal, as `Shading::new` does.
@@ -433,36 +438,33 @@ fn frames_lanes(
     rays: &RayLanes<LANES>,
     id: u32,
     turn: Option<Vec3>,
-    source: impl Fn(usize, Vec3) -> Option<Vec3>,
+    source: impl Fn(usize, Vec3) -> (Vec3, bool),
 ) {
+    // Branch-free: every lane is computed, and the lanes of this instance take the results.
     for k in 0..LANES {
-        if hits.instance[k] != id {
-            continue;
-        }
+        let mine = hits.instance[k] == id;
         let (ng, wo_world) = (hits.ng.get(k), -rays.d.get(k));
         let ng = if wo_world.dot(ng) < 0.0 { -ng } else { ng };
-        let t = source(k, ng).and_then(|t| match turn {
-            None => Some(t),
-            Some(l) => {
-                let t = t * l.x + ng.cross(t) * l.y;
-                // A NaN angle gives no tangent, as in `TangentField::tangent`.
-                t.is_finite().then_some(t)
-            }
-        });
-        points.object[k] = id;
-        points.p.set(k, hits.p.get(k));
-        points.p_error[k] = hits.p_error[k];
-        points.n.set(k, ng);
-        points.ng.set(k, ng);
-        let t_missing = t.is_none();
-        let t = t.unwrap_or(Vec3::X);
+        let (t, defined) = source(k, ng);
+        // Computed whether or not there is a turn, and selected (no branch in the loop).
+        let l = turn.unwrap_or(Vec3::X);
+        let turned = t * l.x + ng.cross(t) * l.y;
+        // A NaN angle gives no tangent, as in `TangentField::tangent`.
+        let (t, defined) = if turn.is_some() { (turned, defined && turned.is_finite()) } else { (t, defined) };
+        let t = if defined { t } else { Vec3::X };
         let frame = Frame { t, b: ng.cross(t), n: ng };
         let wo = frame.to_local(wo_world);
-        points.t.set(k, frame.t);
-        points.b.set(k, frame.b);
-        points.wo.set(k, wo);
-        fallback[k] = t_missing;
-        points.shaded[k] = !t_missing && wo.z > MIN_COS;
+        let pick = |new: Vec3, old: Vec3| if mine { new } else { old };
+        points.object[k] = if mine { id } else { points.object[k] };
+        points.p.set(k, pick(hits.p.get(k), points.p.get(k)));
+        points.p_error[k] = if mine { hits.p_error[k] } else { points.p_error[k] };
+        points.n.set(k, pick(ng, points.n.get(k)));
+        points.ng.set(k, pick(ng, points.ng.get(k)));
+        points.t.set(k, pick(frame.t, points.t.get(k)));
+        points.b.set(k, pick(frame.b, points.b.get(k)));
+        points.wo.set(k, pick(wo, points.wo.get(k)));
+        fallback[k] = if mine { !defined } else { fallback[k] };
+        points.shaded[k] = if mine { defined && wo.z > MIN_COS } else { points.shaded[k] };
     }
 }
 

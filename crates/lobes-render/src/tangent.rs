@@ -156,20 +156,23 @@ impl std::error::Error for TangentFieldError {}
 /// normal (module docs).
 #[inline(always)]
 pub fn project_to_tangent_plane(n: Vec3, v: Vec3) -> Option<Vec3> {
+    let (t, defined) = project_lane(n, v);
+    defined.then_some(t)
+}
+
+/// [`project_to_tangent_plane`] without branches, for loops over lanes: the projection and
+/// whether it is defined (where it is not, the vector is meaningless).
+#[inline(always)]
+pub fn project_lane(n: Vec3, v: Vec3) -> (Vec3, bool) {
     let len = v.length();
-    if !(len.is_finite() && len > 0.0) {
-        return None;
-    }
     let t = v - n * n.dot(v);
     let t_len = t.length();
     // NaN when the normal is not finite.
-    if t_len.is_nan() || t_len < MIN_TANGENT_SIN * len {
-        return None;
-    }
+    let defined = len.is_finite() && len > 0.0 && !(t_len.is_nan() || t_len < MIN_TANGENT_SIN * len);
     // A second pass: when `v` is close to the normal, the first leaves a normal component of
     // the rounding error of `n.v` (about 1e-7 |v|), which is large next to a short `t`.
     let t = t - n * n.dot(t);
-    Some(t / t.length())
+    (t / t.length(), defined)
 }
 
 impl TangentSource {
@@ -217,13 +220,20 @@ impl TangentSource {
 
 /// The object-space vector from the axis line (through `centre` along `axis`) to `q`,
 /// perpendicular to the axis; `None` on the line (module docs) or for a zero or non-finite axis.
+#[inline]
+fn from_axis(q: Vec3, axis: Vec3, centre: Vec3) -> Option<Vec3> {
+    let (r, defined) = from_axis_lane(q, axis.try_normalize()?, centre);
+    defined.then_some(r)
+}
+
+/// [`from_axis`] without branches, for loops over lanes, with the axis `a` already unit: the
+/// vector and whether it is defined.
 #[inline(always)]
-pub(crate) fn from_axis(q: Vec3, axis: Vec3, centre: Vec3) -> Option<Vec3> {
-    let a = axis.try_normalize()?;
+pub(crate) fn from_axis_lane(q: Vec3, a: Vec3, centre: Vec3) -> (Vec3, bool) {
     let d = q - centre;
     let r = d - a * d.dot(a);
     let len = r.length();
-    (len.is_finite() && len > AXIS_EPS * (q.length() + centre.length())).then_some(r)
+    (r, len.is_finite() && len > AXIS_EPS * (q.length() + centre.length()))
 }
 
 impl Rotation {

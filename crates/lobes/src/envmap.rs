@@ -305,14 +305,15 @@ fn prefetch_at<T>(v: &[T], i: usize) {
 /// The largest `f32` below 1: keeps a uniform number's leftover fraction inside [0, 1).
 const ONE_BELOW: f32 = 1.0 - f32::EPSILON / 2.0;
 
-/// Picks an entry of an alias table with `s` = u n (u uniform in [0, 1), n entries): the entry
-/// and what is left of `s`, uniform in [0, 1) again, for the caller's next step.
+/// Picks an entry of the alias table `table[start..start + n]` with `s` = u n (u uniform in
+/// [0, 1)): the entry (0..n) and what is left of `s`, uniform in [0, 1) again, for the caller's
+/// next step. Branch-free (entries past the table read as "keep"), so that loops over lanes
+/// vectorise.
 #[inline(always)]
-fn alias_pick(table: &[Alias], s: f32) -> (usize, f32) {
-    let n = table.len();
+fn alias_pick(table: &[Alias], start: usize, n: usize, s: f32) -> (usize, f32) {
     let column = (s as usize).min(n - 1);
     let frac = (s - column as f32).clamp(0.0, ONE_BELOW);
-    let a = table.get(column).copied().unwrap_or(Alias { threshold: 1.0, alias: 0 });
+    let a = table.get(start + column).copied().unwrap_or(Alias { threshold: 1.0, alias: 0 });
     if frac < a.threshold {
         (column, frac / a.threshold)
     } else {
@@ -678,17 +679,23 @@ impl EnvMap {
     #[inline(always)]
     pub fn sample_lanes<const N: usize>(&self, u0: &[f32; N], u1: &[f32; N]) -> EnvLanes<N> {
         let (w, rows) = (self.width, self.height - 1);
-        let (mut y, mut uy) = ([0usize; N], [0.0f32; N]);
+        // The prefetches run in loops of their own: a call inside a loop of arithmetic keeps the
+        // compiler from vectorising it.
+        let (mut y, mut uy, mut column) = ([0usize; N], [0.0f32; N], [0usize; N]);
         for k in 0..N {
-            (y[k], uy[k]) = alias_pick(&self.row_alias, u0[k].clamp(0.0, 1.0) * rows as f32);
-            prefetch_at(&self.patch_alias, y[k] * w + (u1[k].clamp(0.0, 1.0) * w as f32) as usize);
+            (y[k], uy[k]) = alias_pick(&self.row_alias, 0, rows, u0[k].clamp(0.0, 1.0) * rows as f32);
+            column[k] = y[k] * w + (u1[k].clamp(0.0, 1.0) * w as f32) as usize;
+        }
+        for &c in &column {
+            prefetch_at(&self.patch_alias, c);
         }
         let (mut x, mut ux) = ([0usize; N], [0.0f32; N]);
         for k in 0..N {
-            let row = y[k] * w;
-            (x[k], ux[k]) = alias_pick(&self.patch_alias[row..row + w], u1[k].clamp(0.0, 1.0) * w as f32);
-            prefetch_at(&self.texels, row + x[k]);
-            prefetch_at(&self.texels, row + w + x[k]);
+            (x[k], ux[k]) = alias_pick(&self.patch_alias, y[k] * w, w, u1[k].clamp(0.0, 1.0) * w as f32);
+        }
+        for k in 0..N {
+            prefetch_at(&self.texels, y[k] * w + x[k]);
+            prefetch_at(&self.texels, (y[k] + 1) * w + x[k]);
         }
         let mut out = EnvLanes { d: Lanes3::ZERO, radiance: Lanes3::ZERO, pdf: [0.0; N] };
         for k in 0..N {
@@ -773,6 +780,9 @@ impl EnvMap {
             y[k] = (gy as usize).min(rows - 1);
             (fx[k], fy[k]) = ((gx - fl).clamp(0.0, 1.0), (gy - y[k] as f32).clamp(0.0, 1.0));
             sin_theta[k] = rho / len2.sqrt();
+        }
+        // In a loop of their own, so that the one above vectorises.
+        for k in 0..N {
             prefetch_at(&self.texels, y[k] * w + x[k]);
             prefetch_at(&self.texels, (y[k] + 1) * w + x[k]);
         }

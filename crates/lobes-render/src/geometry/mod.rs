@@ -260,6 +260,33 @@ struct LocalHit {
     tangent: Option<Vec4>,
 }
 
+/// An affine map as three columns and a translation of plain `Vec3`s: the same arithmetic as
+/// glam's `Mat3A` / `Affine3A` products (x column first, then y, z, translation), in a form whose
+/// loops over lanes vectorise across the lanes.
+struct Columns {
+    x: Vec3,
+    y: Vec3,
+    z: Vec3,
+    t: Vec3,
+}
+
+impl Columns {
+    #[inline(always)]
+    fn of(m: &Mat3A, t: Vec3A) -> Columns {
+        Columns { x: m.x_axis.into(), y: m.y_axis.into(), z: m.z_axis.into(), t: t.into() }
+    }
+
+    #[inline(always)]
+    fn vector(&self, v: Vec3) -> Vec3 {
+        self.x * v.x + self.y * v.y + self.z * v.z
+    }
+
+    #[inline(always)]
+    fn point(&self, p: Vec3) -> Vec3 {
+        self.vector(p) + self.t
+    }
+}
+
 /// Relative rounding error allowed for a computed coordinate: 2^-20, about 8 ulps of f32. The
 /// hit-point computations (reprojection, barycentric interpolation, an affine transform) each
 /// take 3 to 7 rounded operations, each off by at most half an ulp.
@@ -308,18 +335,11 @@ impl Instance {
     /// The lanes' rays in object space.
     #[inline(always)]
     fn object_lanes<const N: usize>(&self, rays: &RayLanes<N>) -> RayLanes<N> {
-        let m = &self.to_object;
-        let (mx, my, mz, mt) = (
-            Vec3::from(m.matrix3.x_axis),
-            Vec3::from(m.matrix3.y_axis),
-            Vec3::from(m.matrix3.z_axis),
-            Vec3::from(m.translation),
-        );
+        let m = Columns::of(&self.to_object.matrix3, self.to_object.translation);
         let mut out = RayLanes { o: Lanes3::ZERO, d: Lanes3::ZERO };
         for k in 0..N {
-            let (o, d) = (rays.o.get(k), rays.d.get(k));
-            out.o.set(k, mx * o.x + my * o.y + mz * o.z + mt);
-            out.d.set(k, mx * d.x + my * d.y + mz * d.z);
+            out.o.set(k, m.point(rays.o.get(k)));
+            out.d.set(k, m.vector(rays.d.get(k)));
         }
         out
     }
@@ -358,20 +378,22 @@ impl Instance {
         local: impl Fn(Vec3, Vec3, f32) -> (Vec3, Vec3, Vec3, f32),
     ) {
         let ray = self.object_lanes(rays);
-        let to_normal = |v: Vec3| Vec3::from(self.normal_to_world * Vec3A::from(v)).normalize();
-        let (abs_m, translation) = (self.abs_linear, self.to_world.translation.abs());
-        let abs_m_one = (abs_m * Vec3A::ONE).max_element();
+        let to_world = Columns::of(&self.to_world.matrix3, self.to_world.translation);
+        let normal = Columns::of(&self.normal_to_world, Vec3A::ZERO);
+        let abs_m = Columns::of(&self.abs_linear, self.to_world.translation.abs());
+        let abs_m_one = (self.abs_linear * Vec3A::ONE).max_element();
+        // Every lane is computed and the results selected, so that the loop has no branches.
         for k in 0..N {
             let (p, n, dpdu, p_error) = local(ray.o.get(k), ray.d.get(k), hits.t[k]);
-            if hits.instance[k] != index as u32 {
-                continue;
-            }
-            hits.ng.set(k, to_normal(n));
-            hits.p.set(k, self.to_world.transform_point3(p));
-            let magnitude = abs_m * Vec3A::from(p.abs()) + translation;
-            hits.p_error[k] = REL_ERROR * magnitude.max_element() + p_error * abs_m_one;
-            hits.dpdu.set(k, self.to_world.transform_vector3(dpdu));
-            hits.p_object.set(k, p);
+            let mine = hits.instance[k] == index as u32;
+            let pick = |new: Vec3, old: Vec3| if mine { new } else { old };
+            hits.ng.set(k, pick(normal.vector(n).normalize(), hits.ng.get(k)));
+            hits.p.set(k, pick(to_world.point(p), hits.p.get(k)));
+            let magnitude = abs_m.point(p.abs());
+            let bound = REL_ERROR * magnitude.x.max(magnitude.y).max(magnitude.z) + p_error * abs_m_one;
+            hits.p_error[k] = if mine { bound } else { hits.p_error[k] };
+            hits.dpdu.set(k, pick(to_world.vector(dpdu), hits.dpdu.get(k)));
+            hits.p_object.set(k, pick(p, hits.p_object.get(k)));
         }
     }
 
@@ -655,15 +677,46 @@ impl Hit {
 pub fn spawn(p: Vec3, ng: Vec3, p_error: f32, d: Vec3) -> Ray {
     let away = if d.dot(ng) >= 0.0 { ng } else { -ng };
     let o = p + away * (2.0 * p_error);
-    let push = |x: f32, dir: f32| {
-        if dir > 0.0 {
-            x.next_up()
-        } else if dir < 0.0 {
-            x.next_down()
-        } else {
-            x
-        }
-    };
-    let o = Vec3::new(push(o.x, away.x), push(o.y, away.y), push(o.z, away.z));
+    let o = Vec3::new(nudge(o.x, away.x), nudge(o.y, away.y), nudge(o.z, away.z));
     Ray { o, d }
+}
+
+/// `x` moved one ulp in the direction of the sign of `dir` (`f32::next_up` for `dir > 0`,
+/// `f32::next_down` for `dir < 0`, `x` itself for `dir = 0`), as selects on the bits so that a
+/// loop over lanes vectorises. A non-finite `x` is returned as it is.
+#[inline(always)]
+fn nudge(x: f32, dir: f32) -> f32 {
+    let bits = x.to_bits();
+    // Away from zero the magnitude's bits grow by one, toward zero they shrink by one; from a zero
+    // of either sign the step goes to the smallest subnormal of dir's sign.
+    let away = (bits >> 31 == 0) == (dir > 0.0);
+    let moved = if bits & 0x7fff_ffff == 0 {
+        if dir > 0.0 { 1 } else { 0x8000_0001 }
+    } else if away {
+        bits + 1
+    } else {
+        bits - 1
+    };
+    if dir == 0.0 || !x.is_finite() { x } else { f32::from_bits(moved) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::nudge;
+    use lobes::rng::Rng;
+
+    /// `nudge` is `next_up` / `next_down` on every finite value: zeros of both signs, subnormals,
+    /// the extremes, and random bit patterns.
+    #[test]
+    fn nudge_is_next_up_and_next_down() {
+        let mut rng = Rng::new(7);
+        let special =
+            [0.0f32, -0.0, f32::from_bits(1), -f32::from_bits(1), f32::MIN_POSITIVE, f32::MAX, f32::MIN, 1.0, -1.0];
+        let random = (0..100_000).map(|_| f32::from_bits((rng.uniform_f64() * u32::MAX as f64) as u32));
+        for x in special.into_iter().chain(random).filter(|x| x.is_finite()) {
+            assert_eq!(nudge(x, 1.0).to_bits(), x.next_up().to_bits(), "up from {x:e}");
+            assert_eq!(nudge(x, -0.5).to_bits(), x.next_down().to_bits(), "down from {x:e}");
+            assert_eq!(nudge(x, 0.0).to_bits(), x.to_bits());
+        }
+    }
 }
