@@ -7,11 +7,12 @@
 //! power heuristic. The work runs stage by stage over all lanes, each stage's data in
 //! structure-of-arrays form (one array per component, indexed by lane):
 //!
-//! 1. uniform numbers (one generator per pixel, drawn lane after lane), camera rays;
-//! 2. environment samples (they do not depend on the hits);
-//! 3. hits and shading frames: in a scene of a few spheres, discs and quads whose objects need no
+//! 1. uniform numbers (one generator per pixel, the packet's draws computed at once by jumping
+//!    ahead, [`Rng::uniform_lanes`]), camera rays;
+//! 2. hits and shading frames: in a scene of a few spheres, discs and quads whose objects need no
 //!    texture coordinates ([`Plan`]) lane by lane over arrays, one loop per object; elsewhere with
 //!    the scalar BVH and [`Shading::new`], one lane after another;
+//! 3. environment samples (skipped when no lane has a shading point);
 //! 4. the material, one loop per object over the lanes that hit it, monomorphised for its model
 //!    (a material with textured hair sizes goes lane by lane);
 //! 5. shadow rays, the material samples' rays, point, directional and area lights;
@@ -21,7 +22,7 @@
 //! of stalling one after another, and the compiler vectorises them; the whole packet is compiled
 //! for AVX-512 and for AVX2 as well as the baseline target, and the widest one the processor runs
 //! is picked at run time, as the batch evaluator does ([`lobes::batch::simd_level`]). Both forms
-//! of stage 3 give the same numbers, bit for bit (tested), so the choice changes only the speed.
+//! of stage 2 give the same numbers, bit for bit (tested), so the choice changes only the speed.
 
 use crate::film::Filter;
 use crate::geometry::{RayLanes, SurfaceLanes, spawn};
@@ -48,7 +49,7 @@ type Mask = [bool; LANES];
 /// How a scene's packets find their shading points, decided once per render.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Plan {
-    /// Stage 3 over arrays: every shape a sphere, disc or quad
+    /// Stage 2 over arrays: every shape a sphere, disc or quad
     /// ([`crate::geometry::Geometry::analytic_lanes`]), every object's material plain (no
     /// textured hair sizes) and its tangent field free of texture lookups.
     analytic: bool,
@@ -68,6 +69,11 @@ impl Plan {
                 && matches!(o.tangent.rotation, Rotation::None | Rotation::Constant(_))
         };
         Plan { analytic: scene.geometry.analytic_lanes() && scene.objects.iter().all(lane_ready) }
+    }
+
+    /// Whether stage 2 runs over arrays.
+    pub fn analytic(&self) -> bool {
+        self.analytic
     }
 
     /// The plan that finds every shading point with the scalar BVH and [`Shading::new`] (the
@@ -97,7 +103,7 @@ struct Points {
     ng: L3,
     /// The outgoing direction, local frame.
     wo: L3,
-    /// Texture coordinates (filled by the scalar stage 3 only: the array form serves objects
+    /// Texture coordinates (filled by the scalar stage 2 only: the array form serves objects
     /// that do not read them).
     uv: [Vec2; LANES],
 }
@@ -174,13 +180,7 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
     }
     let rays = scene.camera.ray_lanes(&fx, &fy);
 
-    // Stage 2: environment samples.
-    let env = match &scene.environment {
-        Some(env) => env.sample_lanes(&u[2], &u[3]),
-        None => EnvLanes { d: L3::splat(Vec3::Y), radiance: L3::ZERO, pdf: [0.0; LANES] },
-    };
-
-    // Stage 3: shading points. Lanes whose camera ray escapes go straight to stage 6 with weight
+    // Stage 2: shading points. Lanes whose camera ray escapes go straight to stage 6 with weight
     // 1 and no MIS (escape density -1).
     let mut values = L3::ZERO;
     let mut escapes = Escapes { d: rays.d, weight: L3::ZERO, pdf: [0.0; LANES] };
@@ -188,6 +188,14 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
         analytic_points(scene, &rays, n, &mut values, &mut escapes, stats)
     } else {
         scalar_points(scene, &rays, n, &mut values, &mut escapes, stats)
+    };
+    let any_shaded = points.shaded.iter().any(|&s| s);
+
+    // Stage 3: environment samples, for a packet with a shading point (their numbers were drawn
+    // in stage 1 either way, so skipping them changes nothing else).
+    let env = match &scene.environment {
+        Some(env) if any_shaded => env.sample_lanes(&u[2], &u[3]),
+        _ => EnvLanes { d: L3::splat(Vec3::Y), radiance: L3::ZERO, pdf: [0.0; LANES] },
     };
 
     // Stage 4: the material, one pass per object over the lanes that hit it.
@@ -216,10 +224,12 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
     for k in 0..LANES {
         want[k] = points.shaded[k] && out.env.get(k) != Vec3::ZERO;
     }
-    let blocked = scene.geometry.occluded_lanes(&spawn_lanes(&points, &env.d), &want, &[f32::INFINITY; LANES]);
-    for k in 0..LANES {
-        if want[k] && !blocked[k] {
-            values.set(k, values.get(k) + out.env.get(k));
+    if want.iter().any(|&w| w) {
+        let blocked = scene.geometry.occluded_lanes(&spawn_lanes(&points, &env.d), &want, &[f32::INFINITY; LANES]);
+        for k in 0..LANES {
+            if want[k] && !blocked[k] {
+                values.set(k, values.get(k) + out.env.get(k));
+            }
         }
     }
     if !scene.lights.is_empty() {
@@ -235,7 +245,11 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
         go[k] = points.shaded[k] && out.pdf[k] > 0.0;
     }
     let next = spawn_lanes(&points, &out.wi);
-    let (next_t, next_instance) = scene.geometry.first_hit_lanes(&next, &go);
+    let (next_t, next_instance) = if go.iter().any(|&g| g) {
+        scene.geometry.first_hit_lanes(&next, &go)
+    } else {
+        ([f32::INFINITY; LANES], [u32::MAX; LANES])
+    };
     for k in (0..LANES).filter(|&k| go[k]) {
         let (wi, weight, pdf) = (out.wi.get(k), out.weight.get(k), out.pdf[k]);
         match scene.objects.get(next_instance[k] as usize) {
@@ -301,7 +315,7 @@ fn no_points() -> Points {
     }
 }
 
-/// Stage 3 with the scalar BVH and [`Shading::new`], lane after lane.
+/// Stage 2 with the scalar BVH and [`Shading::new`], lane after lane.
 fn scalar_points(
     scene: &Scene,
     rays: &RayLanes<LANES>,
@@ -343,7 +357,7 @@ fn scalar_points(
     points
 }
 
-/// Stage 3 over arrays ([`Plan`]): the hits' surface data from
+/// Stage 2 over arrays ([`Plan`]): the hits' surface data from
 /// [`crate::geometry::Geometry::surface_lanes`], then each object's tangent field in a loop of
 /// its own. Computes what [`scalar_points`] does, operation for operation.
 #[inline(always)]

@@ -310,14 +310,15 @@ const ONE_BELOW: f32 = 1.0 - f32::EPSILON / 2.0;
 /// next step. Branch-free (entries past the table read as "keep"), so that loops over lanes
 /// vectorise.
 #[inline(always)]
-fn alias_pick(table: &[Alias], start: usize, n: usize, s: f32) -> (usize, f32) {
-    let column = (s as usize).min(n - 1);
+fn alias_pick(table: &[Alias], start: u32, n: u32, s: f32) -> (u32, f32) {
+    let column = (s as u32).min(n - 1);
     let frac = (s - column as f32).clamp(0.0, ONE_BELOW);
-    let a = table.get(start + column).copied().unwrap_or(Alias { threshold: 1.0, alias: 0 });
+    // A 32-bit index (tables have at most 2^27 entries), as in `EnvMap::corners`.
+    let a = table.get((start + column) as i32 as usize).copied().unwrap_or(Alias { threshold: 1.0, alias: 0 });
     if frac < a.threshold {
         (column, frac / a.threshold)
     } else {
-        (a.alias as usize, ((frac - a.threshold) / (1.0 - a.threshold)).min(ONE_BELOW))
+        (a.alias, ((frac - a.threshold) / (1.0 - a.threshold)).min(ONE_BELOW))
     }
 }
 
@@ -681,21 +682,21 @@ impl EnvMap {
         let (w, rows) = (self.width, self.height - 1);
         // The prefetches run in loops of their own: a call inside a loop of arithmetic keeps the
         // compiler from vectorising it.
-        let (mut y, mut uy, mut column) = ([0usize; N], [0.0f32; N], [0usize; N]);
+        let (mut y, mut uy, mut column) = ([0u32; N], [0.0f32; N], [0usize; N]);
         for k in 0..N {
-            (y[k], uy[k]) = alias_pick(&self.row_alias, 0, rows, u0[k].clamp(0.0, 1.0) * rows as f32);
-            column[k] = y[k] * w + (u1[k].clamp(0.0, 1.0) * w as f32) as usize;
+            (y[k], uy[k]) = alias_pick(&self.row_alias, 0, rows as u32, u0[k].clamp(0.0, 1.0) * rows as f32);
+            column[k] = y[k] as usize * w + (u1[k].clamp(0.0, 1.0) * w as f32) as usize;
         }
         for &c in &column {
             prefetch_at(&self.patch_alias, c);
         }
-        let (mut x, mut ux) = ([0usize; N], [0.0f32; N]);
+        let (mut x, mut ux) = ([0u32; N], [0.0f32; N]);
         for k in 0..N {
-            (x[k], ux[k]) = alias_pick(&self.patch_alias, y[k] * w, w, u1[k].clamp(0.0, 1.0) * w as f32);
+            (x[k], ux[k]) = alias_pick(&self.patch_alias, y[k] * w as u32, w as u32, u1[k].clamp(0.0, 1.0) * w as f32);
         }
         for k in 0..N {
-            prefetch_at(&self.texels, y[k] * w + x[k]);
-            prefetch_at(&self.texels, (y[k] + 1) * w + x[k]);
+            prefetch_at(&self.texels, y[k] as usize * w + x[k] as usize);
+            prefetch_at(&self.texels, (y[k] as usize + 1) * w + x[k] as usize);
         }
         let mut out = EnvLanes { d: Lanes3::ZERO, radiance: Lanes3::ZERO, pdf: [0.0; N] };
         for k in 0..N {
@@ -723,10 +724,17 @@ impl EnvMap {
     /// The four texel records around patch (x, y): (x, y), (x + 1 mod W, y), (x, y + 1),
     /// (x + 1 mod W, y + 1). Indices past the table (which callers never make) read zeros.
     #[inline(always)]
-    fn corners(&self, x: usize, y: usize) -> [[f32; 4]; 4] {
-        let w = self.width;
+    fn corners(&self, x: u32, y: u32) -> [[f32; 4]; 4] {
+        let w = self.width as u32;
         let x1 = if x + 1 >= w { 0 } else { x + 1 };
-        let at = |i: usize| self.texels.get(i).copied().unwrap_or([0.0; 4]);
+        let flat = self.texels.as_flattened();
+        // 32-bit indices into the flat table (a map has at most 2^27 texels, 2^29 floats, so
+        // they fit in an i32), so that the lanes' reads become 16-wide gathers with 32-bit
+        // offsets rather than twice as many 8-wide ones with 64-bit offsets.
+        let at = |i: u32| {
+            let j = (4 * i) as i32 as usize;
+            [0, 1, 2, 3].map(|c| flat.get(j + c).copied().unwrap_or(0.0))
+        };
         [at(y * w + x), at(y * w + x1), at((y + 1) * w + x), at((y + 1) * w + x1)]
     }
 
@@ -758,7 +766,7 @@ impl EnvMap {
     pub fn eval_pdf_lanes<const N: usize>(&self, d: &Lanes3<N>) -> (Lanes3<N>, [f32; N]) {
         let (w, rows) = (self.width, self.height - 1);
         // Per lane: patch (x, y), position (fx, fy) in it, sin(theta), and whether d is usable.
-        let (mut x, mut y, mut fx, mut fy) = ([0usize; N], [0usize; N], [0.0f32; N], [0.0f32; N]);
+        let (mut x, mut y, mut fx, mut fy) = ([0u32; N], [0u32; N], [0.0f32; N], [0.0f32; N]);
         let (mut sin_theta, mut ok) = ([0.0f32; N], [false; N]);
         for k in 0..N {
             let m = self.world_to_map(d.get(k));
@@ -774,17 +782,17 @@ impl EnvMap {
             // (u below 1/(2W) lies in the patch from column W - 1 to column 0).
             let gx = u * w as f32 - 0.5;
             let fl = gx.floor();
-            x[k] = if fl < 0.0 { w - 1 } else { (fl as usize).min(w - 1) };
+            x[k] = if fl < 0.0 { w as u32 - 1 } else { (fl as u32).min(w as u32 - 1) };
             // Rows at v = y / (H - 1); v = 1 is the far edge of the last patch row.
             let gy = v * rows as f32;
-            y[k] = (gy as usize).min(rows - 1);
+            y[k] = (gy as u32).min(rows as u32 - 1);
             (fx[k], fy[k]) = ((gx - fl).clamp(0.0, 1.0), (gy - y[k] as f32).clamp(0.0, 1.0));
             sin_theta[k] = rho / len2.sqrt();
         }
         // In a loop of their own, so that the one above vectorises.
         for k in 0..N {
-            prefetch_at(&self.texels, y[k] * w + x[k]);
-            prefetch_at(&self.texels, (y[k] + 1) * w + x[k]);
+            prefetch_at(&self.texels, y[k] as usize * w + x[k] as usize);
+            prefetch_at(&self.texels, (y[k] as usize + 1) * w + x[k] as usize);
         }
         let (mut radiance, mut pdf) = (Lanes3::ZERO, [0.0f32; N]);
         for k in 0..N {

@@ -1,0 +1,176 @@
+//! The packet integrator's two ways of finding shading points agree bit for bit: over arrays (a
+//! scene of spheres, discs and quads without texture lookups) and with the scalar BVH and
+//! `Shading::new`, one lane after another.
+
+use lobes_render::packet::Plan;
+use lobes_render::render::{Rendered, render_with};
+use lobes_render::scene::Scene;
+use lobes_render::scene_file;
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+fn scene(text: &str) -> Scene {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    scene_file::from_str(text, "test.toml", &dir).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn run(s: &Scene, plan: Plan) -> Rendered {
+    render_with(s, plan, &|_, _| {}, &AtomicBool::new(false))
+}
+
+/// Renders `text` both ways (the scene must qualify for the array form) and compares every
+/// pixel's bits and the counts.
+fn assert_same_both_ways(text: &str) -> Rendered {
+    let s = scene(text);
+    let plan = Plan::new(&s);
+    assert!(plan.analytic(), "the test scene should take the array form");
+    let (arrays, scalar) = (run(&s, plan), run(&s, Plan::scalar()));
+    for (i, (a, b)) in arrays.image.pixels.iter().zip(&scalar.image.pixels).enumerate() {
+        assert_eq!(a.to_array().map(f32::to_bits), b.to_array().map(f32::to_bits), "pixel {i}: {a} vs {b}");
+    }
+    assert_eq!(arrays.stats, scalar.stats);
+    arrays
+}
+
+/// Every analytic shape, every tangent source the array form takes (uv, radial, concentric,
+/// axis, each with and without a turn), several models, all three kinds of light plus the
+/// environment, a Gaussian filter, and 24 spp (a full packet and a partial one).
+#[test]
+fn shapes_tangent_sources_lights_and_materials_agree_bit_for_bit() {
+    let r = assert_same_both_ways(
+        r#"
+[film]
+width = 40
+height = 30
+filter = "gaussian"
+[render]
+integrator = "direct"
+spp = 24
+[camera]
+position = [0, 3.0, 7]
+look_at = [0, 0.5, 0]
+fov = 45
+[environment]
+file = "env/studio.exr"
+[[lights]]
+type = "point"
+position = [-3, 5, 4]
+intensity = 40
+[[lights]]
+type = "directional"
+direction = [1, -1, -0.5]
+irradiance = 2
+[[lights]]
+type = "quad"
+corner = [-1.25, 4.2, -2.2]
+edge_u = [2.5, 0, 0]
+edge_v = [0, -0.6, 2.4]
+radiance = [4, 3.8, 3.5]
+[materials]
+matte = { model = "lambert", albedo = 0.45 }
+[[shapes]]
+type = "plane"
+size = 30
+rotate = { axis = [1, 0, 0], angle = -90 }
+material = "matte"
+[[shapes]]
+type = "disc"
+radius = 1.1
+rotate = { axis = [1, 0, 0], angle = -90 }
+translate = [0, 0.005, 0.6]
+material = "brushed_aluminium"
+tangent = { type = "concentric" }
+[[shapes]]
+type = "sphere"
+radius = 0.6
+rotate = { axis = [1, 0, 0], angle = -90 }
+translate = [-1.6, 0.6, -0.3]
+material = "ggx_anisotropic"
+[[shapes]]
+type = "sphere"
+radius = 0.5
+scale = [1, 1.4, 1]
+translate = [1.6, 0.5, -0.3]
+material = "matte_finished_steel"
+tangent = { type = "radial" }
+tangent_rotation = 20
+[[shapes]]
+type = "quad"
+width = 1.2
+height = 0.8
+rotate = { axis = [0, 1, 0], angle = 30 }
+translate = [0, 1.2, -1.5]
+material = "satin"
+tangent = { type = "axis", direction = [1, 0, 0] }
+tangent_rotation = 30
+[[shapes]]
+type = "disc"
+radius = 0.4
+rotate = { axis = [0, 1, 0], angle = -40 }
+translate = [-0.4, 1.6, -1.0]
+material = "banks_brushed"
+tangent = { type = "concentric", axis = [0.3, 0, 1], centre = [0.1, 0, 0] }
+tangent_rotation = 90
+"#,
+    );
+    assert_eq!(r.stats.bad_samples, 0);
+}
+
+/// The race scene (box filter, environment only), small.
+#[test]
+fn the_race_scene_agrees_bit_for_bit() {
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/bench-sphere.toml"))
+        .expect("scenes/bench-sphere.toml");
+    assert_same_both_ways(&text.replace("width = 512", "width = 32").replace("height = 512", "height = 32"));
+}
+
+/// A tangent along the normal everywhere: every shading point falls back to the frame from the
+/// normal, counted the same both ways.
+#[test]
+fn undefined_tangents_fall_back_alike() {
+    let r = assert_same_both_ways(
+        r#"
+[film]
+width = 16
+height = 16
+[render]
+integrator = "direct"
+spp = 16
+[camera]
+position = [0, 0, 3]
+look_at = [0, 0, 0]
+fov = 40
+[environment]
+file = "env/studio.exr"
+[[shapes]]
+type = "quad"
+width = 4
+height = 4
+material = "satin"
+tangent = { type = "axis", direction = [0, 0, 1] }
+"#,
+    );
+    assert_eq!(r.stats.tangent_fallbacks, 16 * 16 * 16);
+}
+
+/// Shapes and fields the array form does not take: the scalar form is chosen.
+#[test]
+fn other_scenes_take_the_scalar_form() {
+    let base = r#"
+[film]
+width = 8
+height = 8
+[render]
+integrator = "direct"
+[camera]
+position = [0, 0, 4]
+look_at = [0, 0, 0]
+"#;
+    for shape in [
+        "type = \"cylinder\"\nradius = 0.5\nheight = 1\nmaterial = \"satin\"",
+        "type = \"sphere\"\nradius = 1\nmaterial = \"satin\"\ntangent = { type = \"map\", file = \"textures/tangent-engine-turned.png\" }",
+    ] {
+        let s = scene(&format!("{base}[[shapes]]\n{shape}\n"));
+        assert!(!Plan::new(&s).analytic(), "{shape}");
+    }
+}
