@@ -60,9 +60,13 @@ if sys.argv[3].strip():
     print(f"mitsuba: median {mt:.3f} s, {n / mt / 1e6:.2f} M samples/s (llvm_ad_rgb)")
     print(f"ratio lobes / mitsuba samples per second: {mt / lt:.2f}")
 PY
-mean() { python3 -c 'import sys, statistics; print("%.5f" % statistics.mean(float(x) for x in sys.argv[1:]))' "$@"; }
-echo "RMSE against the $REF_SPP-spp lobes reference, mean over the rounds' images: lobes $(mean "${lobes_rmse[@]}")$(
-  [ "$have_mitsuba" = 1 ] && echo ", mitsuba $(mean "${mitsuba_rmse[@]}")")"
+# The mean over the rounds and its standard error (each round's image has its own seed).
+mean() {
+  python3 -c 'import sys, statistics as s; x = [float(v) for v in sys.argv[1:]]
+print("%.5f +- %.5f" % (s.mean(x), s.stdev(x) / len(x) ** 0.5 if len(x) > 1 else 0.0))' "$@"
+}
+echo "RMSE against the $REF_SPP-spp lobes reference, mean over the rounds' images +- its standard error:"
+echo "  lobes $(mean "${lobes_rmse[@]}")$([ "$have_mitsuba" = 1 ] && echo ", mitsuba $(mean "${mitsuba_rmse[@]}")")"
 if [ "$have_mitsuba" = 1 ]; then
   if cmp -s <("$LOBES" diff scenes/env/bench-sky.exr "$OUT/mitsuba-env.exr" --json) \
             <(echo '{"mean": [0e0, 0e0, 0e0], "rmse": 0e0, "mean_abs": 0e0, "p999": 0e0}'); then

@@ -469,7 +469,7 @@ impl Instance {
 pub struct Geometry {
     instances: Vec<Instance>,
     top: bvh::Bvh,
-    /// Whether the packet queries ([`Geometry::intersect_lanes`], [`Geometry::occluded_lanes`])
+    /// Whether the packet queries ([`Geometry::surface_lanes`], [`Geometry::first_hit_lanes`], [`Geometry::occluded_lanes`])
     /// test every instance against every lane instead of walking the BVH: few instances, all of
     /// them spheres, discs or quads, whose tests are a few lines of arithmetic.
     brute_force: bool,
