@@ -454,12 +454,21 @@ fn frames_lanes(
     turn: Option<Vec3>,
     source: impl Fn(usize, Vec3) -> (Vec3, bool),
 ) {
-    // Branch-free: every lane is computed, and the lanes of this instance take the results.
+    // Branch-free: every lane is computed, and the lanes of this instance take the results. Two
+    // loops (the source's tangent, then the frame), each small enough to vectorise.
+    let (mut normal, mut tangent, mut has_tangent) = (L3::ZERO, L3::ZERO, [false; LANES]);
     for k in 0..LANES {
-        let mine = hits.instance[k] == id;
         let (ng, wo_world) = (hits.ng.get(k), -rays.d.get(k));
         let ng = if wo_world.dot(ng) < 0.0 { -ng } else { ng };
         let (t, defined) = source(k, ng);
+        normal.set(k, ng);
+        tangent.set(k, t);
+        has_tangent[k] = defined;
+    }
+    for k in 0..LANES {
+        let mine = hits.instance[k] == id;
+        let (ng, wo_world) = (normal.get(k), -rays.d.get(k));
+        let (t, defined) = (tangent.get(k), has_tangent[k]);
         // Computed whether or not there is a turn, and selected (no branch in the loop).
         let l = turn.unwrap_or(Vec3::X);
         let turned = t * l.x + ng.cross(t) * l.y;
