@@ -6,6 +6,8 @@
 # its mean over the rounds; each round renders another seed), and the mean difference between the
 # two renderers' images (with its noise level).
 # Mitsuba: as ../shared/anchors/README.md installs it ($MITSUBA_PYTHON, default /tmp/mitsuba-venv).
+# Round r costs Mitsuba r + 1 renders (the anchor renders seeds 0 to r and times the last r), so
+# the whole race grows with the square of ROUNDS: 10 rounds take about 2 minutes, 30 about 11.
 # Outputs under out/race/ (the reference is kept and reused while the scene is unchanged).
 set -euo pipefail
 cd "$(dirname "$0")/.."
