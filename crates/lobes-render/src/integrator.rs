@@ -42,7 +42,7 @@ impl Stats {
 
 /// Shadow rays stop this fraction short of a light at a finite distance, so that the light's own
 /// surface (a quad) does not count as an occluder.
-const SHADOW_SHORTEN: f32 = 1.0 - 1e-4;
+pub(crate) const SHADOW_SHORTEN: f32 = 1.0 - 1e-4;
 
 /// Below this throughput (luminance) a path is continued by Russian roulette only, from the
 /// fourth vertex on; its survival probability is its throughput, capped at 0.95.

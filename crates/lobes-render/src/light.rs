@@ -54,20 +54,24 @@ impl Light {
         (c / area, area)
     }
 
+    /// [`Light::sample`] of a point light at `position` (it needs no uniform numbers).
+    #[inline(always)]
+    pub fn sample_point(position: Vec3, intensity: Vec3, p: Vec3) -> Option<LightSample> {
+        let d = position - p;
+        let d2 = d.length_squared();
+        // A shading point on the light itself receives nothing defined.
+        if d2 <= 0.0 {
+            return None;
+        }
+        let distance = d2.sqrt();
+        Some(LightSample { wi: d / distance, li_over_pdf: intensity / d2, pdf: f32::INFINITY, distance })
+    }
+
     /// A sample of this light as seen from `p`, from two uniform numbers.
     #[inline]
     pub fn sample(&self, p: Vec3, u: [f32; 2]) -> Option<LightSample> {
         match *self {
-            Light::Point { position, intensity } => {
-                let d = position - p;
-                let d2 = d.length_squared();
-                // A shading point on the light itself receives nothing defined.
-                if d2 <= 0.0 {
-                    return None;
-                }
-                let distance = d2.sqrt();
-                Some(LightSample { wi: d / distance, li_over_pdf: intensity / d2, pdf: f32::INFINITY, distance })
-            }
+            Light::Point { position, intensity } => Light::sample_point(position, intensity, p),
             Light::Directional { direction, irradiance } => Some(LightSample {
                 wi: -direction,
                 li_over_pdf: irradiance,

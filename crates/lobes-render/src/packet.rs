@@ -15,7 +15,8 @@
 //! 3. environment samples (skipped when no lane has a shading point);
 //! 4. the material, one loop per object over the lanes that hit it, monomorphised for its model
 //!    (a material with textured hair sizes goes lane by lane);
-//! 5. shadow rays, the material samples' rays, point, directional and area lights;
+//! 5. shadow rays, point, directional and area lights (one pass per light over the lanes), the
+//!    material samples' rays;
 //! 6. the environment's radiance and density for the rays that escaped.
 //!
 //! The loops are straight-line code over independent lanes, so their table reads overlap instead
@@ -24,9 +25,13 @@
 //! is picked at run time, as the batch evaluator does ([`lobes::batch::simd_level`]). Both forms
 //! of stage 2 give the same numbers, bit for bit (tested), so the choice changes only the speed.
 
+// Lane loops index several arrays by the lane number: that is the form the vectoriser reads best.
+#![allow(clippy::needless_range_loop)]
+
 use crate::film::Filter;
 use crate::geometry::{RayLanes, SurfaceLanes, spawn};
-use crate::integrator::{Shading, Stats, light_sampling};
+use crate::integrator::{SHADOW_SHORTEN, Shading, Stats, light_sampling};
+use crate::light::{Light, LightSample};
 use crate::scene::{Object, Scene};
 use crate::tangent::{Rotation, TangentSource, from_axis_lane, project_lane};
 use glam::{Vec2, Vec3};
@@ -38,7 +43,7 @@ use lobes::frame::rotate_about_normal;
 use lobes::lighting::power_heuristic;
 use lobes::material::Material;
 use lobes::models::cook_torrance::{CookTorrance, Distribution, Fresnel, Shadowing};
-use lobes::rng::Rng;
+use lobes::rng::{MAX_LANE_DRAWS, Rng};
 
 /// Samples per packet: one AVX-512 register of `f32` lanes.
 pub const LANES: usize = 16;
@@ -209,7 +214,8 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
         }
         let object = &scene.objects[id as usize];
         if plain(object) {
-            material_lanes(&object.material, &active, &points, &[u[4], u[5], u[6]], &env, &mut out);
+            let u = [u[4], u[5], u[6]];
+            for_model(&object.material, SampleOp { active: &active, points: &points, u: &u, env: &env, out: &mut out });
         } else {
             for k in (0..LANES).filter(|&k| active[k]) {
                 let shader = object.shader(points.uv[k]);
@@ -233,12 +239,7 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
         }
     }
     if !scene.lights.is_empty() {
-        for k in (0..n).filter(|&k| points.shaded[k]) {
-            let shading = Shading { frame: points.frame(k), ng: points.ng.get(k) };
-            let shader = scene.objects[points.object[k] as usize].shader(points.uv[k]);
-            let l = light_sampling(scene, points.p.get(k), points.p_error[k], &shading, &shader, points.wo.get(k), rng);
-            values.set(k, values.get(k) + l);
-        }
+        light_lanes(scene, &points, n, rng, &mut values);
     }
     let mut go = [false; LANES];
     for k in 0..LANES {
@@ -287,6 +288,117 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
         }
     }
     sum
+}
+
+/// Every light sampled once at each shaded lane, added to `values`: what
+/// [`light_sampling`] computes, the same numbers in the same order, over arrays (one loop per
+/// light and step; the material per object, monomorphised). With more lights than one packet's
+/// draws allow ([`MAX_LANE_DRAWS`]), lane by lane with `light_sampling`.
+#[inline(always)]
+fn light_lanes(scene: &Scene, points: &Points, n: usize, rng: &mut Rng, values: &mut L3) {
+    let per_lane = 2 * scene.lights.len();
+    if per_lane * LANES > MAX_LANE_DRAWS {
+        for k in (0..n).filter(|&k| points.shaded[k]) {
+            let shading = Shading { frame: points.frame(k), ng: points.ng.get(k) };
+            let shader = scene.objects[points.object[k] as usize].shader(points.uv[k]);
+            let l = light_sampling(scene, points.p.get(k), points.p_error[k], &shading, &shader, points.wo.get(k), rng);
+            values.set(k, values.get(k) + l);
+        }
+        return;
+    }
+    // The shaded lanes draw their two numbers per light in lane order, as `light_sampling` does
+    // lane after lane: lane k's come after those of the shaded lanes before it.
+    let mut first = [0usize; LANES];
+    let mut shaded = 0;
+    for k in 0..n {
+        first[k] = shaded * per_lane;
+        shaded += points.shaded[k] as usize;
+    }
+    let draws = rng.uniform_run(shaded * per_lane);
+    let mut sum = L3::ZERO;
+    for (l, light) in scene.lights.iter().enumerate() {
+        let (mut wi, mut li_over_pdf, mut light_pdf, mut distance) = (L3::ZERO, L3::ZERO, [0.0; LANES], [0.0; LANES]);
+        let mut ok = points.shaded;
+        let mut take = |k: usize, s: Option<LightSample>| {
+            let s = s.unwrap_or(LightSample { wi: Vec3::Z, li_over_pdf: Vec3::ZERO, pdf: 0.0, distance: 0.0 });
+            wi.set(k, s.wi);
+            li_over_pdf.set(k, s.li_over_pdf);
+            light_pdf[k] = s.pdf;
+            distance[k] = s.distance;
+        };
+        // One loop per kind of light (no `match` inside the lane loop).
+        match *light {
+            Light::Point { position, intensity } => {
+                for k in 0..LANES {
+                    let s = Light::sample_point(position, intensity, points.p.get(k));
+                    ok[k] &= s.is_some();
+                    take(k, s);
+                }
+            }
+            _ => {
+                for k in 0..LANES {
+                    let j = first[k] + 2 * l;
+                    let u = [draws.get(j).copied().unwrap_or(0.0), draws.get(j + 1).copied().unwrap_or(0.0)];
+                    let s = light.sample(points.p.get(k), u);
+                    ok[k] &= s.is_some();
+                    take(k, s);
+                }
+            }
+        }
+        let mut local = L3::ZERO;
+        for k in 0..LANES {
+            let w = wi.get(k);
+            let wl = points.frame(k).to_local(w);
+            local.set(k, wl);
+            ok[k] &= !(wl.z <= MIN_COS || w.dot(points.ng.get(k)) <= 0.0);
+        }
+        let (mut f, mut material_pdf) = (L3::ZERO, [0.0f32; LANES]);
+        let area = matches!(light, Light::Quad { .. });
+        let mut todo = ok;
+        while let Some(k0) = todo.iter().position(|&x| x) {
+            let id = points.object[k0];
+            let active: Mask = std::array::from_fn(|k| todo[k] && points.object[k] == id);
+            for k in 0..LANES {
+                todo[k] &= !active[k];
+            }
+            let object = &scene.objects[id as usize];
+            if plain(object) {
+                let op =
+                    EvalOp { active: &active, points, wi: &local, with_pdf: area, f: &mut f, pdf: &mut material_pdf };
+                for_model(&object.material, op);
+            } else {
+                for k in (0..LANES).filter(|&k| active[k]) {
+                    let shader = object.shader(points.uv[k]);
+                    f.set(k, shader.eval(local.get(k), points.wo.get(k)));
+                    if area {
+                        material_pdf[k] = shader.pdf(points.wo.get(k), local.get(k));
+                    }
+                }
+            }
+        }
+        let mut t_max = [0.0f32; LANES];
+        for k in 0..LANES {
+            ok[k] &= f.get(k) != Vec3::ZERO;
+            t_max[k] = distance[k] * SHADOW_SHORTEN;
+        }
+        let blocked = if ok.iter().any(|&o| o) {
+            scene.geometry.occluded_lanes(&spawn_lanes(points, &wi), &ok, &t_max)
+        } else {
+            [false; LANES]
+        };
+        for k in 0..LANES {
+            let w = if area { power_heuristic(light_pdf[k], material_pdf[k]) } else { 1.0 };
+            let c = f.get(k) * li_over_pdf.get(k) * (local.get(k).z * w);
+            if ok[k] && !blocked[k] {
+                sum.set(k, sum.get(k) + c);
+            }
+        }
+    }
+    for k in 0..n {
+        if points.shaded[k] {
+            values.set(k, values.get(k) + sum.get(k));
+        }
+    }
 }
 
 /// Rays leaving every lane's shading point toward `d` ([`spawn`]).
@@ -491,27 +603,74 @@ fn frames_lanes(
     }
 }
 
-/// Stage 4 for a plain material shared by every active lane: one loop per model.
+/// Work over lanes for one model, monomorphised per model by [`for_model`].
+trait LaneOp {
+    fn run<B: Bsdf>(self, b: &B);
+}
+
+/// Runs `op` with the material's model as a concrete type: one monomorphised copy of the lane
+/// loops per model (and per Cook-Torrance option set).
 #[inline(always)]
-fn material_lanes(
-    m: &Material,
-    active: &Mask,
-    points: &Points,
-    u: &[[f32; LANES]; 3],
-    env: &EnvLanes<LANES>,
-    out: &mut MaterialOut,
-) {
+fn for_model(m: &Material, op: impl LaneOp) {
     match m {
-        Material::Lambert(b) => bsdf_lanes(b, active, points, u, env, out),
-        Material::Phong(b) => bsdf_lanes(b, active, points, u, env, out),
-        Material::BlinnPhong(b) => bsdf_lanes(b, active, points, u, env, out),
-        Material::Lafortune(b) => bsdf_lanes(b, active, points, u, env, out),
-        Material::Banks(b) => bsdf_lanes(b, active, points, u, env, out),
-        Material::Ward(b) => bsdf_lanes(b, active, points, u, env, out),
-        Material::CookTorrance(b) => cook_torrance_lanes(b, active, points, u, env, out),
-        Material::AshikhminShirley(b) => bsdf_lanes(b, active, points, u, env, out),
-        Material::KajiyaKay(b) => bsdf_lanes(b, active, points, u, env, out),
-        Material::Fakefur(b) => bsdf_lanes(b, active, points, u, env, out),
+        Material::Lambert(b) => op.run(b),
+        Material::Phong(b) => op.run(b),
+        Material::BlinnPhong(b) => op.run(b),
+        Material::Lafortune(b) => op.run(b),
+        Material::Banks(b) => op.run(b),
+        Material::Ward(b) => op.run(b),
+        Material::CookTorrance(b) => for_cook_torrance(b, op),
+        Material::AshikhminShirley(b) => op.run(b),
+        Material::KajiyaKay(b) => op.run(b),
+        Material::Fakefur(b) => op.run(b),
+    }
+}
+
+/// Stage 4 for a plain material over the active lanes ([`bsdf_lanes`]).
+struct SampleOp<'a> {
+    active: &'a Mask,
+    points: &'a Points,
+    u: &'a [[f32; LANES]; 3],
+    env: &'a EnvLanes<LANES>,
+    out: &'a mut MaterialOut,
+}
+
+impl LaneOp for SampleOp<'_> {
+    #[inline(always)]
+    fn run<B: Bsdf>(self, b: &B) {
+        bsdf_lanes(b, self.active, self.points, self.u, self.env, self.out)
+    }
+}
+
+/// A light's directions (local frame) through a plain material over the active lanes: f, and
+/// the material's density when `with_pdf` (for MIS against an area light).
+struct EvalOp<'a> {
+    active: &'a Mask,
+    points: &'a Points,
+    wi: &'a L3,
+    with_pdf: bool,
+    f: &'a mut L3,
+    pdf: &'a mut [f32; LANES],
+}
+
+impl LaneOp for EvalOp<'_> {
+    #[inline(always)]
+    fn run<B: Bsdf>(self, b: &B) {
+        for k in 0..LANES {
+            let (wi, wo) = (self.wi.get(k), self.points.wo.get(k));
+            let f = b.eval(wi, wo);
+            if self.active[k] {
+                self.f.set(k, f);
+            }
+        }
+        if self.with_pdf {
+            for k in 0..LANES {
+                let p = b.pdf(self.points.wo.get(k), self.wi.get(k));
+                if self.active[k] {
+                    self.pdf[k] = p;
+                }
+            }
+        }
     }
 }
 
@@ -547,22 +706,15 @@ impl<const D: u8, const S: u8, const F: u8> Bsdf for FixedCookTorrance<D, S, F> 
     }
 }
 
-/// Stage 4 for Cook-Torrance: one monomorphised loop per option combination.
+/// [`for_model`] for Cook-Torrance: one monomorphised copy per option combination.
 #[inline(always)]
-fn cook_torrance_lanes(
-    m: &CookTorrance,
-    active: &Mask,
-    points: &Points,
-    u: &[[f32; LANES]; 3],
-    env: &EnvLanes<LANES>,
-    out: &mut MaterialOut,
-) {
+fn for_cook_torrance(m: &CookTorrance, op: impl LaneOp) {
     macro_rules! fixed {
         ($d:literal, $s:literal) => {
             match m.fresnel {
-                Fresnel::None => bsdf_lanes(&FixedCookTorrance::<$d, $s, 0>(*m), active, points, u, env, out),
-                Fresnel::Schlick => bsdf_lanes(&FixedCookTorrance::<$d, $s, 1>(*m), active, points, u, env, out),
-                Fresnel::Conductor => bsdf_lanes(&FixedCookTorrance::<$d, $s, 2>(*m), active, points, u, env, out),
+                Fresnel::None => op.run(&FixedCookTorrance::<$d, $s, 0>(*m)),
+                Fresnel::Schlick => op.run(&FixedCookTorrance::<$d, $s, 1>(*m)),
+                Fresnel::Conductor => op.run(&FixedCookTorrance::<$d, $s, 2>(*m)),
             }
         };
     }

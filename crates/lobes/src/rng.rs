@@ -56,6 +56,24 @@ impl Rng {
         to_unit(self.0.next_u32())
     }
 
+    /// The next `count` (at most [`MAX_LANE_DRAWS`]) uniform numbers, computed at once: exactly
+    /// what `count` calls of [`Rng::uniform`] would give (entries from `count` on were not
+    /// drawn), and the generator left where they would leave it.
+    #[inline(always)]
+    pub fn uniform_run(&mut self, count: usize) -> [f32; MAX_LANE_DRAWS] {
+        let count = count.min(MAX_LANE_DRAWS);
+        let (state, stream) = (self.0.state(), self.0.stream());
+        let increment = (stream << 1) | 1;
+        let mut out = [0.0f32; MAX_LANE_DRAWS];
+        for (j, x) in out.iter_mut().enumerate() {
+            let (a, g) = JUMP[j];
+            *x = to_unit(output(a.wrapping_mul(state).wrapping_add(g.wrapping_mul(increment))));
+        }
+        let (a, g) = JUMP[count];
+        self.0 = Pcg32::from_state(a.wrapping_mul(state).wrapping_add(g.wrapping_mul(increment)), stream);
+        out
+    }
+
     /// `D` uniform numbers for each of the first `n` (at most `N`) lanes, as `D` arrays of `N`:
     /// lane k's numbers are draws `k D .. k D + D`, so this gives exactly what `n D` calls of
     /// [`Rng::uniform`] would, and leaves the generator where they would. Lanes from `n` on hold
