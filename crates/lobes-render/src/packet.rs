@@ -23,7 +23,9 @@
 //! of stalling one after another, and the compiler vectorises them; the whole packet is compiled
 //! for AVX-512 and for AVX2 as well as the baseline target, and the widest one the processor runs
 //! is picked at run time, as the batch evaluator does ([`lobes::batch::simd_level`]). Both forms
-//! of stage 2 give the same numbers, bit for bit (tested), so the choice changes only the speed.
+//! of stage 2, and both forms of the light sampling (over arrays, or lane by lane with
+//! [`light_sampling`]), give the same numbers, bit for bit (tested), so the choice changes only the
+//! speed.
 
 // Lane loops index several arrays by the lane number: that is the form the vectoriser reads best.
 #![allow(clippy::needless_range_loop)]
@@ -58,6 +60,8 @@ pub struct Plan {
     /// ([`crate::geometry::Geometry::analytic_lanes`]), every object's material plain (no
     /// textured hair sizes) and its tangent field free of texture lookups.
     analytic: bool,
+    /// The lights over arrays ([`light_lanes`]) rather than lane by lane with [`light_sampling`].
+    light_arrays: bool,
 }
 
 impl Plan {
@@ -73,7 +77,7 @@ impl Plan {
                 )
                 && matches!(o.tangent.rotation, Rotation::None | Rotation::Constant(_))
         };
-        Plan { analytic: scene.geometry.analytic_lanes() && scene.objects.iter().all(lane_ready) }
+        Plan { analytic: scene.geometry.analytic_lanes() && scene.objects.iter().all(lane_ready), light_arrays: true }
     }
 
     /// Whether stage 2 runs over arrays.
@@ -81,10 +85,11 @@ impl Plan {
         self.analytic
     }
 
-    /// The plan that finds every shading point with the scalar BVH and [`Shading::new`] (the
-    /// reference the array form is tested against).
+    /// The plan that finds every shading point with the scalar BVH and [`Shading::new`] and
+    /// samples the lights lane by lane with [`light_sampling`] (the reference the array forms
+    /// are tested against).
     pub fn scalar() -> Plan {
-        Plan { analytic: false }
+        Plan { analytic: false, light_arrays: false }
     }
 }
 
@@ -239,7 +244,7 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
         }
     }
     if !scene.lights.is_empty() {
-        light_lanes(scene, &points, n, rng, &mut values);
+        light_lanes(scene, plan, &points, n, rng, &mut values);
     }
     let mut go = [false; LANES];
     for k in 0..LANES {
@@ -293,11 +298,12 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
 /// Every light sampled once at each shaded lane, added to `values`: what
 /// [`light_sampling`] computes, the same numbers in the same order, over arrays (one loop per
 /// light and step; the material per object, monomorphised). With more lights than one packet's
-/// draws allow ([`MAX_LANE_DRAWS`]), lane by lane with `light_sampling`.
+/// draws allow ([`MAX_LANE_DRAWS`]), or when the plan says so, lane by lane with
+/// `light_sampling`.
 #[inline(always)]
-fn light_lanes(scene: &Scene, points: &Points, n: usize, rng: &mut Rng, values: &mut L3) {
+fn light_lanes(scene: &Scene, plan: Plan, points: &Points, n: usize, rng: &mut Rng, values: &mut L3) {
     let per_lane = 2 * scene.lights.len();
-    if per_lane * LANES > MAX_LANE_DRAWS {
+    if !plan.light_arrays || per_lane * LANES > MAX_LANE_DRAWS {
         for k in (0..n).filter(|&k| points.shaded[k]) {
             let shading = Shading { frame: points.frame(k), ng: points.ng.get(k) };
             let shader = scene.objects[points.object[k] as usize].shader(points.uv[k]);

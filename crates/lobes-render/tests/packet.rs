@@ -1,6 +1,7 @@
-//! The packet integrator's two ways of finding shading points agree bit for bit: over arrays (a
-//! scene of spheres, discs and quads without texture lookups) and with the scalar BVH and
-//! `Shading::new`, one lane after another.
+//! The packet integrator's array forms agree bit for bit with its lane-by-lane forms: shading
+//! points over arrays (a scene of spheres, discs and quads without texture lookups) against the
+//! scalar BVH and `Shading::new`, and the lights over arrays against `light_sampling`, one lane
+//! after another.
 
 use lobes_render::packet::Plan;
 use lobes_render::render::{Rendered, render_with};
@@ -18,12 +19,18 @@ fn run(s: &Scene, plan: Plan) -> Rendered {
     render_with(s, plan, &|_, _| {}, &AtomicBool::new(false))
 }
 
-/// Renders `text` both ways (the scene must qualify for the array form) and compares every
-/// pixel's bits and the counts.
+/// Renders `text` both ways (the scene must qualify for the array form of the shading points)
+/// and compares every pixel's bits and the counts.
 fn assert_same_both_ways(text: &str) -> Rendered {
+    assert!(Plan::new(&scene(text)).analytic(), "the test scene should take the array form");
+    assert_same_as_scalar(text)
+}
+
+/// Renders `text` with the plan `Plan::new` picks and lane by lane, and compares every pixel's
+/// bits and the counts.
+fn assert_same_as_scalar(text: &str) -> Rendered {
     let s = scene(text);
     let plan = Plan::new(&s);
-    assert!(plan.analytic(), "the test scene should take the array form");
     let (arrays, scalar) = (run(&s, plan), run(&s, Plan::scalar()));
     for (i, (a, b)) in arrays.image.pixels.iter().zip(&scalar.image.pixels).enumerate() {
         assert_eq!(a.to_array().map(f32::to_bits), b.to_array().map(f32::to_bits), "pixel {i}: {a} vs {b}");
@@ -122,6 +129,48 @@ fn the_race_scene_agrees_bit_for_bit() {
     let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/bench-sphere.toml"))
         .expect("scenes/bench-sphere.toml");
     assert_same_both_ways(&text.replace("width = 512", "width = 32").replace("height = 512", "height = 32"));
+}
+
+/// The lights over arrays in scenes whose shading points are found lane by lane: a cylinder
+/// (the BVH) under a point and a quad light, and the furry sphere (fur with textured sizes, so
+/// the material is evaluated lane by lane).
+#[test]
+fn lights_over_arrays_agree_in_bvh_and_fur_scenes() {
+    let cylinder = r#"
+[film]
+width = 24
+height = 24
+[render]
+integrator = "direct"
+spp = 20
+[camera]
+position = [0, 1, 4]
+look_at = [0, 0.5, 0]
+fov = 40
+[[lights]]
+type = "point"
+position = [2, 3, 3]
+intensity = 20
+[[lights]]
+type = "quad"
+corner = [-1, 2.5, -1]
+edge_u = [2, 0, 0]
+edge_v = [0, 0, 2]
+radiance = 3
+[[shapes]]
+type = "cylinder"
+radius = 0.5
+height = 1
+rotate = { axis = [1, 0, 0], angle = -90 }
+material = "brushed_aluminium"
+"#;
+    let r = assert_same_as_scalar(cylinder);
+    assert!(r.image.pixels.iter().any(|p| p.x > 0.0), "the cylinder is lit");
+    let fur = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/furry-sphere.toml"))
+        .expect("scenes/furry-sphere.toml");
+    assert!(fur.contains("[[lights]]"), "the furry sphere scene has a light");
+    let small = fur.replace("width = 512", "width = 24").replace("height = 512", "height = 24");
+    assert_same_as_scalar(&small.replace("spp = 64", "spp = 8"));
 }
 
 /// A tangent along the normal everywhere: every shading point falls back to the frame from the

@@ -140,6 +140,19 @@ mod tests {
         }
     }
 
+    /// A run of draws is the sequential draws, and the generator continues after them.
+    #[test]
+    fn uniform_run_matches_sequential_draws() {
+        for count in [0usize, 1, 31, MAX_LANE_DRAWS] {
+            let (mut a, mut b) = (Rng::new(9), Rng::new(9));
+            let run = a.uniform_run(count);
+            for (j, x) in run.iter().take(count).enumerate() {
+                assert_eq!(*x, b.uniform(), "count {count}, draw {j}");
+            }
+            assert_eq!(a.uniform(), b.uniform(), "count {count}: the generators diverge after the run");
+        }
+    }
+
     /// The jump table's last entry is the step applied MAX_LANE_DRAWS times.
     #[test]
     fn jump_table_composes_steps() {
