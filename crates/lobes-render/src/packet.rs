@@ -31,12 +31,12 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::film::Filter;
-use crate::geometry::{RayLanes, SurfaceLanes, spawn};
+use crate::geometry::{Columns, RayLanes, SurfaceLanes, spawn};
 use crate::integrator::{SHADOW_SHORTEN, Shading, Stats, light_sampling};
 use crate::light::{Light, LightSample};
 use crate::scene::{Object, Scene};
 use crate::tangent::{Rotation, TangentSource, from_axis_lane, project_lane};
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec3A};
 use lobes::Frame;
 use lobes::batch::{Lanes3, SimdLevel, simd_level};
 use lobes::bsdf::{Bsdf, MIN_COS};
@@ -211,12 +211,7 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
     // Stage 4: the material, one pass per object over the lanes that hit it.
     let mut out = MaterialOut { env: L3::ZERO, wi: L3::splat(Vec3::Z), weight: L3::ZERO, pdf: [0.0; LANES] };
     let mut todo = points.shaded;
-    while let Some(f) = todo.iter().position(|&x| x) {
-        let id = points.object[f];
-        let active: Mask = std::array::from_fn(|k| todo[k] && points.object[k] == id);
-        for k in 0..LANES {
-            todo[k] &= !active[k];
-        }
+    while let Some((id, active)) = next_object(&points, &mut todo) {
         let object = &scene.objects[id as usize];
         if plain(object) {
             let u = [u[4], u[5], u[6]];
@@ -361,12 +356,7 @@ fn light_lanes(scene: &Scene, plan: Plan, points: &Points, n: usize, rng: &mut R
         let (mut f, mut material_pdf) = (L3::ZERO, [0.0f32; LANES]);
         let area = matches!(light, Light::Quad { .. });
         let mut todo = ok;
-        while let Some(k0) = todo.iter().position(|&x| x) {
-            let id = points.object[k0];
-            let active: Mask = std::array::from_fn(|k| todo[k] && points.object[k] == id);
-            for k in 0..LANES {
-                todo[k] &= !active[k];
-            }
+        while let Some((id, active)) = next_object(points, &mut todo) {
             let object = &scene.objects[id as usize];
             if plain(object) {
                 let op =
@@ -405,6 +395,22 @@ fn light_lanes(scene: &Scene, plan: Plan, points: &Points, n: usize, rng: &mut R
             values.set(k, values.get(k) + sum.get(k));
         }
     }
+}
+
+/// The next object that lanes of `todo` hit, with the mask of those lanes, which are taken out of
+/// `todo`: a loop over it gives one pass over the lanes per material. (A loop rather than a
+/// function taking the pass as a closure: that closure, too large to inline, was compiled
+/// without the packet's target features and the renders took twice as long.)
+#[inline(always)]
+fn next_object(points: &Points, todo: &mut Mask) -> Option<(u32, Mask)> {
+    let first = todo.iter().position(|&x| x)?;
+    let id = points.object[first];
+    let mut active = [false; LANES];
+    for k in 0..LANES {
+        active[k] = todo[k] && points.object[k] == id;
+        todo[k] &= !active[k];
+    }
+    Some((id, active))
 }
 
 /// Rays leaving every lane's shading point toward `d` ([`spawn`]).
@@ -528,13 +534,12 @@ fn analytic_points(
                 // The scene reader refuses a zero or non-finite axis; were one here, every lane
                 // would fall back.
                 let (a, axis_ok) = axis.try_normalize().map_or((Vec3::Z, false), |a| (a, true));
-                // The linear part's columns: `to_world.transform_vector3` in plain `Vec3`s.
-                let m = to_world.matrix3;
-                let (cx, cy, cz) = (Vec3::from(m.x_axis), Vec3::from(m.y_axis), Vec3::from(m.z_axis));
+                // `to_world.transform_vector3` in plain `Vec3`s, which vectorise across lanes.
+                let linear = Columns::of(&to_world.matrix3, Vec3A::ZERO);
                 frames_lanes(p, &mut fallback, &hits, rays, id, turn, |k, n| {
                     let (r, ok) = from_axis_lane(hits.p_object.get(k), a, centre);
                     let d = if concentric { a.cross(r) } else { r };
-                    let (t, projected) = project_lane(n, cx * d.x + cy * d.y + cz * d.z);
+                    let (t, projected) = project_lane(n, linear.vector(d));
                     (t, axis_ok && ok && projected)
                 })
             }

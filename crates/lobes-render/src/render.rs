@@ -39,7 +39,7 @@ pub fn render(scene: &Scene, progress: &(dyn Fn(u64, u64) + Sync), cancel: &Atom
 }
 
 /// [`render`] with the packet integrator's plan given ([`Plan::scalar`] renders the same image
-/// through the scalar shading path, for tests).
+/// lane by lane, shading points and lights, for tests).
 pub fn render_with(scene: &Scene, plan: Plan, progress: &(dyn Fn(u64, u64) + Sync), cancel: &AtomicBool) -> Rendered {
     let (w, h) = (scene.film.width, scene.film.height);
     let spp = scene.spp;

@@ -15,6 +15,14 @@ fn scene(text: &str) -> Scene {
     scene_file::from_str(text, "test.toml", &dir).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// A scene file of `scenes/` (512 x 512 pixels) made `size` x `size`.
+fn shipped_scene(file: &str, size: u32) -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes").join(file);
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(text.contains("width = 512") && text.contains("height = 512"), "{file} is 512 x 512");
+    text.replace("width = 512", &format!("width = {size}")).replace("height = 512", &format!("height = {size}"))
+}
+
 fn run(s: &Scene, plan: Plan) -> Rendered {
     render_with(s, plan, &|_, _| {}, &AtomicBool::new(false))
 }
@@ -126,9 +134,7 @@ tangent_rotation = 90
 /// The race scene (box filter, environment only), small.
 #[test]
 fn the_race_scene_agrees_bit_for_bit() {
-    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/bench-sphere.toml"))
-        .expect("scenes/bench-sphere.toml");
-    assert_same_both_ways(&text.replace("width = 512", "width = 32").replace("height = 512", "height = 32"));
+    assert_same_both_ways(&shipped_scene("bench-sphere.toml", 32));
 }
 
 /// The lights over arrays in scenes whose shading points are found lane by lane: a cylinder
@@ -166,11 +172,9 @@ material = "brushed_aluminium"
 "#;
     let r = assert_same_as_scalar(cylinder);
     assert!(r.image.pixels.iter().any(|p| p.x > 0.0), "the cylinder is lit");
-    let fur = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/furry-sphere.toml"))
-        .expect("scenes/furry-sphere.toml");
+    let fur = shipped_scene("furry-sphere.toml", 24);
     assert!(fur.contains("[[lights]]"), "the furry sphere scene has a light");
-    let small = fur.replace("width = 512", "width = 24").replace("height = 512", "height = 24");
-    assert_same_as_scalar(&small.replace("spp = 64", "spp = 8"));
+    assert_same_as_scalar(&fur.replace("spp = 64", "spp = 8"));
 }
 
 /// A tangent along the normal everywhere: every shading point falls back to the frame from the

@@ -81,15 +81,7 @@ impl Rng {
     #[inline(always)]
     pub fn uniform_lanes<const N: usize, const D: usize>(&mut self, n: usize) -> [[f32; N]; D] {
         const { assert!(N * D <= MAX_LANE_DRAWS, "uniform_lanes draws at most MAX_LANE_DRAWS numbers") };
-        let (state, stream) = (self.0.state(), self.0.stream());
-        let increment = (stream << 1) | 1;
-        let mut flat = [0.0f32; MAX_LANE_DRAWS];
-        for (j, x) in flat.iter_mut().enumerate().take(N * D) {
-            let (a, g) = JUMP[j];
-            *x = to_unit(output(a.wrapping_mul(state).wrapping_add(g.wrapping_mul(increment))));
-        }
-        let (a, g) = JUMP[n.min(N) * D];
-        self.0 = Pcg32::from_state(a.wrapping_mul(state).wrapping_add(g.wrapping_mul(increment)), stream);
+        let flat = self.uniform_run(n.min(N) * D);
         let mut u = [[0.0f32; N]; D];
         for k in 0..N {
             for (d, ud) in u.iter_mut().enumerate() {

@@ -230,6 +230,9 @@ pub struct Instance {
     mirrors: bool,
     /// |linear part| (element by element), for the hit points' rounding-error bounds.
     abs_linear: Mat3A,
+    /// The largest row sum of |linear part|: how much an object-space error bound can grow in
+    /// the world.
+    error_gain: f32,
 }
 
 /// What a shape reports about a hit before its surface data are computed: enough to pick the
@@ -263,7 +266,7 @@ struct LocalHit {
 /// An affine map as three columns and a translation of plain `Vec3`s: the same arithmetic as
 /// glam's `Mat3A` / `Affine3A` products (x column first, then y, z, translation), in a form whose
 /// loops over lanes vectorise across the lanes.
-struct Columns {
+pub(crate) struct Columns {
     x: Vec3,
     y: Vec3,
     z: Vec3,
@@ -272,12 +275,12 @@ struct Columns {
 
 impl Columns {
     #[inline(always)]
-    fn of(m: &Mat3A, t: Vec3A) -> Columns {
+    pub(crate) fn of(m: &Mat3A, t: Vec3A) -> Columns {
         Columns { x: m.x_axis.into(), y: m.y_axis.into(), z: m.z_axis.into(), t: t.into() }
     }
 
     #[inline(always)]
-    fn vector(&self, v: Vec3) -> Vec3 {
+    pub(crate) fn vector(&self, v: Vec3) -> Vec3 {
         self.x * v.x + self.y * v.y + self.z * v.z
     }
 
@@ -297,13 +300,15 @@ impl Instance {
     pub fn new(shape: Shape, to_world: Affine3A) -> Instance {
         let to_object = to_world.inverse();
         let m = to_world.matrix3;
+        let abs_linear = Mat3A::from_cols(m.x_axis.abs(), m.y_axis.abs(), m.z_axis.abs());
         Instance {
             shape,
             to_world,
             to_object,
             normal_to_world: to_object.matrix3.transpose(),
             mirrors: to_world.matrix3.determinant() < 0.0,
-            abs_linear: Mat3A::from_cols(m.x_axis.abs(), m.y_axis.abs(), m.z_axis.abs()),
+            abs_linear,
+            error_gain: (abs_linear * Vec3A::ONE).max_element(),
         }
     }
 
@@ -379,22 +384,33 @@ impl Instance {
     ) {
         let ray = self.object_lanes(rays);
         let to_world = Columns::of(&self.to_world.matrix3, self.to_world.translation);
-        let normal = Columns::of(&self.normal_to_world, Vec3A::ZERO);
-        let abs_m = Columns::of(&self.abs_linear, self.to_world.translation.abs());
-        let abs_m_one = (self.abs_linear * Vec3A::ONE).max_element();
         // Every lane is computed and the results selected, so that the loop has no branches.
         for k in 0..N {
             let (p, n, dpdu, p_error) = local(ray.o.get(k), ray.d.get(k), hits.t[k]);
             let mine = hits.instance[k] == index as u32;
             let pick = |new: Vec3, old: Vec3| if mine { new } else { old };
-            hits.ng.set(k, pick(normal.vector(n).normalize(), hits.ng.get(k)));
+            hits.ng.set(k, pick(self.world_normal(n), hits.ng.get(k)));
             hits.p.set(k, pick(to_world.point(p), hits.p.get(k)));
-            let magnitude = abs_m.point(p.abs());
-            let bound = REL_ERROR * magnitude.x.max(magnitude.y).max(magnitude.z) + p_error * abs_m_one;
+            let bound = self.world_error(p, p_error);
             hits.p_error[k] = if mine { bound } else { hits.p_error[k] };
             hits.dpdu.set(k, pick(to_world.vector(dpdu), hits.dpdu.get(k)));
             hits.p_object.set(k, pick(p, hits.p_object.get(k)));
         }
+    }
+
+    /// An object-space normal carried to the world (by the inverse transpose) and normalised.
+    #[inline(always)]
+    fn world_normal(&self, n: Vec3) -> Vec3 {
+        Columns::of(&self.normal_to_world, Vec3A::ZERO).vector(n).normalize()
+    }
+
+    /// A bound on the rounding error of the world point of object-space point `p`, whose own
+    /// bound is `p_error`: the transform's rounding (each output coordinate sums three products
+    /// and the translation), plus `p_error` amplified by the linear part.
+    #[inline(always)]
+    fn world_error(&self, p: Vec3, p_error: f32) -> f32 {
+        let m = Columns::of(&self.abs_linear, self.to_world.translation.abs()).point(p.abs());
+        REL_ERROR * m.x.max(m.y).max(m.z) + p_error * self.error_gain
     }
 
     /// Whether anything of this instance lies in (0, `t_max`).
@@ -420,11 +436,10 @@ impl Instance {
             Shape::Torus { major, minor } => torus::local_hit(*major, *minor, o, d, c.t),
             Shape::Mesh(accel) => accel.local_hit(c.prim, c.bary),
         };
-        let to_normal = |v: Vec3| Vec3::from(self.normal_to_world * Vec3A::from(v)).normalize();
-        let ng = to_normal(local.n);
+        let ng = self.world_normal(local.n);
         let n = match local.ns {
             Some(ns) => {
-                let n = to_normal(ns);
+                let n = self.world_normal(ns);
                 let cos = n.dot(ng);
                 if !n.is_finite() {
                     ng
@@ -438,11 +453,7 @@ impl Instance {
             None => ng,
         };
         let p = self.to_world.transform_point3(local.p);
-        let abs_m = self.abs_linear;
-        // Rounding of the transform itself (each output coordinate sums three products and the
-        // translation), plus the object-space error amplified by the linear part.
-        let magnitude = abs_m * Vec3A::from(local.p.abs()) + self.to_world.translation.abs();
-        let p_error = REL_ERROR * magnitude.max_element() + local.p_error * (abs_m * Vec3A::ONE).max_element();
+        let p_error = self.world_error(local.p, local.p_error);
         let vertex_tangent = local.tangent.and_then(|t| {
             let xyz = self.to_world.transform_vector3(t.truncate()).normalize_or_zero();
             let w = if (t.w < 0.0) != self.mirrors { -1.0 } else { 1.0 };
