@@ -1,6 +1,6 @@
 //! Reading direction pairs (`.npy` N x 6 or `.csv` with six columns) and writing N x K results.
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use glam::Vec3;
 use lobes::batch::SoaVec;
 use npyz::WriterBuilder;
@@ -20,56 +20,7 @@ impl Pairs {
 
 /// Reads an N x `cols` table of numbers from `.npy` (float32 or float64) or `.csv`.
 pub fn read_table(path: &Path, cols: usize) -> Result<Vec<f64>> {
-    let name = path.display();
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read {name}"))?;
-    match ext {
-        "npy" => read_npy(&bytes, cols).with_context(|| format!("{name}: not a valid N x {cols} .npy file")),
-        "csv" => read_csv(&String::from_utf8_lossy(&bytes), cols)
-            .with_context(|| format!("{name}: not a valid {cols}-column CSV file")),
-        _ => bail!("{name}: directions must be a .npy or .csv file"),
-    }
-}
-
-fn read_npy(bytes: &[u8], cols: usize) -> Result<Vec<f64>> {
-    let npy = npyz::NpyFile::new(bytes)?;
-    let shape = npy.shape().to_vec();
-    if shape.len() != 2 || shape[1] != cols as u64 {
-        bail!("shape is {shape:?}, expected [N, {cols}]");
-    }
-    let fortran = npy.order() == npyz::Order::Fortran;
-    let data: Vec<f64> = match npy.try_data::<f64>() {
-        Ok(r) => r.collect::<std::io::Result<Vec<f64>>>()?,
-        Err(npy) => match npy.try_data::<f32>() {
-            Ok(r) => r.map(|x| x.map(f64::from)).collect::<std::io::Result<Vec<f64>>>()?,
-            Err(npy) => bail!("dtype is {}, expected float32 or float64", npy.dtype().descr()),
-        },
-    };
-    if fortran {
-        let n = shape[0] as usize;
-        return Ok((0..n * cols).map(|k| data[(k % cols) * n + k / cols]).collect());
-    }
-    Ok(data)
-}
-
-fn read_csv(text: &str, cols: usize) -> Result<Vec<f64>> {
-    let mut out = Vec::new();
-    for (line_no, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        let parsed: Result<Vec<f64>, _> = fields.iter().map(|f| f.parse::<f64>()).collect();
-        match parsed {
-            Ok(v) if v.len() == cols => out.extend(v),
-            Ok(v) => bail!("line {}: {} columns, expected {cols}", line_no + 1, v.len()),
-            // A first line of words is a header.
-            Err(_) if out.is_empty() && line_no == 0 => continue,
-            Err(e) => bail!("line {}: {e} in {line:?}", line_no + 1),
-        }
-    }
-    Ok(out)
+    lobes::table::read_table(path, cols).map_err(anyhow::Error::msg)
 }
 
 /// Turns an N x 6 table into normalised pairs. Zero or non-finite directions are errors naming

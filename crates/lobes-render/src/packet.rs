@@ -634,6 +634,7 @@ fn for_model(m: &Material, op: impl LaneOp) {
         Material::AshikhminShirley(b) => op.run(b),
         Material::KajiyaKay(b) => op.run(b),
         Material::Fakefur(b) => op.run(b),
+        Material::Measured(b) => op.run(b),
     }
 }
 

@@ -12,6 +12,7 @@ use crate::models::cook_torrance::{CookTorrance, Distribution, Fresnel, Shadowin
 use crate::models::fakefur::HairLayer;
 use crate::models::lafortune::{Lafortune, Lobe};
 use crate::models::lambert::Lambert;
+use crate::models::measured::Measured;
 use crate::models::ward::{Ward, WardVariant};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -155,6 +156,19 @@ impl<B: Bsdf + Copy> PairOp for Plain<B> {
     }
 }
 
+/// A measured material, through a reference: its tables are looked up, not vectorised, so the
+/// loop gains nothing from a copy of the data.
+#[derive(Clone, Copy)]
+struct Tabulated<'a>(&'a Measured);
+
+impl PairOp for Tabulated<'_> {
+    const READS_PREV: bool = false;
+    #[inline(always)]
+    fn apply(&self, wi: Vec3, wo: Vec3, _prev: Vec3) -> Vec3 {
+        self.0.eval(wi, wo)
+    }
+}
+
 /// Goldman's hair layer over a skin value already in the output.
 #[derive(Clone, Copy)]
 struct HairOverSkin(HairLayer);
@@ -258,6 +272,7 @@ fn eval_chunk(m: &Material, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
         Material::CookTorrance(b) => ct_chunk(b, wi, wo, out, cosine),
         Material::AshikhminShirley(b) => dispatch(Plain(*b), wi, wo, out, cosine),
         Material::KajiyaKay(b) => dispatch(Plain(*b), wi, wo, out, cosine),
+        Material::Measured(b) => dispatch(Tabulated(b), wi, wo, out, cosine),
         Material::Fakefur(b) => {
             // Two passes over the chunk: the skin's own loop, then the hair layer over it.
             let SoaMut { x, y, z } = out;

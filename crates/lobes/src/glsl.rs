@@ -148,6 +148,12 @@ pub fn library_source(model: &str) -> Option<String> {
 /// from the readers pass unless their fur is nested deeper.
 pub fn check(material: &Material) -> Result<(), GlslError> {
     let (layers, skin) = fur_layers(material);
+    if let Material::Measured(m) = skin {
+        return Err(GlslError(format!(
+            "measured material ({}): its tables have no GLSL form (an analytic model fitted to it has)",
+            m.file.display()
+        )));
+    }
     if layers.len() > FAKEFUR_MAX_LAYERS {
         return Err(GlslError(format!(
             "fake fur nested {} deep (fur over fur ...); the GLSL library holds at most {FAKEFUR_MAX_LAYERS} \
@@ -205,6 +211,7 @@ pub fn struct_name(material: &Material) -> &'static str {
         Material::AshikhminShirley(_) => "AshikhminShirley",
         Material::KajiyaKay(_) => "KajiyaKay",
         Material::Fakefur(_) => "Fakefur",
+        Material::Measured(_) => "Measured",
     }
 }
 
@@ -475,6 +482,8 @@ fn model_expr(b: &mut Builder, material: &Material) -> String {
         }
         Material::KajiyaKay(m) => vec![b.vec3("kd", m.kd), b.vec3("ks", m.ks), b.float("exponent", m.exponent)],
         Material::Fakefur(_) => return material_expr(b, material),
+        // `check` refuses these; the struct name alone makes any shader built anyway fail to compile.
+        Material::Measured(_) => Vec::new(),
     };
     format!("{}({})", struct_name(material), fields.join(", "))
 }

@@ -8,7 +8,9 @@
 //! - [`presets`]: published fits and hand-made materials.
 //! - [`batch`]: parallel SIMD evaluation over structure-of-arrays directions.
 //! - [`math`]: vectorisable `f32` pow / exp / log2.
+//! - [`measured`]: readers of measured reflectance (RGL `.bsdf`).
 //! - [`io`]: atomic file output (temporary file, then rename).
+//! - [`table`]: N x K tables of numbers from `.npy` and `.csv` files.
 //! - [`rng`]: the seeded PCG32 generator.
 
 pub mod albedo;
@@ -22,12 +24,14 @@ pub mod io;
 pub mod lighting;
 pub mod material;
 pub mod math;
+pub mod measured;
 pub mod microfacet;
 pub mod models;
 pub mod params;
 pub mod presets;
 pub mod rng;
 pub mod sampling;
+pub mod table;
 
 pub use bsdf::Bsdf;
 pub use frame::{Frame, FrameError};

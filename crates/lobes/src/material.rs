@@ -11,6 +11,7 @@ use crate::models::{
     kajiya_kay::{self, KajiyaKay},
     lafortune::{self, Lafortune},
     lambert::{self, Lambert},
+    measured::{self, Measured},
     phong::{self, Phong},
     ward::{self, Ward},
 };
@@ -32,6 +33,7 @@ pub const MODELS: &[&ModelInfo] = &[
     &ashikhmin_shirley::INFO,
     &kajiya_kay::INFO,
     &fakefur::INFO,
+    &measured::INFO,
 ];
 
 /// The model's info by name.
@@ -52,6 +54,7 @@ pub enum Material {
     AshikhminShirley(AshikhminShirley),
     KajiyaKay(KajiyaKay),
     Fakefur(Fakefur),
+    Measured(Measured),
 }
 
 impl Material {
@@ -103,6 +106,7 @@ impl Material {
             "ashikhmin_shirley" => Material::AshikhminShirley(AshikhminShirley::from_fields(&f)?),
             "kajiya_kay" => Material::KajiyaKay(KajiyaKay::from_fields(&f)?),
             "fakefur" => Material::Fakefur(Fakefur::from_fields(&f)?),
+            "measured" => Material::Measured(Measured::from_fields(&f)?),
             _ => unreachable!("every name in MODELS has a constructor"),
         })
     }
@@ -185,6 +189,7 @@ impl Material {
             Material::AshikhminShirley(_) => &ashikhmin_shirley::INFO,
             Material::KajiyaKay(_) => &kajiya_kay::INFO,
             Material::Fakefur(_) => &fakefur::INFO,
+            Material::Measured(_) => &measured::INFO,
         }
     }
 
@@ -215,6 +220,7 @@ macro_rules! each_model {
             Material::AshikhminShirley($m) => $body,
             Material::KajiyaKay($m) => $body,
             Material::Fakefur($m) => $body,
+            Material::Measured($m) => $body,
         }
     };
 }

@@ -21,6 +21,9 @@ pub enum Kind {
     Material,
     /// A list of tables, each validated against the given rows; the count within `min..=max`.
     List(&'static [Param]),
+    /// A path to a data file with one of these extensions; relative to the material or scene
+    /// file that names it (to the working directory for inline JSON).
+    File(&'static [&'static str]),
 }
 
 /// A parameter's default.
@@ -78,6 +81,10 @@ impl Param {
             Kind::Choice(words) => words.join(" / "),
             Kind::Material => "a preset name or a material table".to_string(),
             Kind::List(_) => format!("{} to {} entries", self.min, self.max),
+            Kind::File(exts) => {
+                let exts: Vec<String> = exts.iter().map(|e| format!(".{e}")).collect();
+                format!("a path to a {} file", exts.join(" / "))
+            }
         }
     }
 
@@ -141,6 +148,7 @@ fn kind_word(k: Kind) -> &'static str {
         Kind::Choice(_) => "choice",
         Kind::Material => "material",
         Kind::List(_) => "list",
+        Kind::File(_) => "file",
     }
 }
 
@@ -388,6 +396,32 @@ impl<'a> Fields<'a> {
             .enumerate()
             .map(|(i, item)| Fields::new(self.origin, &format!("{}{name}[{i}].", self.prefix), item, rows, &[]))
             .collect()
+    }
+
+    /// A [`Kind::File`] parameter: the path, resolved against the directory of the file the
+    /// material came from when the origin is a file, with an allowed extension.
+    pub fn path(&self, name: &str) -> Result<std::path::PathBuf, MaterialError> {
+        let p = self.param(name);
+        let Kind::File(exts) = p.kind else { panic!("`{name}` is not a file parameter") };
+        let given = match self.map.get(name) {
+            Some(Value::String(s)) if !s.trim().is_empty() => s,
+            Some(other) => {
+                return Err(
+                    self.err(name, format!("expected a file path, found {}; allowed {}", describe(other), p.allowed()))
+                );
+            }
+            None => return Err(self.missing(p)),
+        };
+        let path = std::path::Path::new(given);
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+        if !exts.contains(&ext) {
+            return Err(self.err(name, format!("{given:?} has no known extension; allowed {}", p.allowed())));
+        }
+        let origin = std::path::Path::new(self.origin);
+        Ok(match origin.parent() {
+            Some(dir) if path.is_relative() && origin.is_file() => dir.join(path),
+            _ => path.to_path_buf(),
+        })
     }
 
     /// Whether a key was given.

@@ -401,7 +401,7 @@ fn is_isotropic(m: &Material) -> bool {
         Material::Ward(w) => w.alpha_x == w.alpha_y,
         Material::CookTorrance(c) => c.alpha_x == c.alpha_y,
         Material::AshikhminShirley(a) => a.nu == a.nv,
-        Material::Banks(_) | Material::KajiyaKay(_) | Material::Fakefur(_) => false,
+        Material::Banks(_) | Material::KajiyaKay(_) | Material::Fakefur(_) | Material::Measured(_) => false,
     }
 }
 

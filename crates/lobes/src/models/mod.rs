@@ -8,5 +8,6 @@ pub mod fakefur;
 pub mod kajiya_kay;
 pub mod lafortune;
 pub mod lambert;
+pub mod measured;
 pub mod phong;
 pub mod ward;
