@@ -29,6 +29,12 @@ struct Cli {
 enum Cmd {
     /// Every model with its parameter table, and every preset with its source.
     List,
+    /// What a material is: its model and citation, and for measured data the file's own
+    /// description, kind and resolution.
+    Info {
+        /// Preset name, .toml/.json file, or inline JSON.
+        material: String,
+    },
     /// Evaluate f (or f cos_i) for one direction pair or a file of pairs.
     Eval {
         /// Preset name, .toml/.json file, or inline JSON.
@@ -239,6 +245,12 @@ fn main() {
 fn run(cli: Cli) -> Result<()> {
     match cli.cmd {
         Cmd::List => list(),
+        Cmd::Info { material } => {
+            for (key, value) in Material::from_source(&material)?.info_lines() {
+                println!("{key}: {value}");
+            }
+            Ok(())
+        }
         Cmd::Eval { material, wi, wo, dirs, output, cosine, gpu } => {
             let m = Material::from_source(&material)?;
             match (wi, wo, dirs, output) {

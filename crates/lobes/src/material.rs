@@ -193,6 +193,30 @@ impl Material {
         }
     }
 
+    /// What `lobes info` prints, as `(key, value)` lines: the model, its citation, reciprocity
+    /// and, for measured data, the file with what it says about itself (fake fur's skin under
+    /// `skin.` keys).
+    pub fn info_lines(&self) -> Vec<(String, String)> {
+        let info = self.info();
+        let mut lines = vec![
+            ("model".to_string(), format!("{} ({})", info.name, info.title)),
+            ("citation".to_string(), info.citation.to_string()),
+            ("reciprocal".to_string(), if self.is_reciprocal() { "yes" } else { "no" }.to_string()),
+        ];
+        match self {
+            Material::Measured(m) => {
+                lines.push(("file".into(), m.file.display().to_string()));
+                lines.push(("format".into(), m.data.format().to_string()));
+                lines.extend(m.data.describe());
+            }
+            Material::Fakefur(f) => {
+                lines.extend(f.skin.info_lines().into_iter().map(|(k, v)| (format!("skin.{k}"), v)));
+            }
+            _ => {}
+        }
+        lines
+    }
+
     /// Whether f(wi, wo) = f(wo, wi) for this material. Banks and Kajiya-Kay become reciprocal
     /// when their diffuse term is zero, fakefur when it has no hair over a reciprocal skin.
     pub fn is_reciprocal(&self) -> bool {
