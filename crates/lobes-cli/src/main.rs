@@ -13,7 +13,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use lobes::batch::{SoaVec, eval_batch};
 use lobes::params::Param;
-use lobes::{Bsdf, MODELS, Material};
+use lobes::{Bsdf, Material};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -318,7 +318,7 @@ fn eval_file(m: &Material, input: &std::path::Path, output: &std::path::Path, co
 
 fn list() -> Result<()> {
     println!("MODELS\n");
-    for m in MODELS {
+    for m in lobes::all_models() {
         println!("{} — {}", m.name, m.title);
         println!("  {}", m.citation);
         if let lobes::params::Reciprocity::NotReciprocal(why) = m.reciprocity {

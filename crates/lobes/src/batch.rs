@@ -401,6 +401,15 @@ mod tests {
             let json = serde_json::json!({"model": "cook_torrance", "distribution": d, "shadowing": g, "fresnel": f, "diffuse": 0.1});
             materials.push((format!("cook_torrance {d} {g} {f}"), Material::from_value(&json, "test").unwrap()));
         }
+        // A measured material (a small synthetic MERL file), through the same chunked loop.
+        let merl = std::env::temp_dir().join(format!("lobes-batch-{}.binary", std::process::id()));
+        std::fs::write(
+            &merl,
+            crate::measured::merl::encode([6, 4, 8], |c, [h, d, p]| (100 + c + h * 32 + d * 8 + p) as f64),
+        )
+        .unwrap();
+        let json = serde_json::json!({"model": "measured", "file": merl});
+        materials.push(("measured".into(), Material::from_value(&json, "test").unwrap()));
         for v in ["ward", "duer"] {
             materials.push((
                 format!("ward {v}"),

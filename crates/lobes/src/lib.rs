@@ -35,5 +35,5 @@ pub mod table;
 
 pub use bsdf::Bsdf;
 pub use frame::{Frame, FrameError};
-pub use material::{MODELS, Material};
+pub use material::{DATA_MODELS, MODELS, Material, all_models};
 pub use params::MaterialError;

@@ -21,7 +21,7 @@ use glam::Vec3;
 use serde_json::Value;
 use std::path::Path;
 
-/// Every model, in the order `lobes list` prints them.
+/// Every analytic model (a formula with parameters), in the order `lobes list` prints them.
 pub const MODELS: &[&ModelInfo] = &[
     &lambert::INFO,
     &phong::INFO,
@@ -33,12 +33,20 @@ pub const MODELS: &[&ModelInfo] = &[
     &ashikhmin_shirley::INFO,
     &kajiya_kay::INFO,
     &fakefur::INFO,
-    &measured::INFO,
 ];
+
+/// The models whose values come from a data file rather than a formula; `lobes list` prints them
+/// after [`MODELS`].
+pub const DATA_MODELS: &[&ModelInfo] = &[&measured::INFO];
+
+/// Every model: [`MODELS`], then [`DATA_MODELS`].
+pub fn all_models() -> impl Iterator<Item = &'static ModelInfo> {
+    MODELS.iter().chain(DATA_MODELS).copied()
+}
 
 /// The model's info by name.
 pub fn model_info(name: &str) -> Option<&'static ModelInfo> {
-    MODELS.iter().copied().find(|m| m.name == name)
+    all_models().find(|m| m.name == name)
 }
 
 /// A material: one model with its parameters.
@@ -78,7 +86,7 @@ impl Material {
             Value::Object(m) => m,
             other => return Err(err(at, format!("expected a material table, found {}", describe(other)))),
         };
-        let names: Vec<&str> = MODELS.iter().map(|m| m.name).collect();
+        let names: Vec<&str> = all_models().map(|m| m.name).collect();
         let name = match map.get("model") {
             Some(Value::String(s)) => s.as_str(),
             Some(other) => {

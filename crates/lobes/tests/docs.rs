@@ -1,6 +1,6 @@
 //! The docs stay in sync with the code.
 //!
-//! For every model in [`lobes::MODELS`], `docs/models/<name>.md` must hold exactly
+//! For every model in [`lobes::all_models`], `docs/models/<name>.md` must hold exactly
 //! `info.markdown_table()` between the lines `<!-- params:begin -->` and `<!-- params:end -->`,
 //! name the first author of the model's citation, and mention every parameter (in backticks,
 //! outside the generated table). `docs/README.md` must link every model page.
@@ -10,7 +10,6 @@
 //!
 //!     LOBES_BLESS=1 cargo test -p lobes --test docs
 
-use lobes::MODELS;
 use lobes::params::{Kind, ModelInfo, Param};
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -78,7 +77,7 @@ fn first_author_surname(citation: &str) -> &str {
 fn model_pages_hold_the_generated_parameter_tables() {
     let bless = blessing();
     let mut problems = Vec::new();
-    for info in MODELS {
+    for info in lobes::all_models() {
         let path = page_path(info);
         let text = match fs::read_to_string(&path) {
             Ok(t) => t,
@@ -119,7 +118,7 @@ fn model_pages_hold_the_generated_parameter_tables() {
 #[test]
 fn model_pages_name_the_first_author_and_every_parameter() {
     let mut problems = Vec::new();
-    for info in MODELS {
+    for info in lobes::all_models() {
         let path = page_path(info);
         let Ok(text) = fs::read_to_string(&path) else {
             problems.push(format!("{}: cannot read the page", path.display()));
@@ -158,7 +157,7 @@ fn docs_index_links_every_model_page() {
     let text =
         fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: cannot read the docs index ({e})", path.display()));
     let missing: Vec<&str> =
-        MODELS.iter().map(|m| m.name).filter(|name| !text.contains(&format!("](models/{name}.md)"))).collect();
+        lobes::all_models().map(|m| m.name).filter(|name| !text.contains(&format!("](models/{name}.md)"))).collect();
     assert!(
         missing.is_empty(),
         "{}: no link to the model pages of {missing:?} (write them as `[...](models/<name>.md)`)",

@@ -14,15 +14,16 @@
 //!
 //! `f(l, v) cos_l = max(0, rgb(s)) ndf(u_m) / (4 sigma(u_v))`, where `s = vndf^-1(u_m)`
 //!
-//! (the tables hold f times the light's cosine: the reference loader's `eval` is documented as
-//! "f_r * cos", Mitsuba's `measured` returns the same value as its cosine-weighted eval, and
-//! pbrt-v4's measured BxDF divides it by the cosine, as lobes does to get f) is the point of the unit square that the visible-NDF warp (conditioned on the viewing
+//! is the point of the unit square that the visible-NDF warp (conditioned on the viewing
 //! elevation and azimuth) maps to `u_m`; `rgb` is tabulated over that square per viewing
 //! direction and interpolated bilinearly (and linearly between viewing directions). For
 //! isotropic files `u_m` takes the azimuth relative to the viewer's, `phi_m - phi_v`, wrapped to
 //! [0, 1). Negative `rgb` values (out of gamut in the spectral source) are clamped to 0, as the
 //! reference does. The `ndf / (4 sigma)` factor applies when the file's `jacobian` flag is set
 //! (every published file sets it; Mitsuba honours the flag, the reference loader assumes it).
+//! The tables hold f times the light's cosine, so lobes divides by it: the reference loader
+//! documents its `eval` as "f_r * cos", Mitsuba's `measured` returns the same value from its
+//! (cosine-weighted) eval, and pbrt-v4's measured BxDF divides by the cosine too.
 //! Anisotropic files that store only a half or a quarter of the azimuths (`reduction` 2 or 4)
 //! are folded by the mirror symmetry they rely on, as Mitsuba does.
 //!
