@@ -69,7 +69,24 @@ pub fn measure_sampling(m: &Material, wo: &SoaVec, u: &SoaVec, runs: usize) -> f
     rates[rates.len() / 2]
 }
 
-pub fn run(materials: &[String], json: bool, pairs: usize, runs: usize, sampling: bool) -> Result<()> {
+/// Median M evals/s of `runs` timed evaluations of a fit's loss (`cbrt`, residuals and their sum
+/// of squares) of `m` on `data`, after one warm-up.
+pub fn measure_loss(m: &Material, data: &lobes::fit::FitData, runs: usize) -> Result<f64> {
+    let residuals = lobes::fit::Residuals::new(data, lobes::fit::Loss::Cbrt);
+    let mut rates = Vec::with_capacity(runs);
+    for r in 0..=runs {
+        let t = Instant::now();
+        residuals.rms(m).ok_or_else(|| anyhow::anyhow!("the loss of the material on its own pairs is not finite"))?;
+        let dt = t.elapsed().as_secs_f64();
+        if r > 0 {
+            rates.push(data.len() as f64 / dt / 1e6);
+        }
+    }
+    rates.sort_by(f64::total_cmp);
+    Ok(rates[rates.len() / 2])
+}
+
+pub fn run(materials: &[String], json: bool, pairs: usize, runs: usize, sampling: bool, loss: bool) -> Result<()> {
     anyhow::ensure!(pairs > 0 && runs > 0, "--pairs and --runs must be positive");
     let names: Vec<String> = if materials.is_empty() {
         lobes::presets::REPRESENTATIVE.iter().map(|s| s.to_string()).collect()
@@ -91,10 +108,18 @@ pub fn run(materials: &[String], json: bool, pairs: usize, runs: usize, sampling
     } else {
         None
     };
+    anyhow::ensure!(!(sampling && loss), "--sample and --loss time different things; give one");
     if !json {
-        let what = if sampling { "sampling" } else { "batch eval" };
+        let what = if sampling {
+            "sampling, {pairs} random pairs"
+        } else if loss {
+            "fit loss (cbrt), {pairs} fit pairs"
+        } else {
+            "batch eval, {pairs} random pairs"
+        }
+        .replace("{pairs}", &pairs.to_string());
         println!(
-            "{what}, {pairs} random pairs, {} threads, SIMD {:?}, median of {runs} runs",
+            "{what}, {} threads, SIMD {:?}, median of {runs} runs",
             rayon::current_num_threads(),
             lobes::batch::simd_level()
         );
@@ -102,6 +127,10 @@ pub fn run(materials: &[String], json: bool, pairs: usize, runs: usize, sampling
     for (name, m) in names.iter().zip(&mats) {
         let (rate, key, unit) = match &u {
             Some(u) => (measure_sampling(m, &wo, u, runs), "m_samples_per_s", "M samples/s"),
+            None if loss => {
+                let data = lobes::fit::FitData::from_material(m, pairs, 1).map_err(anyhow::Error::msg)?;
+                (measure_loss(m, &data, runs)?, "m_evals_per_s", "M evals/s")
+            }
             None => (measure(m, &wi, &wo, &mut out, runs), "m_evals_per_s", "M evals/s"),
         };
         if json {

@@ -5,6 +5,7 @@ mod bench;
 mod diff;
 mod dirs;
 mod export_glsl;
+mod fit;
 mod plot;
 mod render;
 mod sample;
@@ -127,6 +128,10 @@ enum Cmd {
         /// Time importance sampling (M samples/s) instead of evaluation.
         #[arg(long)]
         sample: bool,
+        /// Time a fit's loss instead (residuals of the material against itself on the fit's
+        /// pairs, cube-root loss): the throughput `lobes fit` gets from the batch evaluator.
+        #[arg(long)]
+        loss: bool,
         /// Frames per second of the GPU renderer: each material on a sphere lit by a point light,
         /// one sample per pixel per frame.
         #[arg(long)]
@@ -193,6 +198,10 @@ enum Cmd {
     },
     /// A self-contained GLSL fragment shader for MATERIAL with a point light (docs/glsl.md).
     ExportGlsl(export_glsl::Args),
+    /// Fit a model's parameters to measured data, a samples file or another material, by bounded
+    /// Levenberg-Marquardt from several starts; writes the fit as a material file (see
+    /// docs/fitting.md).
+    Fit(fit::Args),
     /// Compare two linear images (EXR): mean of B - A per channel, RMSE, mean and 99.9th
     /// percentile of |B - A|.
     Diff {
@@ -272,11 +281,11 @@ fn run(cli: Cli) -> Result<()> {
         Cmd::Albedo { material, phi, plot, samples, seed, json } => {
             albedo::run(&albedo::Args { material, phi, plot, samples, seed, json })
         }
-        Cmd::Bench { materials, json, pairs, runs, sample, gpu, size, frames } => {
+        Cmd::Bench { materials, json, pairs, runs, sample, loss, gpu, size, frames } => {
             if gpu {
                 bench::run_gpu(&materials, json, size, frames)
             } else {
-                bench::run(&materials, json, pairs, runs, sample)
+                bench::run(&materials, json, pairs, runs, sample, loss)
             }
         }
         Cmd::Plot { material, theta_i, phi_i, output, size, log } => {
@@ -287,6 +296,7 @@ fn run(cli: Cli) -> Result<()> {
             render::run(&render::Args { scene, output, spp, seed, threads, exposure, quiet, gpu })
         }
         Cmd::ExportGlsl(args) => export_glsl::run(&args),
+        Cmd::Fit(args) => fit::run(&args),
         Cmd::Gallery { output, spp, size, theta_i, phi_i, plot_size, log } => {
             plot::gallery(&output, theta_i, phi_i, plot_size, log, size, spp)
         }

@@ -14,6 +14,7 @@ mod backend;
 pub mod curves;
 mod draw;
 mod figure;
+pub mod fit_report;
 pub mod gallery;
 mod sample;
 

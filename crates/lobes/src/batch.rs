@@ -252,7 +252,10 @@ impl PairOp for AddLobe {
     const READS_PREV: bool = true;
     #[inline(always)]
     fn apply(&self, wi: Vec3, wo: Vec3, prev: Vec3) -> Vec3 {
-        if above(wi, wo) { prev + self.0.eval(wi, wo) } else { prev }
+        // The lobe is evaluated on every pair and then selected: a branch around it would keep
+        // the loop scalar.
+        let lobe = self.0.eval(wi, wo);
+        if above(wi, wo) { prev + lobe } else { prev }
     }
 }
 
@@ -358,6 +361,40 @@ fn dispatch<P: PairOp>(b: P, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
         SimdLevel::Baseline => {}
     }
     kernel(b, wi, wo, out, cosine)
+}
+
+/// `a[k] = op(a[k], b[k], c[k])` for every k, compiled for the same SIMD levels as the kernels
+/// (an elementwise pass after [`eval_batch`], such as a fit's residuals: `op` inlines into the
+/// widest loop the CPU runs).
+///
+/// # Panics
+/// If the slices differ in length (a caller bug).
+pub fn zip_map<O: Fn(f32, f32, f32) -> f32 + Copy>(op: O, a: &mut [f32], b: &[f32], c: &[f32]) {
+    assert!(a.len() == b.len() && a.len() == c.len(), "zip_map: slices differ in length");
+    #[inline(always)]
+    fn body<O: Fn(f32, f32, f32) -> f32 + Copy>(op: O, a: &mut [f32], b: &[f32], c: &[f32]) {
+        for ((a, b), c) in a.iter_mut().zip(b).zip(c) {
+            *a = op(*a, *b, *c);
+        }
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2,fma,bmi2")]
+        fn avx512<O: Fn(f32, f32, f32) -> f32 + Copy>(op: O, a: &mut [f32], b: &[f32], c: &[f32]) {
+            body(op, a, b, c)
+        }
+        #[target_feature(enable = "avx2,fma")]
+        fn avx2<O: Fn(f32, f32, f32) -> f32 + Copy>(op: O, a: &mut [f32], b: &[f32], c: &[f32]) {
+            body(op, a, b, c)
+        }
+        match simd_level() {
+            // SAFETY: the CPU supports the features these functions were compiled for.
+            SimdLevel::Avx512 => return unsafe { avx512(op, a, b, c) },
+            SimdLevel::Avx2 => return unsafe { avx2(op, a, b, c) },
+            SimdLevel::Baseline => {}
+        }
+    }
+    body(op, a, b, c)
 }
 
 #[cfg(test)]

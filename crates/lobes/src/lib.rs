@@ -14,10 +14,12 @@
 //! - [`rng`]: the seeded PCG32 generator.
 
 pub mod albedo;
+pub mod angles;
 pub mod batch;
 pub mod bsdf;
 pub mod chi2;
 pub mod envmap;
+pub mod fit;
 pub mod frame;
 pub mod glsl;
 pub mod io;
@@ -35,5 +37,5 @@ pub mod table;
 
 pub use bsdf::Bsdf;
 pub use frame::{Frame, FrameError};
-pub use material::{DATA_MODELS, MODELS, Material, all_models};
+pub use material::{DATA_MODELS, MODELS, Material, all_models, source_value};
 pub use params::MaterialError;

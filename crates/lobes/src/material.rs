@@ -49,6 +49,60 @@ pub fn model_info(name: &str) -> Option<&'static ModelInfo> {
     all_models().find(|m| m.name == name)
 }
 
+/// The material table a user typed (see [`Material::from_source`]), not yet validated, with the
+/// origin that names it in errors.
+pub fn source_value(source: &str) -> Result<(Value, String), MaterialError> {
+    let s = source.trim();
+    if s.starts_with('{') {
+        return Ok((json_value(s, "inline JSON")?, "inline JSON".into()));
+    }
+    let path = Path::new(s);
+    if s.ends_with(".toml") || s.ends_with(".json") || path.exists() {
+        return file_value(path);
+    }
+    match presets::find(s) {
+        Some(p) => Ok((p.value.clone(), format!("preset {s:?}"))),
+        None => Err(MaterialError {
+            origin: format!("material {s:?}"),
+            field: String::new(),
+            message: format!(
+                "not a preset, a .toml/.json file or inline JSON; presets: {}",
+                presets::names().join(", ")
+            ),
+        }),
+    }
+}
+
+/// The table of a `.toml` or `.json` material file, with the file as its origin.
+fn file_value(path: &Path) -> Result<(Value, String), MaterialError> {
+    let origin = path.display().to_string();
+    let err = |message: String| MaterialError { origin: origin.clone(), field: String::new(), message };
+    let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read the material file: {e}")))?;
+    let v = match path.extension().and_then(|e| e.to_str()) {
+        Some("json") => json_value(&text, &origin)?,
+        Some("toml") => toml_value(&text, &origin)?,
+        _ => return Err(err("material files end in .toml or .json".into())),
+    };
+    Ok((v, origin))
+}
+
+fn json_value(text: &str, origin: &str) -> Result<Value, MaterialError> {
+    serde_json::from_str(text).map_err(|e| MaterialError {
+        origin: origin.into(),
+        field: String::new(),
+        message: format!("invalid JSON: {e}"),
+    })
+}
+
+fn toml_value(text: &str, origin: &str) -> Result<Value, MaterialError> {
+    let t: toml::Table = text.parse().map_err(|e: toml::de::Error| MaterialError {
+        origin: origin.into(),
+        field: String::new(),
+        message: format!("invalid TOML: {}", e.to_string().trim_end()),
+    })?;
+    Ok(toml_to_json(toml::Value::Table(t)))
+}
+
 /// A material: one model with its parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Material {
@@ -121,41 +175,18 @@ impl Material {
 
     /// A material from JSON text.
     pub fn from_json_str(text: &str, origin: &str) -> Result<Material, MaterialError> {
-        let v: Value = serde_json::from_str(text).map_err(|e| MaterialError {
-            origin: origin.into(),
-            field: String::new(),
-            message: format!("invalid JSON: {e}"),
-        })?;
-        Material::from_value(&v, origin)
+        Material::from_value(&json_value(text, origin)?, origin)
     }
 
     /// A material from TOML text (line and column of syntax errors included).
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Material, MaterialError> {
-        let v: toml::Table = text.parse().map_err(|e: toml::de::Error| MaterialError {
-            origin: origin.into(),
-            field: String::new(),
-            message: format!("invalid TOML: {}", e.to_string().trim_end()),
-        })?;
-        Material::from_value(&toml_to_json(toml::Value::Table(v)), origin)
+        Material::from_value(&toml_value(text, origin)?, origin)
     }
 
     /// A material from a `.toml` or `.json` file.
     pub fn from_file(path: &Path) -> Result<Material, MaterialError> {
-        let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| MaterialError {
-            origin: origin.clone(),
-            field: String::new(),
-            message: format!("cannot read the material file: {e}"),
-        })?;
-        match path.extension().and_then(|e| e.to_str()) {
-            Some("json") => Material::from_json_str(&text, &origin),
-            Some("toml") => Material::from_toml_str(&text, &origin),
-            _ => Err(MaterialError {
-                origin,
-                field: String::new(),
-                message: "material files end in .toml or .json".into(),
-            }),
-        }
+        let (v, origin) = file_value(path)?;
+        Material::from_value(&v, &origin)
     }
 
     /// A preset by name.
@@ -166,22 +197,8 @@ impl Material {
     /// A material from what a user typed: inline JSON (starts with `{`), a file path (ends in
     /// `.toml` or `.json`, or exists), or a preset name.
     pub fn from_source(source: &str) -> Result<Material, MaterialError> {
-        let s = source.trim();
-        if s.starts_with('{') {
-            return Material::from_json_str(s, "inline JSON");
-        }
-        let path = Path::new(s);
-        if s.ends_with(".toml") || s.ends_with(".json") || path.exists() {
-            return Material::from_file(path);
-        }
-        Material::preset(s).ok_or_else(|| MaterialError {
-            origin: format!("material {s:?}"),
-            field: String::new(),
-            message: format!(
-                "not a preset, a .toml/.json file or inline JSON; presets: {}",
-                presets::names().join(", ")
-            ),
-        })
+        let (v, origin) = source_value(source)?;
+        Material::from_value(&v, &origin)
     }
 
     /// The model's info.

@@ -47,8 +47,11 @@ pub fn log2(x: f32) -> f32 {
 /// 2^x. Results below the smallest normal `f32` flush to 0 (they only ever weight a lobe tail).
 #[inline(always)]
 pub fn exp2(x: f32) -> f32 {
-    // Clamp so that the integer part fits the exponent field; 2^128 overflows to +inf below.
-    let xc = x.clamp(-127.0, 128.0);
+    // Clamp so that the integer part fits the exponent field; 2^128 overflows to +inf below. The
+    // floor of -126 keeps every intermediate product a normal float: results below 2^-126 are
+    // flushed by the select below anyway, and a subnormal intermediate costs a microcode assist
+    // (a clamped Lafortune lobe, 0^n, took that path on most pairs and ran 10x slower).
+    let xc = x.clamp(-126.0, 128.0);
     let i = (xc + 0.5).floor();
     let f = (xc - i) * LN_2; // |f| <= ln(2)/2
     // Taylor series of e^f to degree 7: truncation error below 6e-9 for |f| <= 0.347.
@@ -82,12 +85,15 @@ pub fn exp(x: f32) -> f32 {
 /// x^y for x >= 0 and y >= 0, with 0^0 = 1 and 0^y = 0 for y > 0 (what a clamped lobe needs).
 #[inline(always)]
 pub fn pow(x: f32, y: f32) -> f32 {
+    // Computed before the selects, not inside a branch: a branch around the polynomial keeps a
+    // loop that calls `pow` from vectorising.
+    let r = exp2(y * log2(x));
     if y == 0.0 {
         1.0
     } else if x <= 0.0 {
         0.0
     } else {
-        exp2(y * log2(x))
+        r
     }
 }
 

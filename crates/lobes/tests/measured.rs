@@ -350,3 +350,45 @@ fn bad_merl_files_name_the_file_and_field() {
     b[12 + 8 * 70..20 + 8 * 70].copy_from_slice(&f64::NAN.to_le_bytes());
     assert!(err(&b).contains("field `green`: value 6 of the green plane is NaN"), "{}", err(&b));
 }
+
+/// Every model fitted to every shared RGL material: no fit ends worse than its start, and for the
+/// best model of each material the fit's directional albedo is within 5% of the data's at
+/// theta_o up to 60 degrees. (Fewer pairs and starts than `lobes fit`'s defaults, to keep CI short.)
+#[test]
+fn every_model_fits_every_shared_material() {
+    use lobes::fit::{self, FitData, FitOptions, Space, SpaceOptions};
+    let Some(dir) = shared_dir() else { return };
+    let mut failures = Vec::new();
+    for path in shared_files(&dir) {
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let data_material = measured(&path);
+        let data = FitData::from_material(&data_material, 4096, 1).unwrap();
+        let opts = FitOptions { starts: 3, ..FitOptions::default() };
+        let mut best: Option<(String, fit::FitResult)> = None;
+        for (model, fixes) in fit::ALL_MODELS {
+            let label = fit::variant_label(model, fixes);
+            let fixes = fixes.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+            let space =
+                Space::new(model, &SpaceOptions { fixes, isotropic: data.isotropic, ..Default::default() }).unwrap();
+            let r = fit::fit(&data, &space, &opts, &|_| {}).unwrap_or_else(|e| panic!("{name} {label}: {e}"));
+            if r.loss > r.start_loss * (1.0 + 1e-6) {
+                failures.push(format!("{name} {label}: ended at {} above its start {}", r.loss, r.start_loss));
+            }
+            if best.as_ref().is_none_or(|b| r.loss < b.1.loss) {
+                best = Some((label, r));
+            }
+        }
+        let (label, r) = best.unwrap();
+        for theta in [0.0f32, 30.0, 45.0, 60.0] {
+            let wo = Vec3::new(theta.to_radians().sin(), 0.0, theta.to_radians().cos());
+            let a = lobes::albedo::directional_albedo(&data_material, wo, 400_000, 3).mean;
+            let b = lobes::albedo::directional_albedo(&r.material, wo, 400_000, 3).mean;
+            let err = ((b - a) / a).abs().max_element();
+            if err > 0.05 {
+                failures.push(format!("{name}: best model {label}: albedo at {theta} degrees {b} vs data {a}"));
+            }
+        }
+        eprintln!("{name}: best {label}, loss {:.5}", r.loss);
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

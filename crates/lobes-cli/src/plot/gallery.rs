@@ -12,7 +12,7 @@
 //!
 //! Every file is encoded in memory and written atomically.
 
-mod pages;
+pub mod pages;
 mod plots;
 pub mod studio;
 

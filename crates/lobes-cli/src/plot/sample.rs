@@ -1,5 +1,5 @@
-//! What the plots evaluate: directions from angles, the Rusinkiewicz half/difference
-//! parameterisation, and a checked evaluator that refuses to paint NaN, inf or negative values.
+//! What the plots evaluate: directions from angles (from [`lobes::angles`]) and a checked
+//! evaluator that refuses to paint NaN, inf or negative values.
 
 use anyhow::{Result, bail};
 use glam::Vec3;
@@ -7,29 +7,7 @@ use lobes::batch::{SoaVec, eval_batch};
 use lobes::{Bsdf, Material};
 use std::cell::Cell;
 
-/// The unit direction with polar angle `theta` (from the normal) and azimuth `phi` (from the
-/// tangent T toward B), both in radians, in the local frame x = T, y = B, z = N.
-pub fn spherical(theta: f32, phi: f32) -> Vec3 {
-    let s = theta.sin();
-    Vec3::new(s * phi.cos(), s * phi.sin(), theta.cos())
-}
-
-/// Rusinkiewicz (1998) half/difference angles to the pair (wi, wo), all angles in radians.
-///
-/// h = spherical(theta_h, phi_h); d = spherical(theta_d, phi_d) is wi expressed in the frame whose
-/// pole is h, that is wi = Rz(phi_h) Ry(theta_h) d; wo is wi reflected about h.
-pub fn half_diff_to_dirs(theta_h: f32, phi_h: f32, theta_d: f32, phi_d: f32) -> (Vec3, Vec3) {
-    let (sh, ch) = theta_h.sin_cos();
-    let (sp, cp) = phi_h.sin_cos();
-    let h = Vec3::new(sh * cp, sh * sp, ch);
-    // Rz(phi_h) Ry(theta_h) applied to the x and y axes.
-    let t = Vec3::new(ch * cp, ch * sp, -sh);
-    let b = Vec3::new(-sp, cp, 0.0);
-    let d = spherical(theta_d, phi_d);
-    let wi = t * d.x + b * d.y + h * d.z;
-    let wo = 2.0 * wi.dot(h) * h - wi;
-    (wi, wo)
-}
+pub use lobes::angles::{half_diff_to_dirs, spherical};
 
 /// A material evaluator that records every value that breaks the frame contract (NaN, infinite
 /// or negative) instead of letting it reach a pixel. A plot asks [`Probe::finish`] before it

@@ -1,0 +1,546 @@
+//! Fitting a model to any material: measured data, a samples file, or another model.
+//!
+//! A fit is three pieces: [`FitData`] (direction pairs and the data's f there), a [`Space`] (the
+//! model's free parameters, bounds and coordinates) and a [`Loss`]. [`fit`] minimises the loss by
+//! bounded Levenberg-Marquardt ([`lm`]) from several starts and keeps the best. Every residual
+//! evaluation goes through the batch SIMD evaluator ([`crate::batch::eval_batch`]).
+//!
+//! Derivatives are central differences in the space's coordinates. Forward-mode dual numbers
+//! would need every model written over a generic number type; the models are written over `f32`
+//! lanes so that one source serves the SIMD batch path, the renderer and the GLSL cross-check, so
+//! the fitter differentiates numerically instead. It exploits the Jacobian's structure: an RGB
+//! component of a parameter changes only its own channel of f (a property every model has, tested
+//! in `tests/fit.rs`), so the three components of one parameter are perturbed in one evaluation,
+//! and `J^T J` is assembled from per-channel blocks.
+//!
+//! The method, its losses and the measured results are described in `docs/fitting.md`.
+
+pub mod data;
+pub mod lm;
+pub mod space;
+
+pub use data::FitData;
+pub use space::{Space, SpaceOptions};
+
+use crate::batch::{SoaVec, eval_batch, zip_map};
+use crate::material::Material;
+use crate::math;
+use crate::rng::Rng;
+use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
+use serde_json::Value;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+/// What a fit minimises: the RMS over all pairs and channels of `T(f_fit) - T(f_data)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Loss {
+    /// `T = (f cos_i)^(1/3)`: Fores, Ferwerda & Gu 2012 found the cube-root metric the closest to
+    /// perceived differences.
+    Cbrt,
+    /// `T = f cos_i`: the cosine-weighted RMS of Ngan, Durand & Matusik 2005.
+    Ngan,
+    /// `T = ln(1 + f cos_i)`: Low, Kronander, Ynnerman & Unger 2012.
+    Log,
+    /// `T = f`: plain least squares on the BRDF value, dominated by the specular peak.
+    L2,
+}
+
+impl Loss {
+    pub const ALL: [Loss; 4] = [Loss::Cbrt, Loss::Ngan, Loss::Log, Loss::L2];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Loss::Cbrt => "cbrt",
+            Loss::Ngan => "ngan",
+            Loss::Log => "log",
+            Loss::L2 => "l2",
+        }
+    }
+
+    /// What it is, with its citation.
+    pub fn description(self) -> &'static str {
+        match self {
+            Loss::Cbrt => "RMS of (f cos_i)^(1/3), Fores, Ferwerda & Gu 2012",
+            Loss::Ngan => "cosine-weighted RMS of f, Ngan, Durand & Matusik 2005",
+            Loss::Log => "RMS of ln(1 + f cos_i), Low et al. 2012",
+            Loss::L2 => "RMS of f",
+        }
+    }
+
+    pub fn parse(s: &str) -> Result<Loss, String> {
+        Loss::ALL
+            .into_iter()
+            .find(|l| l.name() == s)
+            .ok_or_else(|| format!("unknown loss {s:?}; losses: {}", Loss::ALL.map(Loss::name).join(", ")))
+    }
+
+    /// `out[k] = T(f[k], cos[k]) - t[k]` (with `t` zero: the compressed values themselves),
+    /// through [`zip_map`] so that the pass vectorises.
+    fn residuals(self, f: &mut [f32], cos: &[f32], t: &[f32]) {
+        const THIRD: f32 = 1.0 / 3.0;
+        match self {
+            Loss::Cbrt => zip_map(|f, c, t| math::pow(f * c, THIRD) - t, f, cos, t),
+            Loss::Ngan => zip_map(|f, c, t| f * c - t, f, cos, t),
+            Loss::Log => zip_map(|f, c, t| math::log2(1.0 + f * c) * std::f32::consts::LN_2 - t, f, cos, t),
+            Loss::L2 => zip_map(|f, _, t| f - t, f, cos, t),
+        }
+    }
+}
+
+/// How a fit runs.
+#[derive(Debug, Clone, Copy)]
+pub struct FitOptions {
+    pub loss: Loss,
+    /// Starts: the space's own start, then `starts - 1` drawn with `seed` ([`Space::random_start`]).
+    pub starts: usize,
+    pub seed: u64,
+    pub settings: lm::Settings,
+}
+
+/// Starts a fit makes unless told otherwise.
+pub const DEFAULT_STARTS: usize = 8;
+
+impl Default for FitOptions {
+    fn default() -> FitOptions {
+        FitOptions { loss: Loss::Cbrt, starts: DEFAULT_STARTS, seed: 1, settings: lm::Settings::default() }
+    }
+}
+
+/// Where a running fit is.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    /// The start being run, from 1.
+    pub start: usize,
+    pub starts: usize,
+    pub iteration: usize,
+    pub max_iterations: usize,
+    /// The best loss so far over all starts.
+    pub best: f64,
+}
+
+/// How one start ended.
+#[derive(Debug, Clone, Copy)]
+pub struct StartOutcome {
+    pub start_loss: f64,
+    pub loss: f64,
+    pub iterations: usize,
+}
+
+/// A finished fit.
+#[derive(Debug, Clone)]
+pub struct FitResult {
+    /// The fitted material table, numbers rounded to 6 significant digits: what FIT.toml holds.
+    pub value: Value,
+    pub material: Material,
+    /// The loss of `material` (the rounded table) and its per-channel RMS.
+    pub loss: f64,
+    pub rms: [f64; 3],
+    /// The loss at the first start (the defaults, or `--init`).
+    pub start_loss: f64,
+    pub best_start: usize,
+    pub starts: Vec<StartOutcome>,
+    /// BRDF evaluations made, and the wall time of the whole fit.
+    pub evaluations: u64,
+    pub seconds: f64,
+}
+
+/// The data side of a loss: the targets `T(f_data)` and the residuals of a material.
+pub struct Residuals<'a> {
+    data: &'a FitData,
+    loss: Loss,
+    target: SoaVec,
+    evaluations: AtomicU64,
+}
+
+/// A [`Residuals`] over a [`Space`]: the least-squares problem [`lm`] solves.
+struct Objective<'a> {
+    space: &'a Space,
+    res: Residuals<'a>,
+}
+
+/// Central-difference step in a slot's coordinate: 1e-3 of its size (at least 1e-3). The models
+/// evaluate in f32 with elementary functions good to ~2e-6, so a smaller step drowns the difference
+/// in rounding; the truncation error of a central difference of this step is ~1e-6 relative for
+/// smooth terms and ~(n h)^2 / 6 for a Lafortune lobe of exponent n (0.5% at n = 180).
+fn step(u: f64) -> f64 {
+    1e-3 * u.abs().max(1.0)
+}
+
+impl<'a> Residuals<'a> {
+    pub fn new(data: &'a FitData, loss: Loss) -> Residuals<'a> {
+        let mut target = data.f.clone();
+        let zero = vec![0.0; data.len()];
+        for t in [&mut target.x, &mut target.y, &mut target.z] {
+            loss.residuals(t, &data.wi.z, &zero);
+        }
+        Residuals { data, loss, target, evaluations: AtomicU64::new(0) }
+    }
+
+    /// The residuals of `m` into `out` (per channel); half their sum of squares, or `None` when
+    /// one is not finite.
+    fn residuals(&self, m: &Material, out: &mut SoaVec) -> Option<f64> {
+        let d = self.data;
+        eval_batch(m, d.wi.view(), d.wo.view(), out.view_mut(), false);
+        self.evaluations.fetch_add(d.len() as u64, Ordering::Relaxed);
+        let loss = self.loss;
+        let mut sum = 0.0f64;
+        for (r, t) in [(&mut out.x, &self.target.x), (&mut out.y, &self.target.y), (&mut out.z, &self.target.z)] {
+            loss.residuals(r, &d.wi.z, t);
+            sum += sum_squares(r);
+        }
+        (sum.is_finite()).then_some(0.5 * sum)
+    }
+
+    fn cost_of(&self, m: &Material) -> Option<f64> {
+        self.residuals(m, &mut SoaVec::zeros(self.data.len()))
+    }
+
+    /// RMS over all residuals, and per channel, of `m`; `None` when a value is not finite.
+    pub fn rms(&self, m: &Material) -> Option<(f64, [f64; 3])> {
+        let mut r = SoaVec::zeros(self.data.len());
+        let total = self.residuals(m, &mut r)?;
+        let n = self.data.len() as f64;
+        let ch = [&r.x, &r.y, &r.z].map(|c| (sum_squares(c) / n).sqrt());
+        Some(((2.0 * total / (3.0 * n)).sqrt(), ch))
+    }
+
+    fn loss_of_cost(&self, cost: f64) -> f64 {
+        (2.0 * cost / (3.0 * self.data.len() as f64)).sqrt()
+    }
+}
+
+/// Sum of squares in f64, in eight partial sums so the loop vectorises.
+fn sum_squares(r: &[f32]) -> f64 {
+    let mut acc = [0.0f64; 8];
+    let chunks = r.chunks_exact(8);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for j in 0..8 {
+            acc[j] += f64::from(c[j]) * f64::from(c[j]);
+        }
+    }
+    acc.iter().sum::<f64>() + rest.iter().map(|&x| f64::from(x) * f64::from(x)).sum::<f64>()
+}
+
+fn dot(a: &[f32], b: &[f32]) -> f64 {
+    let mut acc = [0.0f64; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let rest: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(&x, &y)| f64::from(x) * f64::from(y)).sum();
+    for (x, y) in ca.zip(cb) {
+        for j in 0..8 {
+            acc[j] += f64::from(x[j]) * f64::from(y[j]);
+        }
+    }
+    acc.iter().sum::<f64>() + rest
+}
+
+fn channel(s: &SoaVec, c: usize) -> &[f32] {
+    [&s.x, &s.y, &s.z][c]
+}
+
+impl lm::Problem for Objective<'_> {
+    fn cost(&self, u: &[f64]) -> Option<f64> {
+        self.res.cost_of(&self.space.material(u).ok()?)
+    }
+
+    fn normal_equations(&self, u: &[f64]) -> Option<(f64, DMatrix<f64>, DVector<f64>)> {
+        let (space, res) = (self.space, &self.res);
+        let n = res.data.len();
+        let mut r = SoaVec::zeros(n);
+        let cost = res.residuals(&space.material(u).ok()?, &mut r)?;
+        let (lo, hi) = space.bounds();
+        // One column per slot, from one pair of evaluations per group.
+        let columns: Vec<(usize, SoaVec)> = space
+            .groups
+            .par_iter()
+            .flat_map_iter(|group| {
+                let (mut up, mut down) = (u.to_vec(), u.to_vec());
+                for &i in group {
+                    up[i] = (u[i] + step(u[i])).min(hi[i]);
+                    down[i] = (u[i] - step(u[i])).max(lo[i]);
+                }
+                let eval = |p: &[f64]| {
+                    let mut out = SoaVec::zeros(n);
+                    let m = space.material(p).ok()?;
+                    res.residuals(&m, &mut out)?;
+                    Some(out)
+                };
+                // Where the model refuses one side (a Lafortune lobe past its peak limit), the
+                // difference is one-sided from `u`; where it refuses both, the column is zero
+                // and the step leaves those parameters alone.
+                let (plus, minus, up, down) = match (eval(&up), eval(&down)) {
+                    (Some(p), Some(m)) => (p, m, up, down),
+                    (Some(p), None) => (p, r.clone(), up, u.to_vec()),
+                    (None, Some(m)) => (r.clone(), m, u.to_vec(), down),
+                    (None, None) => (r.clone(), r.clone(), u.to_vec(), u.to_vec()),
+                };
+                group
+                    .iter()
+                    .map(|&i| {
+                        let width = up[i] - down[i];
+                        let mut col = SoaVec::zeros(n);
+                        if width > 0.0 {
+                            for c in channels(space.slots[i].channel) {
+                                let (p, m) = (channel(&plus, c), channel(&minus, c));
+                                let out = [&mut col.x, &mut col.y, &mut col.z][c].as_mut_slice();
+                                for k in 0..n {
+                                    out[k] = ((f64::from(p[k]) - f64::from(m[k])) / width) as f32;
+                                }
+                            }
+                        }
+                        (i, col)
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let dim = space.slots.len();
+        let mut cols: Vec<Option<SoaVec>> = vec![None; dim];
+        for (i, c) in columns {
+            cols[i] = Some(c);
+        }
+        let cols: Vec<SoaVec> = cols.into_iter().map(|c| c.expect("every slot is in one group")).collect();
+        let entries: Vec<(usize, usize, f64)> = (0..dim)
+            .into_par_iter()
+            .flat_map_iter(|i| {
+                let cols = &cols;
+                (i..dim).map(move |j| {
+                    let (ci, cj) = (space.slots[i].channel, space.slots[j].channel);
+                    let sum = channels(ci)
+                        .filter(|c| cj.is_none_or(|cj| cj == *c))
+                        .map(|c| dot(channel(&cols[i], c), channel(&cols[j], c)))
+                        .sum();
+                    (i, j, sum)
+                })
+            })
+            .collect();
+        let mut a = DMatrix::zeros(dim, dim);
+        for (i, j, s) in entries {
+            a[(i, j)] = s;
+            a[(j, i)] = s;
+        }
+        let g = DVector::from_iterator(
+            dim,
+            (0..dim).map(|i| channels(space.slots[i].channel).map(|c| dot(channel(&cols[i], c), channel(&r, c))).sum()),
+        );
+        Some((cost, a, g))
+    }
+}
+
+fn channels(c: Option<usize>) -> impl Iterator<Item = usize> {
+    let (a, b) = match c {
+        Some(c) => (c, c + 1),
+        None => (0, 3),
+    };
+    a..b
+}
+
+/// The material a fit's DATA names: a measured or samples file (by its extension, see
+/// [`crate::measured::EXTENSIONS`]) or any material source ([`Material::from_source`]).
+pub fn data_material(source: &str) -> Result<Material, crate::MaterialError> {
+    let ext = std::path::Path::new(source.trim()).extension().and_then(|e| e.to_str()).unwrap_or("");
+    if crate::measured::EXTENSIONS.contains(&ext) {
+        let table = serde_json::json!({ "model": "measured", "file": source.trim() });
+        return Material::from_value(&table, "the fit's data");
+    }
+    Material::from_source(source)
+}
+
+/// The loss of `m` on `data` and its per-channel RMS; `None` when a value is not finite.
+pub fn loss_of(m: &Material, data: &FitData, loss: Loss) -> Option<(f64, [f64; 3])> {
+    Residuals::new(data, loss).rms(m)
+}
+
+/// Bands of theta_i (degrees) in a report's error table, up to the fit's 80-degree cut.
+pub const ERROR_BANDS: [(f32, f32); 4] = [(0.0, 20.0), (20.0, 40.0), (40.0, 60.0), (60.0, 80.0)];
+
+/// One row of the error table: a theta_i band, its pairs, and the loss and per-channel RMS there
+/// (`None` where the band holds no pair).
+pub struct BandError {
+    pub band: (f32, f32),
+    pub pairs: usize,
+    pub error: Option<(f64, [f64; 3])>,
+}
+
+/// `m`'s loss on `data`, band by band of theta_i ([`ERROR_BANDS`]).
+pub fn error_table(m: &Material, data: &FitData, loss: Loss) -> Vec<BandError> {
+    ERROR_BANDS
+        .iter()
+        .map(|&(lo, hi)| {
+            let keep: Vec<usize> = (0..data.len())
+                .filter(|&k| {
+                    let t = data.wi.z[k].clamp(-1.0, 1.0).acos().to_degrees();
+                    t >= lo && (t < hi || (hi == ERROR_BANDS[3].1 && t <= hi))
+                })
+                .collect();
+            let pick = |s: &SoaVec| keep.iter().map(|&k| s.get(k)).collect::<Vec<_>>();
+            let error =
+                FitData::from_pairs(&pick(&data.wi), &pick(&data.wo), &pick(&data.f), data.isotropic, String::new())
+                    .ok()
+                    .and_then(|d| loss_of(m, &d, loss));
+            BandError { band: (lo, hi), pairs: keep.len(), error }
+        })
+        .collect()
+}
+
+/// Fits `space` to `data`. `progress` is called after every iteration.
+pub fn fit(
+    data: &FitData,
+    space: &Space,
+    opts: &FitOptions,
+    progress: &(dyn Fn(&Progress) + Sync),
+) -> Result<FitResult, String> {
+    let clock = Instant::now();
+    if opts.starts == 0 {
+        return Err("--starts must be at least 1".into());
+    }
+    let objective = Objective { space, res: Residuals::new(data, opts.loss) };
+    let res = &objective.res;
+    let (lo, hi) = space.bounds();
+    let mut rng = Rng::new(opts.seed ^ 0x5eed_f17);
+    let first = space.start();
+    let mut starts: Vec<Vec<f64>> = vec![first.clone()];
+    starts.extend((1..opts.starts).map(|_| space.random_start(&mut rng)));
+    let mut best: Option<(usize, lm::Outcome)> = None;
+    let mut outcomes = Vec::new();
+    for (s, u0) in starts.iter().enumerate() {
+        let unusable = StartOutcome { start_loss: f64::INFINITY, loss: f64::INFINITY, iterations: 0 };
+        let Some(start_cost) = lm::Problem::cost(&objective, u0) else {
+            if s == 0 {
+                return Err(format!(
+                    "the {} fit's start gives non-finite values on the data ({})",
+                    space.model.name, data.sampling
+                ));
+            }
+            outcomes.push(unusable);
+            continue;
+        };
+        let best_so_far = best.as_ref().map_or(f64::INFINITY, |b| b.1.cost).min(start_cost);
+        let report = |iteration: usize, cost: f64| {
+            progress(&Progress {
+                start: s + 1,
+                starts: opts.starts,
+                iteration,
+                max_iterations: opts.settings.max_iterations,
+                best: res.loss_of_cost(best_so_far.min(cost)),
+            })
+        };
+        let Some(out) = lm::minimise(&objective, u0, &lo, &hi, opts.settings, report) else {
+            outcomes.push(unusable);
+            continue;
+        };
+        outcomes.push(StartOutcome {
+            start_loss: res.loss_of_cost(start_cost),
+            loss: res.loss_of_cost(out.cost),
+            iterations: out.iterations,
+        });
+        if best.as_ref().is_none_or(|b| out.cost < b.1.cost) {
+            best = Some((s, out));
+        }
+    }
+    let (best_start, out) = best.ok_or("no start of the fit could be evaluated")?;
+    let start_loss = outcomes[0].start_loss;
+    let value = space.rounded_value(&out.u);
+    let material = Material::from_value(&value, "the fitted material").map_err(|e| e.to_string())?;
+    let (loss, rms) = res.rms(&material).ok_or("the fitted material gives non-finite values")?;
+    Ok(FitResult {
+        value,
+        material,
+        loss,
+        rms,
+        start_loss,
+        best_start,
+        starts: outcomes,
+        evaluations: res.evaluations.load(Ordering::Relaxed),
+        seconds: clock.elapsed().as_secs_f64(),
+    })
+}
+
+/// The model variants `lobes fit --all-models` ranks: every fittable model, Ward in each
+/// normalisation and Cook-Torrance with each distribution (Schlick Fresnel, separable Smith, a
+/// diffuse term), Lafortune with [`space::DEFAULT_LOBES`] lobes.
+pub const ALL_MODELS: &[(&str, &[(&str, &str)])] = &[
+    ("lambert", &[]),
+    ("phong", &[]),
+    ("blinn_phong", &[]),
+    ("lafortune", &[]),
+    ("ward", &[("variant", "ward")]),
+    ("ward", &[("variant", "duer")]),
+    ("ward", &[("variant", "balanced")]),
+    ("cook_torrance", &[("distribution", "beckmann")]),
+    ("cook_torrance", &[("distribution", "ggx")]),
+    ("ashikhmin_shirley", &[]),
+    ("banks", &[]),
+    ("kajiya_kay", &[]),
+];
+
+/// A variant's name as the ranking prints it: the model, then its fixed choices (`ward duer`).
+pub fn variant_label(model: &str, fixes: &[(&str, &str)]) -> String {
+    std::iter::once(model).chain(fixes.iter().map(|f| f.1)).collect::<Vec<_>>().join(" ")
+}
+
+/// A material table's numbers at 4 significant digits, without its `model` key, as one line.
+pub fn compact_parameters(v: &Value) -> String {
+    fn round(v: &Value) -> Value {
+        match v {
+            Value::Number(n) => {
+                let x = n.as_f64().unwrap_or(f64::NAN);
+                serde_json::json!(format!("{x:.3e}").parse::<f64>().unwrap_or(x))
+            }
+            Value::Array(a) => Value::Array(a.iter().map(round).collect()),
+            Value::Object(m) => {
+                Value::Object(m.iter().filter(|(k, _)| *k != "model").map(|(k, v)| (k.clone(), round(v))).collect())
+            }
+            other => other.clone(),
+        }
+    }
+    round(v).to_string()
+}
+
+/// The `--all-models` ranking as a Markdown table, best first (`rows` in the order given).
+pub fn ranking_table(rows: &[(String, FitResult)]) -> String {
+    let mut s = String::from(
+        "| rank | model | loss | RMS r, g, b | time (s) | parameters |\n| --- | --- | --- | --- | --- | --- |\n",
+    );
+    for (k, (label, r)) in rows.iter().enumerate() {
+        s.push_str(&format!(
+            "| {} | {label} | {:.5} | {:.4}, {:.4}, {:.4} | {:.2} | `{}` |\n",
+            k + 1,
+            r.loss,
+            r.rms[0],
+            r.rms[1],
+            r.rms[2],
+            r.seconds,
+            compact_parameters(&r.value)
+        ));
+    }
+    s
+}
+
+/// A FIT.toml: a comment block (`header`, one line each), then the fitted material table.
+pub fn fit_toml(result: &FitResult, header: &[String]) -> String {
+    let mut s: String = header.iter().map(|l| format!("# {l}\n")).collect();
+    s.push_str(&toml::to_string(&result.value).expect("a material table is TOML-shaped"));
+    s
+}
+
+/// The comment block of a FIT.toml: what was fitted to what, how, and how well.
+pub fn fit_header(data_name: &str, data: &FitData, space: &Space, opts: &FitOptions, r: &FitResult) -> Vec<String> {
+    let fixed = if space.fixed.is_empty() { "none".to_string() } else { space.fixed.join(", ") };
+    vec![
+        format!("lobes {} fit", env!("CARGO_PKG_VERSION")),
+        format!("data: {data_name} ({})", data.sampling),
+        format!("model: {} ({} free numbers; fixed: {fixed})", space.model.name, space.slots.len()),
+        format!("loss: {} ({})", opts.loss.name(), opts.loss.description()),
+        format!("final loss: {:.6} (start {:.6})", r.loss, r.start_loss),
+        format!("per-channel RMS: r {:.6}, g {:.6}, b {:.6}", r.rms[0], r.rms[1], r.rms[2]),
+        format!(
+            "starts: {} (seed {}), best: start {} after {} iterations",
+            opts.starts,
+            opts.seed,
+            r.best_start + 1,
+            r.starts[r.best_start].iterations
+        ),
+        format!("time: {:.2} s, {:.1} M BRDF evaluations", r.seconds, r.evaluations as f64 / 1e6),
+    ]
+}
