@@ -236,13 +236,26 @@ fn ct_fresnel<const D: u8, const S: u8>(m: &CookTorrance, wi: Soa, wo: Soa, out:
 /// would not vectorise. The passes add the terms in the same order as [`Bsdf::eval`], so the
 /// results are identical.
 fn lafortune_chunk(m: &Lafortune, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
-    let SoaMut { x, y, z } = out;
     let last = m.lobes.len() - 1;
-    dispatch(Plain(Lambert { albedo: m.diffuse }), wi, wo, SoaMut { x: &mut *x, y: &mut *y, z: &mut *z }, false);
-    for (k, lobe) in m.lobes.iter().enumerate() {
-        dispatch(AddLobe(*lobe), wi, wo, SoaMut { x: &mut *x, y: &mut *y, z: &mut *z }, cosine && k == last);
+    let SoaMut { x, y, z } = out;
+    // The passes run block by block, so that a block's directions and values stay in the L1/L2
+    // cache from one lobe's pass to the next instead of streaming the whole chunk from memory
+    // once per lobe.
+    for (b, ((x, y), z)) in
+        x.chunks_mut(LOBE_BLOCK).zip(y.chunks_mut(LOBE_BLOCK)).zip(z.chunks_mut(LOBE_BLOCK)).enumerate()
+    {
+        let r = b * LOBE_BLOCK..b * LOBE_BLOCK + x.len();
+        let wi = Soa { x: &wi.x[r.clone()], y: &wi.y[r.clone()], z: &wi.z[r.clone()] };
+        let wo = Soa { x: &wo.x[r.clone()], y: &wo.y[r.clone()], z: &wo.z[r] };
+        dispatch(Plain(Lambert { albedo: m.diffuse }), wi, wo, SoaMut { x: &mut *x, y: &mut *y, z: &mut *z }, false);
+        for (k, lobe) in m.lobes.iter().enumerate() {
+            dispatch(AddLobe(*lobe), wi, wo, SoaMut { x: &mut *x, y: &mut *y, z: &mut *z }, cosine && k == last);
+        }
     }
 }
+
+/// Pairs per block of the Lafortune passes: 1024 pairs of directions and values are 36 KiB.
+const LOBE_BLOCK: usize = 1024;
 
 /// One Lafortune lobe added to the value already in the output.
 #[derive(Clone, Copy)]
@@ -363,28 +376,34 @@ fn dispatch<P: PairOp>(b: P, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
     kernel(b, wi, wo, out, cosine)
 }
 
+/// An elementwise operation for [`zip_map`]. Like [`PairOp`], `apply` is `#[inline(always)]` in
+/// every implementation: a closure would be compiled on its own, outside the SIMD-enabled loop
+/// (and its `floor` would become a call into the C library).
+pub trait Elementwise: Copy {
+    fn apply(&self, a: f32, b: f32, c: f32) -> f32;
+}
+
 /// `a[k] = op(a[k], b[k], c[k])` for every k, compiled for the same SIMD levels as the kernels
-/// (an elementwise pass after [`eval_batch`], such as a fit's residuals: `op` inlines into the
-/// widest loop the CPU runs).
+/// (an elementwise pass after [`eval_batch`], such as a fit's residuals).
 ///
 /// # Panics
 /// If the slices differ in length (a caller bug).
-pub fn zip_map<O: Fn(f32, f32, f32) -> f32 + Copy>(op: O, a: &mut [f32], b: &[f32], c: &[f32]) {
+pub fn zip_map<O: Elementwise>(op: O, a: &mut [f32], b: &[f32], c: &[f32]) {
     assert!(a.len() == b.len() && a.len() == c.len(), "zip_map: slices differ in length");
     #[inline(always)]
-    fn body<O: Fn(f32, f32, f32) -> f32 + Copy>(op: O, a: &mut [f32], b: &[f32], c: &[f32]) {
+    fn body<O: Elementwise>(op: O, a: &mut [f32], b: &[f32], c: &[f32]) {
         for ((a, b), c) in a.iter_mut().zip(b).zip(c) {
-            *a = op(*a, *b, *c);
+            *a = op.apply(*a, *b, *c);
         }
     }
     #[cfg(target_arch = "x86_64")]
     {
         #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2,fma,bmi2")]
-        fn avx512<O: Fn(f32, f32, f32) -> f32 + Copy>(op: O, a: &mut [f32], b: &[f32], c: &[f32]) {
+        fn avx512<O: Elementwise>(op: O, a: &mut [f32], b: &[f32], c: &[f32]) {
             body(op, a, b, c)
         }
         #[target_feature(enable = "avx2,fma")]
-        fn avx2<O: Fn(f32, f32, f32) -> f32 + Copy>(op: O, a: &mut [f32], b: &[f32], c: &[f32]) {
+        fn avx2<O: Elementwise>(op: O, a: &mut [f32], b: &[f32], c: &[f32]) {
             body(op, a, b, c)
         }
         match simd_level() {

@@ -5,7 +5,7 @@
 //! direction pairs, so the models use these instead: plain arithmetic on the IEEE-754 bit pattern,
 //! inlined into the caller. Accuracy (checked against `std` in this module's tests): `log2` and
 //! `exp2` within 4 ulp over their domains, `pow` within 2e-6 relative wherever the result is a
-//! normal `f32` and `|y log2 x| < 60`; `atan2` within 3e-7 relative; `sin_cos_turns` within 2e-7
+//! normal `f32` and `|y log2 x| < 60`; `cbrt` within 4e-7 relative; `atan2` within 3e-7 relative; `sin_cos_turns` within 2e-7
 //! absolute. The polynomial coefficients of `atan2` and `sin_cos_turns` are this project's own fits
 //! (iteratively reweighted least squares on 20001 Chebyshev nodes, in `f64`): `atan` on [0, 1] to
 //! 1.5e-8 relative, `sin(2 pi t)` and `cos(2 pi t)` on [-1/8, 1/8] to 4e-9 and 5e-11.
@@ -59,7 +59,11 @@ pub fn exp2(x: f32) -> f32 {
         + f * (1.0
             + f * (0.5
                 + f * (1.0 / 6.0 + f * (1.0 / 24.0 + f * (1.0 / 120.0 + f * (1.0 / 720.0 + f * (1.0 / 5040.0)))))));
-    let ii = i as i32;
+    // i is an integer in [-126, 128]; adding 1.5 * 2^23 puts it in the mantissa's low bits, so
+    // the bit pattern gives it back with integer arithmetic. `i as i32` would be a saturating
+    // conversion, which LLVM scalarises lane by lane (the NaN check), and costs more than the rest
+    // of exp2 together.
+    let ii = (i + 12_582_912.0).to_bits() as i32 - 0x4b40_0000;
     // Split the scale in two factors so that i = 128 (p < 1 there) still yields a finite value.
     let half = ii >> 1;
     let s1 = f32::from_bits(((half + 127) as u32) << 23);
@@ -110,6 +114,31 @@ pub fn pow5(x: f32) -> f32 {
 pub fn smoothstep(a: f32, b: f32, x: f32) -> f32 {
     let t = ((x - a) / (b - a)).clamp(0.0, 1.0);
     t * t * (3.0 - 2.0 * t)
+}
+
+/// x^(1/3) for x >= 0 (0 for x = 0 and, like `pow`, for x < 0), within 4e-7 relative for every
+/// finite x. Newton's iteration for the inverse cube root, `r <- r (4 - x r^3) / 3`, from the bit-pattern
+/// estimate `bits(r) = K - bits(x) / 3` (about 4% off), four times, then `x r^2`: multiplications
+/// only, a fifth of what `pow(x, 1/3)` costs. A fit's default loss takes the cube root of every
+/// residual.
+#[inline(always)]
+pub fn cbrt(x: f32) -> f32 {
+    // Subnormal inputs would give a poor estimate: scale them by 2^24 (and the result by 2^-8).
+    let sub = x < f32::MIN_POSITIVE;
+    let xs = if sub { x * 16_777_216.0 } else { x };
+    // (4/3) 127 2^23 = 0x54aa_aaaa, lowered to balance the estimate's error over an octave.
+    let mut r = f32::from_bits(0x54a2_1d2a_u32.wrapping_sub(xs.to_bits() / 3));
+    for _ in 0..4 {
+        r *= (4.0 - xs * r * r * r) * (1.0 / 3.0);
+    }
+    let c = xs * r * r * if sub { 1.0 / 256.0 } else { 1.0 };
+    if x > 0.0 && x.is_finite() {
+        c
+    } else if x == f32::INFINITY {
+        f32::INFINITY
+    } else {
+        0.0
+    }
 }
 
 /// sqrt(max(0, x)): rounding can push 1 - c^2 slightly below 0 for unit vectors.
@@ -171,6 +200,25 @@ mod tests {
 
     fn rel(a: f32, b: f32) -> f32 {
         if a == b { 0.0 } else { ((a - b) / b).abs() }
+    }
+
+    #[test]
+    fn cbrt_matches_std() {
+        let mut worst = 0.0f32;
+        let mut x = f32::MIN_POSITIVE;
+        while x < 3e38 {
+            worst = worst.max(rel(cbrt(x), x.cbrt()));
+            x *= 1.0137;
+        }
+        for bits in [1u32, 7, 1000, 0x7f_ffff] {
+            let x = f32::from_bits(bits);
+            worst = worst.max(rel(cbrt(x), x.cbrt()));
+        }
+        assert!(worst < 4e-7, "worst relative error {worst}");
+        assert_eq!(cbrt(0.0), 0.0);
+        assert_eq!(cbrt(-1.0), 0.0);
+        assert_eq!(cbrt(f32::INFINITY), f32::INFINITY);
+        assert_eq!(cbrt(8.0), 2.0);
     }
 
     #[test]

@@ -22,7 +22,7 @@ pub mod space;
 pub use data::FitData;
 pub use space::{Space, SpaceOptions};
 
-use crate::batch::{SoaVec, eval_batch, zip_map};
+use crate::batch::{Elementwise, SoaVec, eval_batch, zip_map};
 use crate::material::Material;
 use crate::math;
 use crate::rng::Rng;
@@ -78,13 +78,30 @@ impl Loss {
     /// `out[k] = T(f[k], cos[k]) - t[k]` (with `t` zero: the compressed values themselves),
     /// through [`zip_map`] so that the pass vectorises.
     fn residuals(self, f: &mut [f32], cos: &[f32], t: &[f32]) {
-        const THIRD: f32 = 1.0 / 3.0;
         match self {
-            Loss::Cbrt => zip_map(|f, c, t| math::pow(f * c, THIRD) - t, f, cos, t),
-            Loss::Ngan => zip_map(|f, c, t| f * c - t, f, cos, t),
-            Loss::Log => zip_map(|f, c, t| math::log2(1.0 + f * c) * std::f32::consts::LN_2 - t, f, cos, t),
-            Loss::L2 => zip_map(|f, _, t| f - t, f, cos, t),
+            Loss::Cbrt => zip_map(Compress::<0>, f, cos, t),
+            Loss::Ngan => zip_map(Compress::<1>, f, cos, t),
+            Loss::Log => zip_map(Compress::<2>, f, cos, t),
+            Loss::L2 => zip_map(Compress::<3>, f, cos, t),
         }
+    }
+}
+
+/// The residual `T(f, cos) - t` of the loss [`Loss::ALL`]`[L]`, as a SIMD elementwise op.
+#[derive(Clone, Copy)]
+struct Compress<const L: u8>;
+
+impl<const L: u8> Elementwise for Compress<L> {
+    #[inline(always)]
+    fn apply(&self, f: f32, cos: f32, t: f32) -> f32 {
+        let fc = f * cos;
+        let compressed = match L {
+            0 => math::cbrt(fc),
+            1 => fc,
+            2 => math::log2(1.0 + fc) * std::f32::consts::LN_2,
+            _ => f,
+        };
+        compressed - t
     }
 }
 
@@ -159,13 +176,8 @@ struct Objective<'a> {
     res: Residuals<'a>,
 }
 
-/// Central-difference step in a slot's coordinate: 1e-3 of its size (at least 1e-3). The models
-/// evaluate in f32 with elementary functions good to ~2e-6, so a smaller step drowns the difference
-/// in rounding; the truncation error of a central difference of this step is ~1e-6 relative for
-/// smooth terms and ~(n h)^2 / 6 for a Lafortune lobe of exponent n (0.5% at n = 180).
-fn step(u: f64) -> f64 {
-    1e-3 * u.abs().max(1.0)
-}
+/// Pairs per parallel block of a residual evaluation.
+const RESIDUAL_BLOCK: usize = 2048;
 
 impl<'a> Residuals<'a> {
     pub fn new(data: &'a FitData, loss: Loss) -> Residuals<'a> {
@@ -181,14 +193,37 @@ impl<'a> Residuals<'a> {
     /// one is not finite.
     fn residuals(&self, m: &Material, out: &mut SoaVec) -> Option<f64> {
         let d = self.data;
-        eval_batch(m, d.wi.view(), d.wo.view(), out.view_mut(), false);
         self.evaluations.fetch_add(d.len() as u64, Ordering::Relaxed);
         let loss = self.loss;
-        let mut sum = 0.0f64;
-        for (r, t) in [(&mut out.x, &self.target.x), (&mut out.y, &self.target.y), (&mut out.z, &self.target.z)] {
-            loss.residuals(r, &d.wi.z, t);
-            sum += sum_squares(r);
-        }
+        // Blocks in parallel (eval_batch alone would run a fit's 16384 pairs as one chunk on one
+        // thread); the sum is over blocks in order, so it does not depend on the thread count.
+        let sums: Vec<f64> = out
+            .x
+            .par_chunks_mut(RESIDUAL_BLOCK)
+            .zip(out.y.par_chunks_mut(RESIDUAL_BLOCK))
+            .zip(out.z.par_chunks_mut(RESIDUAL_BLOCK))
+            .enumerate()
+            .map(|(b, ((x, y), z))| {
+                let r = b * RESIDUAL_BLOCK..b * RESIDUAL_BLOCK + x.len();
+                let view =
+                    |s: &'a SoaVec| crate::batch::Soa { x: &s.x[r.clone()], y: &s.y[r.clone()], z: &s.z[r.clone()] };
+                eval_batch(
+                    m,
+                    view(&d.wi),
+                    view(&d.wo),
+                    crate::batch::SoaMut { x: &mut *x, y: &mut *y, z: &mut *z },
+                    false,
+                );
+                let t = &self.target;
+                let mut sum = 0.0;
+                for (out, t) in [(x, &t.x[r.clone()]), (y, &t.y[r.clone()]), (z, &t.z[r.clone()])] {
+                    loss.residuals(out, &d.wi.z[r.clone()], t);
+                    sum += sum_squares(out);
+                }
+                sum
+            })
+            .collect();
+        let sum: f64 = sums.iter().sum();
         (sum.is_finite()).then_some(0.5 * sum)
     }
 
@@ -257,8 +292,9 @@ impl lm::Problem for Objective<'_> {
             .flat_map_iter(|group| {
                 let (mut up, mut down) = (u.to_vec(), u.to_vec());
                 for &i in group {
-                    up[i] = (u[i] + step(u[i])).min(hi[i]);
-                    down[i] = (u[i] - step(u[i])).max(lo[i]);
+                    let h = space.difference_step(i, u);
+                    up[i] = (u[i] + h).min(hi[i]);
+                    down[i] = (u[i] - h).max(lo[i]);
                 }
                 let eval = |p: &[f64]| {
                     let mut out = SoaVec::zeros(n);

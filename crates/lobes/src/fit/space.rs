@@ -102,6 +102,9 @@ pub struct Slot {
     pub lo: f64,
     pub hi: f64,
     pub coordinate: Coordinate,
+    /// For a Lafortune coefficient: the slot of its lobe's exponent in the same channel (the lobe
+    /// is `C^n`, so its sensitivity to C grows with n; see [`Space::difference_step`]).
+    exponent: Option<usize>,
     /// Where it is written (two places for a tied pair), with the RGB component if any.
     writes: Vec<(Vec<Step>, Option<usize>)>,
 }
@@ -311,9 +314,33 @@ impl Space {
                 self.fixed.join(", ")
             ));
         }
+        // Each Lafortune coefficient learns its lobe's exponent slot in the same channel.
+        let names: Vec<String> = slots.iter().map(|s| s.name.clone()).collect();
+        for slot in slots.iter_mut() {
+            let Some((lobe, rest)) = slot.name.split_once("].") else { continue };
+            let Some((key, ch)) = rest.split_once('.') else { continue };
+            if key.starts_with('c') {
+                slot.exponent = names.iter().position(|n| *n == format!("{lobe}].n.{ch}"));
+            }
+        }
         self.slots = slots;
         self.groups = groups;
         Ok(())
+    }
+
+    /// The central-difference step of slot `i` at `u`: 1e-3 of the coordinate's size (at least
+    /// 1e-3). A Lafortune coefficient C of a lobe with exponent n takes 1e-3 |C| / n instead: the
+    /// lobe `C^n` changes by the factor `(1 + h/C)^n`, which a fixed step would make e^5 at
+    /// n = 5000. The models evaluate in f32 with elementary functions good to ~2e-6, so a much
+    /// smaller relative change of f drowns in rounding.
+    pub fn difference_step(&self, i: usize, u: &[f64]) -> f64 {
+        match self.slots[i].exponent {
+            Some(j) => {
+                let n = self.slots[j].coordinate.to_x(u[j]).clamp(self.slots[j].lo, self.slots[j].hi);
+                1e-3 * u[i].abs().max(1e-3) / n.max(1.0)
+            }
+            None => 1e-3 * u[i].abs().max(1.0),
+        }
     }
 
     /// The table with every tie written (so the start is consistent) and `u` applied.
@@ -450,6 +477,7 @@ fn push_param(
                     lo: p.min,
                     hi: p.max,
                     coordinate,
+                    exponent: None,
                     writes: writes.iter().map(|w| (w.clone(), Some(c))).collect(),
                 });
             }
@@ -462,6 +490,7 @@ fn push_param(
                 lo: p.min,
                 hi: p.max,
                 coordinate,
+                exponent: None,
                 writes: writes.iter().map(|w| (w.clone(), None)).collect(),
             });
         }
