@@ -48,9 +48,9 @@ pub fn log2(x: f32) -> f32 {
 #[inline(always)]
 pub fn exp2(x: f32) -> f32 {
     // Clamp so that the integer part fits the exponent field; 2^128 overflows to +inf below. The
-    // floor of -126 keeps every intermediate product a normal float: results below 2^-126 are
-    // flushed by the select below anyway, and a subnormal intermediate costs a microcode assist
-    // (a clamped Lafortune lobe, 0^n, took that path on most pairs and ran 10x slower).
+    // floor of -126 keeps every intermediate product a normal float (results below 2^-126 are
+    // flushed by the select below anyway): some CPUs take a slow microcode path for subnormal
+    // results, and a clamped Lafortune lobe, 0^n, comes here on most pairs.
     let xc = x.clamp(-126.0, 128.0);
     let i = (xc + 0.5).floor();
     let f = (xc - i) * LN_2; // |f| <= ln(2)/2
