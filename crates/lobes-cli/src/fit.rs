@@ -92,7 +92,7 @@ fn run_one(data: &FitData, space: &Space, opts: &FitOptions, bar: &ProgressBar, 
 }
 
 pub fn run(a: &Args) -> Result<()> {
-    let material = fit::data_material(&a.data)?;
+    let material = lobes::Material::from_source(&a.data)?;
     let opts = FitOptions {
         loss: Loss::parse(&a.loss).map_err(anyhow::Error::msg)?,
         starts: a.starts,

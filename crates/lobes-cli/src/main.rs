@@ -240,6 +240,9 @@ enum Cmd {
         /// Logarithmic radius in the plots' polar panels.
         #[arg(long)]
         log: bool,
+        /// Also show this material (repeatable): a measured file, a material file, inline JSON.
+        #[arg(long, value_name = "MATERIAL")]
+        add: Vec<String>,
     },
 }
 
@@ -297,8 +300,8 @@ fn run(cli: Cli) -> Result<()> {
         }
         Cmd::ExportGlsl(args) => export_glsl::run(&args),
         Cmd::Fit(args) => fit::run(&args),
-        Cmd::Gallery { output, spp, size, theta_i, phi_i, plot_size, log } => {
-            plot::gallery(&output, theta_i, phi_i, plot_size, log, size, spp)
+        Cmd::Gallery { output, spp, size, theta_i, phi_i, plot_size, log, add } => {
+            plot::gallery(&output, theta_i, phi_i, plot_size, log, size, spp, &add)
         }
     }
 }

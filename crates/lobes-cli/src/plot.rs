@@ -36,13 +36,33 @@ pub fn plot(material: &str, theta_i: f64, phi_i: f64, output: &Path, size: Size,
 }
 
 /// `lobes gallery`: renders of `size` px at `spp` samples per pixel, plots of `plot_size`.
-pub fn gallery(dir: &Path, theta_i: f64, phi_i: f64, plot_size: Size, log: bool, size: u32, spp: u32) -> Result<()> {
+pub fn gallery(
+    dir: &Path,
+    theta_i: f64,
+    phi_i: f64,
+    plot_size: Size,
+    log: bool,
+    size: u32,
+    spp: u32,
+    add: &[String],
+) -> Result<()> {
     let view = View::new(theta_i, phi_i, log)?;
+    let extra = add
+        .iter()
+        .enumerate()
+        .map(|(k, s)| lobes::presets::Preset::from_source(s, k + 1))
+        .collect::<Result<Vec<_>, _>>()?;
+    // Each entry's pages are named after it, so two entries may not share a name.
+    for (k, p) in extra.iter().enumerate() {
+        if lobes::presets::find(&p.name).is_some() || extra[..k].iter().any(|q| q.name == p.name) {
+            bail!("--add {:?}: the gallery already has an entry named {:?}", add[k], p.name);
+        }
+    }
     let studio = gallery::studio::Studio::new(size, spp)?;
     if dir.exists() && !dir.is_dir() {
         bail!("-o {}: exists and is not a folder", dir.display());
     }
-    gallery::gallery(dir, view, plot_size, &studio)
+    gallery::gallery(dir, view, plot_size, &studio, &extra)
 }
 
 /// The material and its display name: the preset's name and source, the file's name, or

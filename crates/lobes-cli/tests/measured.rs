@@ -123,3 +123,32 @@ fn samples_files_reproduce_their_rows_and_report_bad_rows() {
     let err = String::from_utf8_lossy(&lobes(&["eval", &m, "--wi", "0,0,1", "--wo", "0,0,1"]).stderr).to_string();
     assert!(err.contains("holds no samples; expected N x 9 rows"), "{err}");
 }
+
+#[test]
+fn a_measured_file_is_a_material_source_and_joins_the_gallery() {
+    let Some(paper) = paper() else { return };
+    let p = paper.to_str().unwrap();
+    let info = stdout(&["info", p]);
+    assert!(info.contains("model: measured") && info.contains("White A4 paper"), "{info}");
+    let dir = scratch("gallery-add");
+    let out = lobes(&[
+        "gallery",
+        "-o",
+        dir.to_str().unwrap(),
+        "--size",
+        "16",
+        "--spp",
+        "1",
+        "--plot-size",
+        "400x300",
+        "--add",
+        p,
+    ]);
+    ok(&out);
+    assert!(dir.join("paper_white_rgb.png").is_file() && dir.join("renders/paper_white_rgb-sphere.png").is_file());
+    let index = std::fs::read_to_string(dir.join("index.md")).unwrap();
+    assert!(index.contains("[paper_white_rgb](paper_white_rgb.png) | measured"), "{index}");
+    let bad = lobes(&["gallery", "-o", dir.to_str().unwrap(), "--add", "satin"]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("already has an entry named \"satin\""));
+}

@@ -57,6 +57,12 @@ pub fn source_value(source: &str) -> Result<(Value, String), MaterialError> {
         return Ok((json_value(s, "inline JSON")?, "inline JSON".into()));
     }
     let path = Path::new(s);
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    if crate::measured::EXTENSIONS.contains(&ext) {
+        // A measured or samples file names itself: the material is `measured` over it (a relative
+        // path is relative to the working directory).
+        return Ok((serde_json::json!({ "model": "measured", "file": s }), format!("measured file {s:?}")));
+    }
     if s.ends_with(".toml") || s.ends_with(".json") || path.exists() {
         return file_value(path);
     }
@@ -66,7 +72,7 @@ pub fn source_value(source: &str) -> Result<(Value, String), MaterialError> {
             origin: format!("material {s:?}"),
             field: String::new(),
             message: format!(
-                "not a preset, a .toml/.json file or inline JSON; presets: {}",
+                "not a preset, a .toml/.json file, a measured file or inline JSON; presets: {}",
                 presets::names().join(", ")
             ),
         }),
@@ -194,8 +200,9 @@ impl Material {
         presets::find(name).map(|p| p.material())
     }
 
-    /// A material from what a user typed: inline JSON (starts with `{`), a file path (ends in
-    /// `.toml` or `.json`, or exists), or a preset name.
+    /// A material from what a user typed: inline JSON (starts with `{`), a measured or samples file
+    /// (by its extension, [`crate::measured::EXTENSIONS`]), a material file (ends in `.toml` or
+    /// `.json`, or exists), or a preset name.
     pub fn from_source(source: &str) -> Result<Material, MaterialError> {
         let (v, origin) = source_value(source)?;
         Material::from_value(&v, &origin)

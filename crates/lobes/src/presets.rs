@@ -45,6 +45,39 @@ impl Preset {
     }
 }
 
+impl Preset {
+    /// A material a user names (any source [`Material::from_source`] takes) as a preset-like entry
+    /// for the gallery: named after its file (or "inline JSON N" for the `n`-th inline table), its
+    /// source the text given, and a measured file's path resolved (so that the table reads the
+    /// same file from anywhere).
+    pub fn from_source(source: &str, n: usize) -> Result<Preset, crate::MaterialError> {
+        let (mut value, origin) = crate::material::source_value(source)?;
+        let material = Material::from_value(&value, &origin)?;
+        let resolved = |m: &Material| match m {
+            Material::Measured(d) => Some(d.file.display().to_string()),
+            _ => None,
+        };
+        if let Some(file) = resolved(&material) {
+            value["file"] = json!(file);
+        }
+        if let Material::Fakefur(f) = &material
+            && let Some(file) = resolved(&f.skin)
+            && value["skin"].is_object()
+        {
+            value["skin"]["file"] = json!(file);
+        }
+        let s = source.trim();
+        let name = if s.starts_with('{') {
+            format!("inline JSON {n}")
+        } else if let Some(p) = find(s) {
+            p.name.clone()
+        } else {
+            std::path::Path::new(s).file_stem().map_or_else(|| s.to_string(), |n| n.to_string_lossy().into_owned())
+        };
+        Ok(Preset { name, source: format!("given on the command line: {s}"), value })
+    }
+}
+
 /// Every preset, the published fits first.
 pub fn all() -> &'static [Preset] {
     static ALL: OnceLock<Vec<Preset>> = OnceLock::new();

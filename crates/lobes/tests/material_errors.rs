@@ -347,7 +347,15 @@ fn syntax_errors_say_where() {
 #[test]
 fn unknown_source_lists_the_presets() {
     let e = Material::from_source("brushed_aluminum").unwrap_err();
-    expect(&e, "", &["\"brushed_aluminum\"", "not a preset, a .toml/.json file or inline JSON", "brushed_aluminium"]);
+    expect(
+        &e,
+        "",
+        &[
+            "\"brushed_aluminum\"",
+            "not a preset, a .toml/.json file, a measured file or inline JSON",
+            "brushed_aluminium",
+        ],
+    );
 }
 
 #[test]

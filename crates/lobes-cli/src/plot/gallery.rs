@@ -28,7 +28,8 @@ use std::time::Instant;
 use studio::{Shot, Studio};
 
 /// Writes the whole gallery into `dir` (see the module docs).
-pub fn gallery(dir: &Path, view: View, plot_size: Size, studio: &Studio) -> Result<()> {
+/// `extra` materials (`--add`) join the presets, after them.
+pub fn gallery(dir: &Path, view: View, plot_size: Size, studio: &Studio, extra: &[Preset]) -> Result<()> {
     let start = Instant::now();
     let plot_dir = dir.join("plots");
     let render_dir = dir.join("renders");
@@ -36,7 +37,8 @@ pub fn gallery(dir: &Path, view: View, plot_size: Size, studio: &Studio) -> Resu
         std::fs::create_dir_all(d).with_context(|| format!("cannot create the gallery folder {}", d.display()))?;
     }
     super::draw::fonts()?;
-    let presets = lobes::presets::all();
+    let presets: Vec<Preset> = lobes::presets::all().iter().chain(extra).cloned().collect();
+    let presets = presets.as_slice();
 
     let plotted = plots::plots(&plot_dir, presets, &view, plot_size)?;
 

@@ -371,17 +371,6 @@ fn channels(c: Option<usize>) -> impl Iterator<Item = usize> {
     a..b
 }
 
-/// The material a fit's DATA names: a measured or samples file (by its extension, see
-/// [`crate::measured::EXTENSIONS`]) or any material source ([`Material::from_source`]).
-pub fn data_material(source: &str) -> Result<Material, crate::MaterialError> {
-    let ext = std::path::Path::new(source.trim()).extension().and_then(|e| e.to_str()).unwrap_or("");
-    if crate::measured::EXTENSIONS.contains(&ext) {
-        let table = serde_json::json!({ "model": "measured", "file": source.trim() });
-        return Material::from_value(&table, "the fit's data");
-    }
-    Material::from_source(source)
-}
-
 /// The loss of `m` on `data` and its per-channel RMS; `None` when a value is not finite.
 pub fn loss_of(m: &Material, data: &FitData, loss: Loss) -> Option<(f64, [f64; 3])> {
     Residuals::new(data, loss).rms(m)
