@@ -101,3 +101,36 @@ fn bad_fit_arguments_are_named() {
     assert!(e.contains("missing.bsdf"), "{e}");
     assert!(!out.exists(), "a failed fit writes nothing");
 }
+
+#[test]
+fn report_writes_its_page_and_images() {
+    let dir = scratch("fit-report");
+    let report = dir.join("report");
+    let out = dir.join("fit.toml");
+    let run = lobes(&[
+        "fit",
+        "satin",
+        "--model",
+        "ward",
+        "--pairs",
+        "2000",
+        "--starts",
+        "1",
+        "-q",
+        "-o",
+        out.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    ok(&run);
+    for f in ["polar.png", "slices-theta-h.png", "slices-theta-d.png", "spheres.png"] {
+        let bytes = std::fs::read(report.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert!(bytes.starts_with(b"\x89PNG"), "{f}");
+    }
+    let page = std::fs::read_to_string(report.join("index.md")).unwrap();
+    for needle in
+        ["# ward fitted to satin", "| 0-20 deg |", "| all | 2000 |", "model = \"ward\"", "![polar plots](polar.png)"]
+    {
+        assert!(page.contains(needle), "missing {needle:?} in\n{page}");
+    }
+}

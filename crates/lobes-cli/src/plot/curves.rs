@@ -120,16 +120,20 @@ pub fn render(chart: &Chart) -> Result<Vec<u8>> {
                 x += text_width(&root, &c.label, small) + (fs * 1.2) as i32;
             }
         }
-        let bar = (fs * 0.6) as i32;
-        root.draw(&PathElement::new(vec![(x + bar / 2, ly - bar), (x + bar / 2, ly + bar)], MUTED.stroke_width(2)))
-            .map_err(de)?;
-        for dy in [-bar, bar] {
-            root.draw(&PathElement::new(vec![(x, ly + dy), (x + bar, ly + dy)], MUTED.stroke_width(2))).map_err(de)?;
+        // The error-bar key only where some point has an error bar.
+        if chart.panels.iter().flat_map(|p| &p.curves).flat_map(|c| &c.points).any(|p| p.err > 0.0) {
+            let bar = (fs * 0.6) as i32;
+            root.draw(&PathElement::new(vec![(x + bar / 2, ly - bar), (x + bar / 2, ly + bar)], MUTED.stroke_width(2)))
+                .map_err(de)?;
+            for dy in [-bar, bar] {
+                root.draw(&PathElement::new(vec![(x, ly + dy), (x + bar, ly + dy)], MUTED.stroke_width(2)))
+                    .map_err(de)?;
+            }
+            x += bar + (fs * 0.4) as i32;
+            let s = "±2 standard errors";
+            root.draw_text(s, &text(small, INK, HPos::Left, VPos::Center), (x, ly)).map_err(de)?;
+            x += text_width(&root, s, small) + (fs * 1.2) as i32;
         }
-        x += bar + (fs * 0.4) as i32;
-        let s = "±2 standard errors";
-        root.draw_text(s, &text(small, INK, HPos::Left, VPos::Center), (x, ly)).map_err(de)?;
-        x += text_width(&root, s, small) + (fs * 1.2) as i32;
         if let Some(r) = chart.reference {
             let len = (fs * 2.4) as i32;
             root.draw(&DashedPathElement::new(vec![(x, ly), (x + len, ly)], 8, 5, INK.stroke_width(2))).map_err(de)?;

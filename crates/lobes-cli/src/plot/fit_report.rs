@@ -40,7 +40,8 @@ pub struct Report<'a> {
     pub fit_toml: &'a str,
 }
 
-/// Writes `DIR/index.md`, `polar.png`, `slices.png` and `spheres.png` (each atomically).
+/// Writes `DIR/index.md`, `polar.png`, `slices-theta-h.png`, `slices-theta-d.png` and
+/// `spheres.png` (each atomically).
 pub fn write(dir: &Path, r: &Report, bar: &ProgressBar) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let put = |name: &str, bytes: &[u8]| {
@@ -48,7 +49,8 @@ pub fn write(dir: &Path, r: &Report, bar: &ProgressBar) -> Result<()> {
         lobes::io::write_bytes_atomic(&path, bytes).with_context(|| format!("writing {}", path.display()))
     };
     put("polar.png", &polar_grid(r)?.png()?)?;
-    put("slices.png", &slices(r)?)?;
+    put("slices-theta-h.png", &slices(r, true)?)?;
+    put("slices-theta-d.png", &slices(r, false)?)?;
     put("spheres.png", &spheres(r, bar)?.png()?)?;
     put("index.md", page(r).as_bytes())
 }
@@ -81,7 +83,7 @@ fn page(r: &Report) -> String {
     );
     let _ = write!(
         s,
-        "\n## The fitted material\n\n```toml\n{}```\n\n## Polar plots\n\nLuminance of f cos theta_i, data solid and fit dashed, in the plane of incidence and across it, at theta_i = {}.\n\n![polar plots](polar.png)\n\n## Half/difference slices\n\nThe cube root of the luminance of f (what the `cbrt` loss compares) along theta_h and along theta_d (Rusinkiewicz 1998 angles, phi_d = 90 deg).\n\n![slices](slices.png)\n\n## Renders\n\nData, fit, and |data - fit| x {DIFFERENCE_GAIN} (at the data's exposure), spheres under the gallery's studio environment, {SPHERE_SIZE} px, {SPHERE_SPP} spp.\n\n![spheres](spheres.png)\n",
+        "\n## The fitted material\n\n```toml\n{}```\n\n## Polar plots\n\nLuminance of f cos theta_i, data solid and fit dashed, in the plane of incidence and across it, at theta_i = {}.\n\n![polar plots](polar.png)\n\n## Half/difference slices\n\nThe cube root of the luminance of f (what the `cbrt` loss compares) along theta_h and along theta_d (Rusinkiewicz 1998 angles, phi_d = 90 deg).\n\n![theta_h slices](slices-theta-h.png) ![theta_d slices](slices-theta-d.png)\n\n## Renders\n\nData, fit, and |data - fit| x {DIFFERENCE_GAIN} (at the data's exposure), spheres under the gallery's studio environment, {SPHERE_SIZE} px, {SPHERE_SPP} spp.\n\n![spheres](spheres.png)\n",
         r.fit_toml.lines().filter(|l| !l.starts_with('#')).map(|l| format!("{l}\n")).collect::<String>(),
         POLAR_THETAS.map(|t| format!("{t} deg")).join(", ")
     );
@@ -188,50 +190,48 @@ fn polar_overlay(area: &Area, data: &Probe, fit: &Probe, wi: Vec3, right: Vec3, 
     Ok(())
 }
 
-/// The cube root of the luminance of f along theta_h (at theta_d = 0, 30, 60 degrees) and along
-/// theta_d (at theta_h = 0, 15, 30 degrees), phi_d = 90 degrees, phi_h = 0.
-fn slices(r: &Report) -> Result<Vec<u8>> {
+/// The cube root of the luminance of f along theta_h (at theta_d = 0, 30, 60 degrees) or along
+/// theta_d (at theta_h = 0, 15, 30 degrees), phi_d = 90 degrees, phi_h = 0: one chart each, since
+/// the two have different curves.
+fn slices(r: &Report, along_h: bool) -> Result<Vec<u8>> {
     let (data, fit) = (Probe::new(r.data_material), Probe::new(&r.result.material));
     let degrees: Vec<f64> = (0..=44).map(|k| 2.0 * k as f64).collect();
-    let panel = |title: &str, fixed: [f64; 3], along_h: bool| -> Panel {
-        let mut curves = Vec::new();
-        for (j, &other) in fixed.iter().enumerate() {
-            let pairs: Vec<(Vec3, Vec3)> = degrees
+    let (fixed, word, along) =
+        if along_h { ([0.0, 30.0, 60.0], "θd", "θh") } else { ([0.0, 15.0, 30.0], "θh", "θd") };
+    let mut curves = Vec::new();
+    for (j, &other) in fixed.iter().enumerate() {
+        let (wi, wo): (Vec<Vec3>, Vec<Vec3>) = degrees
+            .iter()
+            .map(|&t| {
+                let (th, td) = if along_h { (t, other) } else { (other, t) };
+                half_diff_to_dirs(th.to_radians() as f32, 0.0, td.to_radians() as f32, std::f32::consts::FRAC_PI_2)
+            })
+            .unzip();
+        for (name, probe, shade_by) in [("data", &data, 0.6), ("fit", &fit, 1.0)] {
+            let points = probe
+                .eval_many(&wi, &wo)
                 .iter()
-                .map(|&t| {
-                    let (th, td) = if along_h { (t, other) } else { (other, t) };
-                    half_diff_to_dirs(th.to_radians() as f32, 0.0, td.to_radians() as f32, std::f32::consts::FRAC_PI_2)
-                })
+                .zip(&degrees)
+                .map(|(f, &x)| Point { x, y: (lum(*f) as f64).max(0.0).cbrt(), err: 0.0 })
                 .collect();
-            let (wi, wo): (Vec<Vec3>, Vec<Vec3>) = pairs.into_iter().unzip();
-            let word = if along_h { "θd" } else { "θh" };
-            for (name, probe, shade_by) in [("data", &data, 0.6), ("fit", &fit, 1.0)] {
-                let points = probe
-                    .eval_many(&wi, &wo)
-                    .iter()
-                    .zip(&degrees)
-                    .map(|(f, &x)| Point { x, y: (lum(*f) as f64).max(0.0).cbrt(), err: 0.0 })
-                    .collect();
-                curves.push(Curve {
-                    label: format!("{name}, {word} = {other}°"),
-                    color: shade(palette(j), shade_by),
-                    points,
-                });
-            }
+            curves.push(Curve {
+                label: format!("{name}, {word} = {other}°"),
+                color: shade(palette(j), shade_by),
+                points,
+            });
         }
-        Panel { title: title.into(), curves }
-    };
+    }
     let chart = Chart {
-        title: format!("{} and its {} fit: half/difference slices", r.data_name, r.result.material.info().name),
+        title: format!("{} and its {} fit: slice along {along}", r.data_name, r.result.material.info().name),
         subtitle: vec![
             "cube root of the luminance of f [1/sr]^(1/3); φd = 90°, φh = 0; darker curves: data, lighter: the fit"
                 .into(),
         ],
-        x_desc: "angle [°]".into(),
+        x_desc: format!("{along} [°]"),
         y_desc: "lum(f)^(1/3)".into(),
         x_range: (0.0, 88.0),
         reference: None,
-        panels: vec![panel("along θh", [0.0, 30.0, 60.0], true), panel("along θd", [0.0, 15.0, 30.0], false)],
+        panels: vec![Panel { title: String::new(), curves }],
     };
     data.finish()?;
     fit.finish()?;
