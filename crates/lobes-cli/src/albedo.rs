@@ -8,9 +8,8 @@
 use crate::plot::curves::{self, Chart, Curve, Panel, Point};
 use anyhow::{Context, Result, bail};
 use glam::Vec3;
+use lobes::Material;
 use lobes::albedo::{Albedo, directional_albedo};
-use lobes::rng::Rng;
-use lobes::{Bsdf, Material};
 use std::path::{Path, PathBuf};
 
 /// The outgoing polar angles θo (degrees): every 5° from the normal, and 89° for grazing.
@@ -60,7 +59,7 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let material = Material::from_source(&args.material)?;
     let (name, source) = describe(&args.material);
-    let isotropic = is_isotropic(&material);
+    let isotropic = lobes::albedo::is_isotropic(&material);
     let phis: Vec<f64> = match (args.phi, isotropic) {
         (Some(p), _) => vec![p.rem_euclid(360.0)],
         (None, true) => vec![0.0],
@@ -138,139 +137,6 @@ fn is_grey(rows: &[Row]) -> bool {
         let v = r.albedo.mean;
         v.max_element() - v.min_element() <= 1e-6 * v.max_element()
     })
-}
-
-// ------------------------------------------------------------------------------------------------
-// Isotropy
-
-/// Random direction pairs [`is_isotropic`] checks.
-const ISOTROPY_PAIRS: usize = 64;
-/// Rotations about the normal (degrees) [`is_isotropic`] applies: generic angles, so that no
-/// discrete symmetry (mirror, 90°, 180°) of an anisotropic model passes for isotropy.
-const ISOTROPY_ANGLES: [f64; 6] = [17.0, 45.0, 90.0, 133.0, 180.0, 251.0];
-/// Relative tolerance of [`is_isotropic`].
-const ISOTROPY_REL: f32 = 1e-5;
-/// Tiny rotations per pair that measure its f32 rounding noise.
-const ISOTROPY_JITTERS: usize = 32;
-
-/// Whether f is unchanged by rotations about the normal: f(R ωi, R ωo) = f(ωi, ωo) per channel,
-/// within 1e-5 relative, for 64 fixed pseudo-random pairs and each rotation R about z by the
-/// angles of [`ISOTROPY_ANGLES`] (384 comparisons per channel).
-///
-/// Half the pairs are uniform over the hemisphere; the other half put ωi within 1e-4 to 0.3 rad
-/// (log-uniform) of the mirror direction of ωo, so that sharp lobes, which are 0 at almost every
-/// uniform pair, are probed where they are non-zero.
-///
-/// f32 rounding must not pass for anisotropy. A rotated direction rounded to f32 is off the exact
-/// rotation, and off unit length, by up to about 6e-8, and every f32 operation of the model rounds
-/// afresh; a lobe of exponent n turns one unit in the last place of its cosine into a relative
-/// change of about n 1e-7 (2.4e-5 for clay's Lafortune lobe of n = 201, 0.6% near the peak of
-/// cos^n for n = 1e5). Hence three allowances:
-/// - each pair's rounding noise is added to the tolerance: 4 times the largest change of f under
-///   32 tiny rotations of the pair (1e-6 to 1e-4 rad, log-uniform, either way), which re-round
-///   every component but move the pair by far too little to show anisotropy;
-/// - values below 1e-7 of the largest value met count as equal, so that the far tails of a sharp
-///   lobe (where f underflows toward 0 at slightly different places) do not decide;
-/// - a rounding flip that the tiny rotations happened to miss is rare and isolated, whereas
-///   anisotropy fails most comparisons where f is not negligible: the material counts as
-///   anisotropic when at least 2, and at least 1/8, of those comparisons fail.
-pub fn is_isotropic(m: &Material) -> bool {
-    let (failed, informative) = isotropy_failures(m);
-    failed < 2 || failed * 8 < informative
-}
-
-/// The comparisons of [`is_isotropic`] that failed, and those where f was not negligible.
-fn isotropy_failures(m: &Material) -> (usize, usize) {
-    let pairs = isotropy_pairs();
-    let base: Vec<Vec3> = pairs.iter().map(|&(wi, wo)| m.eval(to_f32(wi), to_f32(wo))).collect();
-    let fmax = base.iter().map(|f| f.max_element()).filter(|x| x.is_finite()).fold(0.0f32, f32::max);
-    let floor = 1e-7 * fmax;
-    let mut rng = Rng::new(0x0005_eed0_f150_u64);
-    let (mut informative, mut failed) = (0usize, 0usize);
-    for (k, &(wi, wo)) in pairs.iter().enumerate() {
-        let f0 = base[k];
-        // The change of f under rotations too small to matter: rounding noise alone.
-        let mut noise = Vec3::ZERO;
-        for _ in 0..ISOTROPY_JITTERS {
-            let sign = if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
-            let eps = sign * 10f64.powf(-6.0 + 2.0 * rng.uniform_f64()).to_degrees();
-            noise = noise.max((m.eval(to_f32(rotate(wi, eps)), to_f32(rotate(wo, eps))) - f0).abs());
-        }
-        for &angle in &ISOTROPY_ANGLES {
-            let f1 = m.eval(to_f32(rotate(wi, angle)), to_f32(rotate(wo, angle)));
-            for c in 0..3 {
-                let (a, b) = (f0[c], f1[c]);
-                if a.is_nan() || b.is_nan() {
-                    // Not a value at all (a broken model): it decides only if just one side is NaN.
-                    informative += 1;
-                    failed += usize::from(a.is_nan() != b.is_nan());
-                    continue;
-                }
-                if a.abs().max(b.abs()) <= floor {
-                    continue;
-                }
-                informative += 1;
-                let tol = ISOTROPY_REL * a.abs().max(b.abs()) + 4.0 * noise[c] + floor;
-                if (a - b).abs() > tol {
-                    failed += 1;
-                }
-            }
-        }
-    }
-    (failed, informative)
-}
-
-/// The fixed pairs of [`is_isotropic`], in f64.
-fn isotropy_pairs() -> Vec<([f64; 3], [f64; 3])> {
-    let mut rng = Rng::new(0x0150_7209_u64);
-    let mut u = || rng.uniform_f64();
-    let mut out = Vec::with_capacity(ISOTROPY_PAIRS);
-    let hemi = |a: f64, b: f64| {
-        let z = a;
-        let r = (1.0 - z * z).max(0.0).sqrt();
-        let p = std::f64::consts::TAU * b;
-        [r * p.cos(), r * p.sin(), z]
-    };
-    for _ in 0..ISOTROPY_PAIRS / 2 {
-        let (wi, wo) = (hemi(u(), u()), hemi(u(), u()));
-        out.push((wi, wo));
-    }
-    for _ in 0..ISOTROPY_PAIRS - ISOTROPY_PAIRS / 2 {
-        // ωo with cos θo in [0.05, 1]; ωi its mirror, tilted by delta toward a random azimuth.
-        let wo = hemi(0.05 + 0.95 * u(), u());
-        let mirror = [-wo[0], -wo[1], wo[2]];
-        let delta = 10f64.powf(-4.0 + 3.5 * u());
-        // An orthonormal basis around the mirror direction.
-        let t = normalise(cross(if mirror[2].abs() < 0.9 { [0.0, 0.0, 1.0] } else { [1.0, 0.0, 0.0] }, mirror));
-        let b = cross(mirror, t);
-        let p = std::f64::consts::TAU * u();
-        let (s, c) = (delta.sin(), delta.cos());
-        let wi = normalise([
-            c * mirror[0] + s * (p.cos() * t[0] + p.sin() * b[0]),
-            c * mirror[1] + s * (p.cos() * t[1] + p.sin() * b[1]),
-            c * mirror[2] + s * (p.cos() * t[2] + p.sin() * b[2]),
-        ]);
-        out.push((wi, wo));
-    }
-    out
-}
-
-fn rotate(v: [f64; 3], deg: f64) -> [f64; 3] {
-    let (s, c) = deg.to_radians().sin_cos();
-    [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
-fn normalise(v: [f64; 3]) -> [f64; 3] {
-    let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    [v[0] / l, v[1] / l, v[2] / l]
-}
-
-fn to_f32(v: [f64; 3]) -> Vec3 {
-    Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32)
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -458,64 +324,6 @@ fn truncate(s: &str, n: usize) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn mat(json: &str) -> Material {
-        Material::from_json_str(json, "test").unwrap()
-    }
-
-    #[test]
-    fn isotropy_is_decided_numerically() {
-        for iso in [
-            r#"{"model": "lambert"}"#,
-            r#"{"model": "phong", "exponent": 20}"#,
-            r#"{"model": "phong", "exponent": 100000}"#,
-            r#"{"model": "blinn_phong", "exponent": 1000000}"#,
-            r#"{"model": "ward", "alpha_x": 0.2, "alpha_y": 0.2}"#,
-            r#"{"model": "ward", "alpha_x": 0.0001, "alpha_y": 0.0001}"#,
-            r#"{"model": "cook_torrance", "alpha_x": 0.01, "alpha_y": 0.01}"#,
-            r#"{"model": "ashikhmin_shirley", "nu": 5000, "nv": 5000}"#,
-            r#"{"model": "ashikhmin_shirley", "nu": 100000, "nv": 100000}"#,
-            r#"{"model": "phong", "exponent": 1000000}"#,
-            r#"{"model": "cook_torrance", "alpha_x": 0.0001, "alpha_y": 0.0001}"#,
-            r#"{"model": "cook_torrance", "distribution": "beckmann", "alpha_x": 0.0001, "alpha_y": 0.0001}"#,
-            r#"{"model": "lafortune", "lobes": [{"cxy": -1.0, "cz": 1.0, "n": 100000}]}"#,
-        ] {
-            assert!(is_isotropic(&mat(iso)), "{iso} should be isotropic");
-        }
-        for name in ["white_lambert", "phong_plastic", "blinn_plastic", "clay", "matte_finished_steel", "skin"] {
-            assert!(is_isotropic(&Material::preset(name).unwrap()), "{name} should be isotropic");
-        }
-        for aniso in [
-            r#"{"model": "ward", "alpha_x": 0.2, "alpha_y": 0.21}"#,
-            r#"{"model": "ward", "alpha_x": 0.001, "alpha_y": 0.002}"#,
-            r#"{"model": "ward", "alpha_x": 0.0001, "alpha_y": 0.0002}"#,
-            r#"{"model": "ashikhmin_shirley", "nu": 100000, "nv": 90000}"#,
-            r#"{"model": "lafortune", "lobes": [{"cx": -1.0, "cy": -0.999, "cz": 1.0, "n": 1000}]}"#,
-            r#"{"model": "cook_torrance", "alpha_x": 0.5, "alpha_y": 0.49}"#,
-            r#"{"model": "ashikhmin_shirley", "nu": 10, "nv": 11}"#,
-            r#"{"model": "banks", "kd": 0, "ks": 1, "exponent": 5}"#,
-            r#"{"model": "kajiya_kay", "kd": 1, "ks": 0}"#,
-        ] {
-            assert!(!is_isotropic(&mat(aniso)), "{aniso} should be anisotropic");
-        }
-        // Isotropic presets fail no comparison at all; anisotropic ones fail over a third.
-        for p in lobes::presets::all() {
-            let (failed, informative) = isotropy_failures(&p.material());
-            assert!(failed == 0 || failed * 3 > informative, "{}: {failed} of {informative}", p.name);
-        }
-        for name in [
-            "brushed_aluminium",
-            "rolled_brass",
-            "ggx_anisotropic",
-            "satin",
-            "banks_brushed",
-            "silk_fibres",
-            "brown_fur",
-            "anisotropic_steel_lafortune",
-        ] {
-            assert!(!is_isotropic(&Material::preset(name).unwrap()), "{name} should be anisotropic");
-        }
-    }
 
     #[test]
     fn rows_do_not_depend_on_their_neighbours() {

@@ -1,7 +1,7 @@
 //! `lobes gallery`: every preset rendered, and plotted, with a contact sheet and an index.
 //!
 //! - `DIR/<preset>.png`: the preset on a sphere, and, when it is anisotropic (decided numerically
-//!   by [`crate::albedo::is_isotropic`]: f changes under rotations about the normal), also on a
+//!   by [`lobes::albedo::is_isotropic`]: f changes under rotations about the normal), also on a
 //!   disc brushed in circles; labelled with the name, model and parameters (module `pages`).
 //! - `DIR/renders/<preset>-sphere.png`, `DIR/renders/<preset>-disc.png`: the renders alone.
 //! - `DIR/contact-sheet.png`: every preset's renders in one labelled grid.
@@ -45,7 +45,7 @@ pub fn gallery(dir: &Path, view: View, plot_size: Size, studio: &Studio, extra: 
     let shots: Vec<Vec<Shot>> = presets
         .iter()
         .map(|p| {
-            if crate::albedo::is_isotropic(&p.material()) { vec![Shot::Sphere] } else { vec![Shot::Sphere, Shot::Disc] }
+            if lobes::albedo::is_isotropic(&p.material()) { vec![Shot::Sphere] } else { vec![Shot::Sphere, Shot::Disc] }
         })
         .collect();
     let renders: usize = shots.iter().map(Vec::len).sum();

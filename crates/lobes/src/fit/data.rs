@@ -109,8 +109,8 @@ fn to_vecs(s: &SoaVec) -> Vec<Vec3> {
     (0..s.len()).map(|k| s.get(k)).collect()
 }
 
-/// Whether `m` is isotropic: what the file says for measured data; for a model, whether it gives
-/// the same values (to 1e-4 relative) when a set of pairs is turned about the normal.
+/// Whether `m` is isotropic: what the file says for measured data; for a model, whether its
+/// values survive turns about the normal ([`crate::albedo::is_isotropic`]).
 pub fn is_isotropic(m: &Material) -> bool {
     if let Material::Measured(meas) = m {
         return match &*meas.data {
@@ -119,18 +119,7 @@ pub fn is_isotropic(m: &Material) -> bool {
             Data::Samples(_) => false,
         };
     }
-    let (wi, wo) = draw_pairs(256, false, 0x150);
-    let mut a = SoaVec::zeros(wi.len());
-    eval_batch(m, wi.view(), wo.view(), a.view_mut(), false);
-    let turn = glam::Quat::from_rotation_z(1.1);
-    let turned = |s: &SoaVec| SoaVec::from_vecs(&to_vecs(s).into_iter().map(|v| turn * v).collect::<Vec<_>>());
-    let (ti, to) = (turned(&wi), turned(&wo));
-    let mut b = SoaVec::zeros(wi.len());
-    eval_batch(m, ti.view(), to.view(), b.view_mut(), false);
-    (0..a.len()).all(|k| {
-        let (x, y) = (a.get(k), b.get(k));
-        (x - y).abs().max_element() <= 1e-4 * x.abs().max(y.abs()).max_element().max(1e-6)
-    })
+    crate::albedo::is_isotropic(m)
 }
 
 /// `count` pairs above the 80-degree cut, drawn with `seed` as the module's text describes.
