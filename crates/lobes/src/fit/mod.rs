@@ -218,7 +218,7 @@ impl<'a> Residuals<'a> {
                 let mut sum = 0.0;
                 for (out, t) in [(x, &t.x[r.clone()]), (y, &t.y[r.clone()]), (z, &t.z[r.clone()])] {
                     loss.residuals(out, &d.wi.z[r.clone()], t);
-                    sum += sum_squares(out);
+                    sum += dot(out, out);
                 }
                 sum
             })
@@ -236,7 +236,7 @@ impl<'a> Residuals<'a> {
         let mut r = SoaVec::zeros(self.data.len());
         let total = self.residuals(m, &mut r)?;
         let n = self.data.len() as f64;
-        let ch = [&r.x, &r.y, &r.z].map(|c| (sum_squares(c) / n).sqrt());
+        let ch = [&r.x, &r.y, &r.z].map(|c| (dot(c, c) / n).sqrt());
         Some(((2.0 * total / (3.0 * n)).sqrt(), ch))
     }
 
@@ -245,19 +245,7 @@ impl<'a> Residuals<'a> {
     }
 }
 
-/// Sum of squares in f64, in eight partial sums so the loop vectorises.
-fn sum_squares(r: &[f32]) -> f64 {
-    let mut acc = [0.0f64; 8];
-    let chunks = r.chunks_exact(8);
-    let rest = chunks.remainder();
-    for c in chunks {
-        for j in 0..8 {
-            acc[j] += f64::from(c[j]) * f64::from(c[j]);
-        }
-    }
-    acc.iter().sum::<f64>() + rest.iter().map(|&x| f64::from(x) * f64::from(x)).sum::<f64>()
-}
-
+/// The dot product in f64, in eight partial sums so the loop vectorises.
 fn dot(a: &[f32], b: &[f32]) -> f64 {
     let mut acc = [0.0f64; 8];
     let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));

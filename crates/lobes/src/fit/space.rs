@@ -243,8 +243,7 @@ impl Space {
         {
             return Err(format!("--lobes {k} conflicts with the {} lobes of --init", lobes.len()));
         }
-        let start = Material::from_value(&template, "the fit's start").map_err(|e| start_error(info.name, e))?;
-        drop(start);
+        Material::from_value(&template, "the fit's start").map_err(|e| start_error(info.name, e))?;
         let mut space = Space {
             model: info,
             template,
