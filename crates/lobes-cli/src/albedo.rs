@@ -9,7 +9,7 @@ use crate::plot::curves::{self, Chart, Curve, Panel, Point};
 use anyhow::{Context, Result, bail};
 use glam::Vec3;
 use lobes::Material;
-use lobes::albedo::{Albedo, directional_albedo};
+use lobes::albedo::{Albedo, albedo_at};
 use std::path::{Path, PathBuf};
 
 /// The outgoing polar angles θo (degrees): every 5° from the normal, and 89° for grazing.
@@ -89,33 +89,15 @@ pub fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
-/// E for every θo in [`THETAS`] at every φo of `phis`, φo-major. Each direction has its own random
-/// stream, a hash of (seed, θo, φo): a direction's estimate does not depend on which others are
-/// measured with it.
+/// E for every θo in [`THETAS`] at every φo of `phis`, φo-major ([`albedo_at`] for each).
 pub fn measure(m: &Material, phis: &[f64], samples: usize, seed: u64) -> Vec<Row> {
     let mut rows = Vec::with_capacity(phis.len() * THETAS.len());
     for &phi_o in phis {
         for &theta_o in &THETAS {
-            let s = splitmix(splitmix(splitmix(seed) ^ theta_o.to_bits()) ^ phi_o.to_bits());
-            let albedo = directional_albedo(m, direction(theta_o, phi_o), samples, s);
-            rows.push(Row { theta_o, phi_o, albedo });
+            rows.push(Row { theta_o, phi_o, albedo: albedo_at(m, theta_o, phi_o, samples, seed) });
         }
     }
     rows
-}
-
-/// The unit direction at polar angle `theta` and azimuth `phi` (degrees), computed in f64.
-fn direction(theta: f64, phi: f64) -> Vec3 {
-    let (t, p) = (theta.to_radians(), phi.to_radians());
-    Vec3::new((t.sin() * p.cos()) as f32, (t.sin() * p.sin()) as f32, t.cos() as f32)
-}
-
-/// SplitMix64's finaliser (Steele, Lea & Flood 2014): a well-mixed 64-bit hash.
-fn splitmix(x: u64) -> u64 {
-    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
 }
 
 /// Rec. 709 / sRGB luminance.

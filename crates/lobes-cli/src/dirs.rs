@@ -36,17 +36,11 @@ pub fn pairs_from_table(name: &str, t: &[f64]) -> Result<Pairs> {
     Ok(Pairs { wi: SoaVec::from_vecs(&wi), wo: SoaVec::from_vecs(&wo) })
 }
 
-/// A direction given as three numbers, normalised; zero or non-finite is an error.
+/// A direction given as three numbers, normalised ([`lobes::batch::unit_direction`]); zero or
+/// non-finite is an error naming the input, row and field.
 pub fn unit(name: &str, row: usize, what: &str, v: &[f64]) -> Result<Vec3> {
-    let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    if !v.iter().all(|x| x.is_finite()) {
-        bail!("{name}: row {row}: {what} = {v:?} is not finite");
-    }
-    // Directions shorter than this cannot be normalised reliably in f32.
-    if len < 1e-12 {
-        bail!("{name}: row {row}: {what} = {v:?} is a zero vector; directions need a length");
-    }
-    Ok(Vec3::new((v[0] / len) as f32, (v[1] / len) as f32, (v[2] / len) as f32))
+    lobes::batch::unit_direction([v[0], v[1], v[2]])
+        .map_err(|e| anyhow::anyhow!("{name}: row {row}: {what} = {v:?} {e}"))
 }
 
 /// Parses "x,y,z".

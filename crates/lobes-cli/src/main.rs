@@ -24,7 +24,8 @@ struct Cli {
     cmd: Cmd,
 }
 
-/// MATERIAL everywhere is a preset name, a .toml or .json file, or inline JSON such as
+/// MATERIAL everywhere is a preset name, a model name (the model at its defaults), a .toml or .json
+/// file, or inline JSON such as
 /// '{"model": "ward", "alpha_x": 0.05, "alpha_y": 0.3}'.
 #[derive(Subcommand)]
 enum Cmd {
@@ -330,7 +331,7 @@ fn eval_file(m: &Material, input: &std::path::Path, output: &std::path::Path, co
 }
 
 fn list() -> Result<()> {
-    println!("MODELS\n");
+    println!("MODELS (a model's name alone is a material at its defaults: lobes eval lambert --wi 0,0,1 --wo 0,0,1)\n");
     for m in lobes::all_models() {
         println!("{} — {}", m.name, m.title);
         println!("  {}", m.citation);

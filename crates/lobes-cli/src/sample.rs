@@ -3,41 +3,29 @@
 use crate::dirs;
 use anyhow::{Context, Result, ensure};
 use glam::Vec3;
-use lobes::rng::Rng;
 use lobes::{Bsdf, Material};
 use rayon::prelude::*;
 use std::path::Path;
 
-/// Samples per independent random stream: stream k is seeded from (seed, k), so the output depends
-/// on the seed alone, not on the thread count.
-const STREAM: usize = 1 << 14;
-
 /// Most samples one call may draw (the output holds 56 bytes per sample).
 pub const MAX_SAMPLES: usize = 1 << 28;
 
-/// Draws `n` samples for `wo`: one row per draw, (wi xyz, weight rgb, pdf); a lost draw (below the
-/// horizon) is a row of zeros.
+/// Draws `n` samples for `wo` ([`lobes::sampling::draw`]): one row per draw, (wi xyz, weight rgb,
+/// pdf); a lost draw is a row of zeros.
 pub fn draw(m: &Material, wo: Vec3, n: usize, seed: u64) -> Vec<[f64; 7]> {
-    let streams = n.div_ceil(STREAM);
-    (0..streams)
-        .into_par_iter()
-        .flat_map_iter(|s| {
-            let mut rng = Rng::new(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(s as u64));
-            let count = STREAM.min(n - s * STREAM);
-            (0..count)
-                .map(|_| match m.sample(wo, [rng.uniform(), rng.uniform(), rng.uniform()]) {
-                    Some(smp) => [
-                        smp.wi.x as f64,
-                        smp.wi.y as f64,
-                        smp.wi.z as f64,
-                        smp.weight.x as f64,
-                        smp.weight.y as f64,
-                        smp.weight.z as f64,
-                        smp.pdf as f64,
-                    ],
-                    None => [0.0; 7],
-                })
-                .collect::<Vec<_>>()
+    lobes::sampling::draw(m, wo, n, seed)
+        .into_iter()
+        .map(|s| match s {
+            Some(s) => [
+                s.wi.x as f64,
+                s.wi.y as f64,
+                s.wi.z as f64,
+                s.weight.x as f64,
+                s.weight.y as f64,
+                s.weight.z as f64,
+                s.pdf as f64,
+            ],
+            None => [0.0; 7],
         })
         .collect()
 }

@@ -222,3 +222,17 @@ fn bad_input_fails_cleanly() {
     let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
     assert!(left.is_empty(), "files left behind: {left:?}");
 }
+
+#[test]
+fn a_model_name_alone_is_a_material_at_its_defaults() {
+    let out = lobes(&["eval", "lambert", "--wi", "0,0,1", "--wo", "0,0,1"]);
+    ok(&out);
+    let f: Vec<f64> = String::from_utf8_lossy(&out.stdout).split_whitespace().map(|x| x.parse().unwrap()).collect();
+    // Lambert's default albedo is 0.8: f = 0.8 / pi in each channel.
+    for c in f {
+        assert!((c - 0.8 / std::f64::consts::PI).abs() < 1e-6, "{c}");
+    }
+    let list = lobes(&["list"]);
+    ok(&list);
+    assert!(String::from_utf8_lossy(&list.stdout).contains("a model's name alone is a material at its defaults"));
+}

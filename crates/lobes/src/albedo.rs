@@ -48,6 +48,25 @@ pub fn directional_albedo<B: Bsdf + Sync>(bsdf: &B, wo: Vec3, samples: usize, se
     Albedo { mean: mean.as_vec3(), stderr: (var / n).map(f64::sqrt).as_vec3() }
 }
 
+/// E at polar angle `theta_o` and azimuth `phi_o` (degrees; φ from the tangent T toward B), the
+/// direction computed in f64. The random stream is a hash of (seed, θo, φo): a direction's
+/// estimate does not depend on which others are measured with it (`lobes albedo` and Python's
+/// `Material.albedo` give the same numbers).
+pub fn albedo_at(m: &Material, theta_o: f64, phi_o: f64, samples: usize, seed: u64) -> Albedo {
+    let (t, p) = (theta_o.to_radians(), phi_o.to_radians());
+    let wo = Vec3::new((t.sin() * p.cos()) as f32, (t.sin() * p.sin()) as f32, t.cos() as f32);
+    let s = splitmix(splitmix(splitmix(seed) ^ theta_o.to_bits()) ^ phi_o.to_bits());
+    directional_albedo(m, wo, samples, s)
+}
+
+/// SplitMix64's finaliser (Steele, Lea & Flood 2014): a well-mixed 64-bit hash.
+fn splitmix(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
 /// Random direction pairs [`is_isotropic`] checks.
 const ISOTROPY_PAIRS: usize = 64;
 /// Rotations about the normal (degrees) [`is_isotropic`] applies: generic angles, so that no

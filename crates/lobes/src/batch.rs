@@ -72,6 +72,37 @@ impl SoaVec {
     }
 }
 
+/// Why three numbers are not a direction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BadDirection {
+    NotFinite,
+    Zero,
+}
+
+impl std::fmt::Display for BadDirection {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str(match self {
+            BadDirection::NotFinite => "is not finite",
+            BadDirection::Zero => "is a zero vector; directions need a length",
+        })
+    }
+}
+
+/// A direction given as three f64 numbers, normalised in f64 and then rounded to f32: how every
+/// front end (`lobes eval --dirs`, Python's `Material.eval`) turns input into the evaluator's
+/// directions, so that they agree bit for bit.
+pub fn unit_direction(v: [f64; 3]) -> Result<Vec3, BadDirection> {
+    if !v.iter().all(|x| x.is_finite()) {
+        return Err(BadDirection::NotFinite);
+    }
+    let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    // Directions shorter than this cannot be normalised reliably in f32.
+    if len < 1e-12 {
+        return Err(BadDirection::Zero);
+    }
+    Ok(Vec3::new((v[0] / len) as f32, (v[1] / len) as f32, (v[2] / len) as f32))
+}
+
 impl Soa<'_> {
     fn len(&self) -> usize {
         self.x.len()

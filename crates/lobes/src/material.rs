@@ -66,17 +66,100 @@ pub fn source_value(source: &str) -> Result<(Value, String), MaterialError> {
     if s.ends_with(".toml") || s.ends_with(".json") || path.exists() {
         return file_value(path);
     }
-    match presets::find(s) {
-        Some(p) => Ok((p.value.clone(), format!("preset {s:?}"))),
-        None => Err(MaterialError {
-            origin: format!("material {s:?}"),
-            field: String::new(),
-            message: format!(
-                "not a preset, a .toml/.json file, a measured file or inline JSON; presets: {}",
-                presets::names().join(", ")
-            ),
-        }),
+    if s.contains('=') {
+        // No preset, model or file name has `key = value` in it: this is a TOML table.
+        return Ok((toml_value(s, "inline TOML")?, "inline TOML".into()));
     }
+    if let Some(p) = presets::find(s) {
+        return Ok((p.value.clone(), format!("preset {s:?}")));
+    }
+    if let Some(info) = model_info(s) {
+        return Ok((serde_json::json!({ "model": info.name }), format!("model {s:?} at its defaults")));
+    }
+    let models: Vec<&str> = all_models().map(|m| m.name).collect();
+    Err(MaterialError {
+        origin: format!("material {s:?}"),
+        field: String::new(),
+        message: format!(
+            "not a preset, a model name, a .toml/.json file, a measured file, inline JSON or inline TOML; presets: \
+             {}; models: {}",
+            presets::names().join(", "),
+            models.join(", ")
+        ),
+    })
+}
+
+/// The material table `v` (valid, see [`Material::from_value`]) with every parameter that applies
+/// spelled out: the values given and the defaults of the rest, numbers as floats, RGB as `[r, g,
+/// b]`, fake fur's skin as a completed table of its own and file paths made absolute. Keys whose
+/// `only_when` condition is off, and optional terms not given, are left out. Reading the result
+/// gives the same material; two tables that complete to the same value are the same material.
+pub fn complete_value(v: &Value, origin: &str) -> Result<Value, MaterialError> {
+    Material::from_value(v, origin)?;
+    complete_at(v, origin, "")
+}
+
+fn complete_at(v: &Value, origin: &str, at: &str) -> Result<Value, MaterialError> {
+    if let Value::String(name) = v {
+        let p = presets::find(name).expect("a valid material names a known preset");
+        return complete_at(&p.value, &format!("preset {name:?}"), at);
+    }
+    let name = v["model"].as_str().expect("a valid material has a model name");
+    let info = model_info(name).expect("a valid material names a known model");
+    let prefix = if at.is_empty() { String::new() } else { format!("{at}.") };
+    let f = Fields::new(origin, &prefix, v, info.params, &["model"])?;
+    let mut out = serde_json::Map::new();
+    out.insert("model".into(), Value::from(name));
+    complete_fields(&f, &mut out)?;
+    Ok(Value::Object(out))
+}
+
+fn complete_fields(f: &Fields, out: &mut serde_json::Map<String, Value>) -> Result<(), MaterialError> {
+    use crate::params::{Default, Kind};
+    let float = |x: &Value| Value::from(x.as_f64().expect("a valid material's numbers are numbers"));
+    let triple = |x: f64| Value::from(vec![x; 3]);
+    for p in f.params() {
+        if let Some((other, values)) = p.only_when
+            && !values.contains(&f.choice(other)?)
+        {
+            continue;
+        }
+        let value = match (p.kind, f.raw(p.name), p.default) {
+            (_, None, Default::Absent) => continue,
+            (Kind::Number, Some(x), _) => float(x),
+            (Kind::Number, None, Default::Number(d)) => Value::from(d),
+            (Kind::Rgb, Some(Value::Array(a)), _) => Value::Array(a.iter().map(float).collect()),
+            (Kind::Rgb, Some(x), _) => triple(x.as_f64().expect("a valid RGB value is a number or a triple")),
+            (Kind::Rgb, None, Default::Rgb(c)) => Value::from(c.to_vec()),
+            (Kind::Rgb, None, Default::Number(d)) => triple(d),
+            (Kind::Choice(_), _, _) => Value::from(f.choice(p.name)?),
+            (Kind::Material, raw, default) => {
+                let given = match (raw, default) {
+                    (Some(m), _) => m.clone(),
+                    (None, Default::Preset(name)) => Value::from(name),
+                    _ => unreachable!("a material parameter is given or has a preset default"),
+                };
+                complete_at(&given, f.origin(), &format!("{}{}", f.prefix(), p.name))?
+            }
+            (Kind::List(_), _, _) => {
+                let mut entries = Vec::new();
+                for entry in f.list(p.name)? {
+                    let mut m = serde_json::Map::new();
+                    complete_fields(&entry, &mut m)?;
+                    entries.push(Value::Object(m));
+                }
+                Value::Array(entries)
+            }
+            (Kind::File(_), _, _) => {
+                let path = f.path(p.name)?;
+                let abs = std::path::absolute(&path).unwrap_or(path);
+                Value::from(abs.display().to_string())
+            }
+            (_, None, _) => unreachable!("a valid material has every required key"),
+        };
+        out.insert(p.name.into(), value);
+    }
+    Ok(())
 }
 
 /// The table of a `.toml` or `.json` material file, with the file as its origin.
@@ -202,7 +285,8 @@ impl Material {
 
     /// A material from what a user typed: inline JSON (starts with `{`), a measured or samples file
     /// (by its extension, [`crate::measured::EXTENSIONS`]), a material file (ends in `.toml` or
-    /// `.json`, or exists), or a preset name.
+    /// `.json`, or exists), a preset name, a model name (the model at its defaults), or inline TOML
+    /// (has a `=`).
     pub fn from_source(source: &str) -> Result<Material, MaterialError> {
         let (v, origin) = source_value(source)?;
         Material::from_value(&v, &origin)

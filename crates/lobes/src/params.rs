@@ -139,6 +139,58 @@ impl ModelInfo {
         table_rows(self.params, "", &mut s);
         s
     }
+
+    /// The model's identity and parameter table as JSON (what Python's `lobes.models()` and the
+    /// explorer's API return): name, title, citation, reciprocity and [`Param::to_json`] rows.
+    pub fn to_json(&self) -> Value {
+        let not_reciprocal = match self.reciprocity {
+            Reciprocity::Reciprocal => Value::Null,
+            Reciprocity::NotReciprocal(why) => Value::from(why),
+        };
+        serde_json::json!({
+            "name": self.name,
+            "title": self.title,
+            "citation": self.citation,
+            "reciprocal": not_reciprocal.is_null(),
+            "not_reciprocal_because": not_reciprocal,
+            "params": self.params.iter().map(Param::to_json).collect::<Vec<_>>(),
+        })
+    }
+}
+
+impl Param {
+    /// One row as JSON: `name`, `meaning`, `kind` (as [`ModelInfo::markdown_table`] words it, in
+    /// lower case), `min` / `max` (numbers, RGB components and list counts; null otherwise),
+    /// `default` (null when required or absent), `required`, `allowed` in words, `only_when`
+    /// (`{"key", "values"}` or null), and per kind `choices`, `extensions` or `rows`.
+    pub fn to_json(&self) -> Value {
+        let bounded = matches!(self.kind, Kind::Number | Kind::Rgb | Kind::List(_));
+        let num = |x: f64| serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number);
+        let default = match self.default {
+            Default::Required | Default::Absent => Value::Null,
+            Default::Number(x) => num(x),
+            Default::Rgb(c) => Value::from(c.to_vec()),
+            Default::Choice(w) | Default::Preset(w) => Value::from(w),
+        };
+        let mut row = serde_json::json!({
+            "name": self.name,
+            "meaning": self.meaning,
+            "kind": kind_word(self.kind).to_ascii_lowercase(),
+            "min": if bounded { num(self.min) } else { Value::Null },
+            "max": if bounded { num(self.max) } else { Value::Null },
+            "default": default,
+            "required": self.default == Default::Required,
+            "allowed": self.allowed(),
+            "only_when": self.only_when.map(|(key, values)| serde_json::json!({ "key": key, "values": values })),
+        });
+        match self.kind {
+            Kind::Choice(words) => row["choices"] = Value::from(words.to_vec()),
+            Kind::File(exts) => row["extensions"] = Value::from(exts.to_vec()),
+            Kind::List(rows) => row["rows"] = Value::from(rows.iter().map(Param::to_json).collect::<Vec<_>>()),
+            _ => {}
+        }
+        row
+    }
 }
 
 fn kind_word(k: Kind) -> &'static str {
@@ -260,6 +312,11 @@ impl<'a> Fields<'a> {
     /// An error about `field` of this table.
     pub fn err(&self, field: &str, message: String) -> MaterialError {
         MaterialError { origin: self.origin.into(), field: format!("{}{}", self.prefix, field), message }
+    }
+
+    /// The parameter rows this table is checked against.
+    pub fn params(&self) -> &'static [Param] {
+        self.params
     }
 
     /// Where the material came from.

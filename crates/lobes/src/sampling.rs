@@ -10,6 +10,8 @@
 //! - [`pick`]: choosing one strategy of a mixture with `u[2]`, and [`finish`]: turning a drawn
 //!   direction and its (mixture) pdf into a [`Sample`].
 //!
+//! - [`draw`]: many seeded samples for one outgoing direction, in parallel.
+//!
 //! Sampling does not need to vectorise, so this module uses the `std` `f32` functions.
 
 use crate::bsdf::{Bsdf, MIN_COS, Sample};
@@ -121,6 +123,24 @@ pub fn finish<B: Bsdf + ?Sized>(bsdf: &B, wo: Vec3, wi: Vec3, pdf: f32) -> Optio
         return None;
     }
     Some(Sample { wi, weight: bsdf.eval(wi, wo) * wi.z / pdf, pdf })
+}
+
+/// Samples per independent random stream of [`draw`]: stream k is seeded from (seed, k), so the
+/// samples depend on the seed alone, not on the thread count.
+const STREAM: usize = 1 << 14;
+
+/// `n` importance samples of `bsdf` for `wo` in parallel, reproducible for `seed` (`lobes sample`
+/// and Python's `Material.sample`); `None` is a lost draw (below the horizon).
+pub fn draw<B: Bsdf + Sync + ?Sized>(bsdf: &B, wo: Vec3, n: usize, seed: u64) -> Vec<Option<Sample>> {
+    use rayon::prelude::*;
+    (0..n.div_ceil(STREAM))
+        .into_par_iter()
+        .flat_map_iter(|s| {
+            let mut rng = crate::rng::Rng::new(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(s as u64));
+            let count = STREAM.min(n - s * STREAM);
+            (0..count).map(move |_| bsdf.sample(wo, [rng.uniform(), rng.uniform(), rng.uniform()])).collect::<Vec<_>>()
+        })
+        .collect()
 }
 
 /// Normalises non-negative weights to probabilities in place; all zero (or none finite) gives

@@ -352,8 +352,9 @@ fn unknown_source_lists_the_presets() {
         "",
         &[
             "\"brushed_aluminum\"",
-            "not a preset, a .toml/.json file, a measured file or inline JSON",
+            "not a preset, a model name, a .toml/.json file, a measured file, inline JSON or inline TOML",
             "brushed_aluminium",
+            "models: lambert, phong",
         ],
     );
 }
@@ -426,4 +427,95 @@ n = 2.5
     for m in MODELS.iter().filter(|m| m.name != "lafortune") {
         Material::from_source(&format!("{{\"model\": \"{}\"}}", m.name)).unwrap_or_else(|e| panic!("{e}"));
     }
+}
+
+#[test]
+fn a_model_name_alone_is_the_model_at_its_defaults() {
+    for info in MODELS {
+        let required: Vec<&str> =
+            info.params.iter().filter(|p| p.default == lobes::params::Default::Required).map(|p| p.name).collect();
+        match Material::from_source(info.name) {
+            Ok(m) => {
+                assert!(required.is_empty(), "{} parsed without {required:?}", info.name);
+                assert_eq!(m, Material::from_value(&json!({ "model": info.name }), "test").unwrap(), "{}", info.name);
+            }
+            // Lafortune's lobes have no defaults: the error names them.
+            Err(e) => {
+                expect(&e, required[0], &[&format!("model {:?} at its defaults", info.name), "missing required key"])
+            }
+        }
+    }
+    // A preset of the same name would win, and none exists: the two namespaces are disjoint.
+    for p in presets::all() {
+        assert!(lobes::material::model_info(&p.name).is_none(), "preset {} shadows a model", p.name);
+    }
+    // Measured data has no defaults: the error names the missing file.
+    let e = Material::from_source("measured").unwrap_err();
+    expect(&e, "file", &["model \"measured\" at its defaults", "missing required key"]);
+}
+
+#[test]
+fn completed_tables_spell_out_the_defaults_and_read_back_as_the_same_material() {
+    let v = json!({ "model": "ward", "diffuse": 0.25, "alpha_x": 1 });
+    let done = lobes::material::complete_value(&v, "test").unwrap();
+    assert_eq!(
+        done,
+        json!({
+            "model": "ward",
+            "diffuse": [0.25, 0.25, 0.25],
+            "specular": [0.3, 0.3, 0.3],
+            "alpha_x": 1.0,
+            "alpha_y": 0.3,
+            "variant": "balanced",
+        })
+    );
+    // Keys of a condition that is off stay out (Cook-Torrance's eta applies to the conductor Fresnel only).
+    let ct = lobes::material::complete_value(&json!({ "model": "cook_torrance", "fresnel": "schlick" }), "t").unwrap();
+    assert!(ct.get("eta").is_none(), "{ct}");
+    // Fake fur's skin, a preset by default, becomes a table of its own.
+    let fur = lobes::material::complete_value(&json!({ "model": "fakefur" }), "t").unwrap();
+    assert!(fur["skin"]["model"].is_string(), "{fur}");
+    for p in presets::all().iter().map(|p| (p.name.clone(), p.value.clone())).chain(
+        MODELS.iter().filter(|i| i.name != "lafortune").map(|i| (i.name.to_string(), json!({ "model": i.name }))),
+    ) {
+        let (name, value) = p;
+        let done = lobes::material::complete_value(&value, &name).unwrap();
+        let again = lobes::material::complete_value(&done, &name).unwrap();
+        assert_eq!(done, again, "{name}: completing twice changed the table");
+        assert_eq!(
+            Material::from_value(&done, &name).unwrap(),
+            Material::from_value(&value, &name).unwrap(),
+            "{name}: the completed table is another material"
+        );
+    }
+}
+
+#[test]
+fn inline_toml_is_a_source_and_its_errors_say_so() {
+    let m = Material::from_source("model = \"ward\"\nalpha_x = 0.2").unwrap();
+    assert_eq!(m, Material::from_value(&json!({ "model": "ward", "alpha_x": 0.2 }), "t").unwrap());
+    let e = Material::from_source("model = \"ward\"\nalpha_x = 7").unwrap_err();
+    expect(&e, "alpha_x", &["inline TOML", "7 is out of range"]);
+    let e = Material::from_source("model = ").unwrap_err();
+    expect(&e, "", &["inline TOML", "invalid TOML"]);
+}
+
+#[test]
+fn parameter_tables_as_json_carry_every_row() {
+    for info in lobes::all_models() {
+        let j = info.to_json();
+        assert_eq!(j["name"], info.name);
+        assert_eq!(j["params"].as_array().unwrap().len(), info.params.len(), "{}", info.name);
+    }
+    let ward = lobes::material::model_info("ward").unwrap().to_json();
+    let alpha = &ward["params"][2];
+    assert_eq!(
+        (alpha["name"].as_str(), alpha["min"].as_f64(), alpha["max"].as_f64()),
+        (Some("alpha_x"), Some(1e-4), Some(2.0))
+    );
+    assert_eq!(alpha["default"], 0.1);
+    assert_eq!(ward["params"][4]["choices"], json!(["ward", "duer", "balanced"]));
+    let laf = lobes::material::model_info("lafortune").unwrap().to_json();
+    let lobes_row = laf["params"].as_array().unwrap().iter().find(|p| p["name"] == "lobes").unwrap();
+    assert!(lobes_row["required"].as_bool().unwrap() && lobes_row["rows"].as_array().unwrap().len() >= 4);
 }
