@@ -21,11 +21,7 @@ pub const THETAS: [f64; 19] =
 /// diagonals; a material need not be mirror-symmetric about T, so 135° is measured as well as 45°.
 pub const ANISOTROPIC_PHIS: [f64; 4] = [0.0, 45.0, 90.0, 135.0];
 
-/// Importance samples per (θo, φo) by default.
-pub const DEFAULT_SAMPLES: usize = 1 << 18;
-
-/// Most samples per (θo, φo).
-pub const MAX_SAMPLES: usize = 1 << 30;
+pub use lobes::albedo::{DEFAULT_SAMPLES, MAX_SAMPLES};
 
 /// What `lobes albedo` was asked for.
 pub struct Args {

@@ -7,8 +7,7 @@ use lobes::{Bsdf, Material};
 use rayon::prelude::*;
 use std::path::Path;
 
-/// Most samples one call may draw (the output holds 56 bytes per sample).
-pub const MAX_SAMPLES: usize = 1 << 28;
+use lobes::sampling::MAX_DRAWS as MAX_SAMPLES;
 
 /// Draws `n` samples for `wo` ([`lobes::sampling::draw`]): one row per draw, (wi xyz, weight rgb,
 /// pdf); a lost draw is a row of zeros.

@@ -17,6 +17,12 @@ pub struct Albedo {
     pub stderr: Vec3,
 }
 
+/// Importance samples per direction by default (`lobes albedo`, Python's `Material.albedo`).
+pub const DEFAULT_SAMPLES: usize = 1 << 18;
+
+/// Most samples per direction.
+pub const MAX_SAMPLES: usize = 1 << 30;
+
 /// Samples per independent stream: streams are seeded from (seed, stream index), so the estimate
 /// is the same whatever the thread count.
 const STREAM: usize = 1 << 14;

@@ -129,6 +129,9 @@ pub fn finish<B: Bsdf + ?Sized>(bsdf: &B, wo: Vec3, wi: Vec3, pdf: f32) -> Optio
 /// samples depend on the seed alone, not on the thread count.
 const STREAM: usize = 1 << 14;
 
+/// Most samples one call of [`draw`] may make (`lobes sample` writes 56 bytes per sample).
+pub const MAX_DRAWS: usize = 1 << 28;
+
 /// `n` importance samples of `bsdf` for `wo` in parallel, reproducible for `seed` (`lobes sample`
 /// and Python's `Material.sample`); `None` is a lost draw (below the horizon).
 pub fn draw<B: Bsdf + Sync + ?Sized>(bsdf: &B, wo: Vec3, n: usize, seed: u64) -> Vec<Option<Sample>> {

@@ -1,0 +1,189 @@
+//! numpy arrays in and out: directions of shape (..., 3) broadcast against each other, checked
+//! (finite, non-zero, last axis 3) with errors naming the argument and index, and results
+//! returned in the inputs' precision.
+
+use lobes::batch::{SoaVec, unit_direction};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArrayDyn};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use rayon::prelude::*;
+
+/// Directions per parallel task when checking and normalising input.
+const CHUNK: usize = 1 << 14;
+
+/// The floating-point type results are returned in: float32 when every array argument is
+/// float32, float64 otherwise (float64 inputs, integers, lists).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Precision {
+    F32,
+    F64,
+}
+
+impl Precision {
+    pub fn of(all: &[Precision]) -> Precision {
+        if all.iter().all(|p| *p == Precision::F32) { Precision::F32 } else { Precision::F64 }
+    }
+}
+
+/// An argument as a numpy array of real numbers, with its precision.
+pub fn real_array<'py>(py: Python<'py>, x: &Bound<'py, PyAny>, name: &str) -> PyResult<(Bound<'py, PyAny>, Precision)> {
+    let np = py.import("numpy")?;
+    let a = np
+        .call_method1("asarray", (x,))
+        .map_err(|e| PyTypeError::new_err(format!("{name}: not an array of numbers ({e})")))?;
+    let dtype = a.getattr("dtype")?;
+    let kind: String = dtype.getattr("kind")?.extract()?;
+    let size: usize = dtype.getattr("itemsize")?.extract()?;
+    let precision = match (kind.as_str(), size) {
+        ("f", 4) => Precision::F32,
+        ("f" | "i" | "u", _) => Precision::F64,
+        _ => {
+            return Err(PyTypeError::new_err(format!(
+                "{name} has dtype {}; expected real numbers (float32, float64 or integers)",
+                dtype.str()?
+            )));
+        }
+    };
+    Ok((a, precision))
+}
+
+/// `x` as an array whose last axis has length 3 (a direction or uniform triple per entry).
+pub fn triples<'py>(py: Python<'py>, x: &Bound<'py, PyAny>, name: &str) -> PyResult<(Bound<'py, PyAny>, Precision)> {
+    let (a, p) = real_array(py, x, name)?;
+    let shape: Vec<usize> = a.getattr("shape")?.extract()?;
+    if shape.last() != Some(&3) {
+        return Err(PyValueError::new_err(format!(
+            "{name} has shape {}; its last axis must have length 3 (x, y, z)",
+            shape_text(&shape)
+        )));
+    }
+    Ok((a, p))
+}
+
+/// numpy's broadcast of `arrays`; an error names the arguments and their shapes.
+pub fn broadcast<'py>(py: Python<'py>, arrays: &[(&Bound<'py, PyAny>, &str)]) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    let np = py.import("numpy")?;
+    let items: Vec<&Bound<PyAny>> = arrays.iter().map(|(a, _)| *a).collect();
+    let out = np.getattr("broadcast_arrays")?.call1(pyo3::types::PyTuple::new(py, items)?).map_err(|_| {
+        let parts: Vec<String> = arrays
+            .iter()
+            .map(|(a, n)| {
+                let shape: Vec<usize> = a.getattr("shape").and_then(|s| s.extract()).unwrap_or_default();
+                format!("{n} of shape {}", shape_text(&shape))
+            })
+            .collect();
+        PyValueError::new_err(format!("{} do not broadcast against each other", parts.join(" and ")))
+    })?;
+    out.try_iter()?.collect()
+}
+
+/// The shape of `a`.
+pub fn shape(a: &Bound<PyAny>) -> PyResult<Vec<usize>> {
+    a.getattr("shape")?.extract()
+}
+
+/// The numbers of `a` as contiguous float64, row-major.
+pub fn float64<'py>(py: Python<'py>, a: &Bound<'py, PyAny>) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+    let np = py.import("numpy")?;
+    let c = np.getattr("ascontiguousarray")?.call1((a, np.getattr("float64")?))?;
+    Ok(c.extract::<PyReadonlyArrayDyn<f64>>()?)
+}
+
+/// Python's `(2, 1)` form of a shape.
+pub fn shape_text(shape: &[usize]) -> String {
+    match shape {
+        [n] => format!("({n},)"),
+        s => format!("({})", s.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(", ")),
+    }
+}
+
+/// The numpy index of entry `k` of an array of leading shape `lead` (row-major): `[2, 1]`, or
+/// nothing for a single direction.
+pub fn index_text(mut k: usize, lead: &[usize]) -> String {
+    if lead.is_empty() {
+        return String::new();
+    }
+    let mut idx = vec![0; lead.len()];
+    for (d, n) in lead.iter().enumerate().rev() {
+        idx[d] = k % n;
+        k /= n;
+    }
+    format!("[{}]", idx.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(", "))
+}
+
+/// The directions of a broadcast (..., 3) array, normalised as `lobes eval --dirs` normalises
+/// them ([`unit_direction`]), in parallel. A zero or non-finite direction is an error naming
+/// `name` and its index (the first one in row-major order).
+pub fn directions(py: Python, a: &Bound<PyAny>, name: &str) -> PyResult<SoaVec> {
+    let lead = {
+        let s = shape(a)?;
+        s[..s.len() - 1].to_vec()
+    };
+    let data = float64(py, a)?;
+    let flat = data.as_slice()?;
+    let n = flat.len() / 3;
+    let mut out = SoaVec::zeros(n);
+    let bad = out
+        .x
+        .par_chunks_mut(CHUNK)
+        .zip(out.y.par_chunks_mut(CHUNK))
+        .zip(out.z.par_chunks_mut(CHUNK))
+        .enumerate()
+        .filter_map(|(c, ((x, y), z))| {
+            for j in 0..x.len() {
+                let k = c * CHUNK + j;
+                let v = [flat[3 * k], flat[3 * k + 1], flat[3 * k + 2]];
+                match unit_direction(v) {
+                    Ok(d) => (x[j], y[j], z[j]) = (d.x, d.y, d.z),
+                    Err(e) => return Some((k, v, e)),
+                }
+            }
+            None
+        })
+        .min_by_key(|(k, _, _)| *k);
+    match bad {
+        Some((k, v, e)) => Err(PyValueError::new_err(format!("{name}{} = {v:?} {e}", index_text(k, &lead)))),
+        None => Ok(out),
+    }
+}
+
+/// Row-major numbers as an array of `shape` in `precision`.
+pub fn to_array<'py>(
+    py: Python<'py>,
+    values: Vec<f64>,
+    shape: &[usize],
+    precision: Precision,
+) -> PyResult<Bound<'py, PyAny>> {
+    let shape = shape.to_vec();
+    Ok(match precision {
+        Precision::F64 => PyArray1::from_vec(py, values).reshape(shape)?.into_any(),
+        Precision::F32 => {
+            PyArray1::from_vec(py, values.into_iter().map(|v| v as f32).collect()).reshape(shape)?.into_any()
+        }
+    })
+}
+
+/// An RGB structure-of-arrays result as an array of shape `lead + (3,)` in `precision`.
+pub fn rgb_array<'py>(
+    py: Python<'py>,
+    f: &SoaVec,
+    lead: &[usize],
+    precision: Precision,
+) -> PyResult<Bound<'py, PyAny>> {
+    let mut shape = lead.to_vec();
+    shape.push(3);
+    Ok(match precision {
+        Precision::F32 => {
+            let mut v = vec![0f32; 3 * f.len()];
+            v.par_chunks_mut(3).enumerate().for_each(|(k, c)| c.copy_from_slice(&[f.x[k], f.y[k], f.z[k]]));
+            PyArray1::from_vec(py, v).reshape(shape)?.into_any()
+        }
+        Precision::F64 => {
+            let mut v = vec![0f64; 3 * f.len()];
+            v.par_chunks_mut(3)
+                .enumerate()
+                .for_each(|(k, c)| c.copy_from_slice(&[f.x[k] as f64, f.y[k] as f64, f.z[k] as f64]));
+            PyArray1::from_vec(py, v).reshape(shape)?.into_any()
+        }
+    })
+}
