@@ -33,3 +33,26 @@ fi
 if ! cargo fmt --version >/dev/null 2>&1; then
   rustup component add rustfmt
 fi
+
+# Python: a virtual environment in target/venv with what the Python package builds and tests with
+# (maturin builds crates/lobes-py; numpy, pytest, tqdm, Dask and matplotlib run its tests and the
+# examples of docs/python.md). Installed once; later runs only check the imports.
+PY_PACKAGES=(maturin numpy pytest tqdm "dask[distributed]" matplotlib)
+VENV="$(cd "$(dirname "$0")/.." && pwd)/target/venv"
+if ! "$VENV/bin/python" -c "import numpy, pytest, tqdm, dask.distributed, matplotlib" >/dev/null 2>&1 \
+  || [ ! -x "$VENV/bin/maturin" ]; then
+  if ! command -v python3 >/dev/null 2>&1; then
+    echo "setup: python3 not found; install Python 3.9 or newer and run again" >&2
+    exit 1
+  fi
+  if ! python3 -m venv "$VENV" >/dev/null 2>&1; then
+    echo "setup: installing python3-venv" >&2
+    SUDO=""
+    [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+    $SUDO apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq python3-venv >/dev/null
+    python3 -m venv "$VENV"
+  fi
+  echo "setup: installing Python packages ${PY_PACKAGES[*]} into target/venv" >&2
+  "$VENV/bin/pip" install -q --disable-pip-version-check "${PY_PACKAGES[@]}"
+fi

@@ -21,6 +21,19 @@ pub struct PyMaterial {
     spec: Value,
     /// `spec` as compact JSON.
     json: String,
+    /// What equality and hashing compare: `spec` with every number rounded to f32, as the
+    /// models hold them, so that 0.05 and float32(0.05) are the same material.
+    key: String,
+}
+
+/// `v` with every number rounded to f32.
+fn f32_rounded(v: &Value) -> Value {
+    match v {
+        Value::Number(n) => float_value(n.as_f64().map_or(f64::NAN, |x| x as f32 as f64)),
+        Value::Array(a) => Value::Array(a.iter().map(f32_rounded).collect()),
+        Value::Object(m) => Value::Object(m.iter().map(|(k, x)| (k.clone(), f32_rounded(x))).collect()),
+        other => other.clone(),
+    }
 }
 
 /// A Python value (dict, list, tuple, str, int, float, bool, None, numpy scalar or array) as
@@ -98,7 +111,7 @@ impl PyMaterial {
     pub fn from_value(v: &Value, origin: &str) -> PyResult<PyMaterial> {
         let material = Material::from_value(v, origin).map_err(material_error)?;
         let spec = lobes::material::complete_value(v, origin).map_err(material_error)?;
-        Ok(PyMaterial { material, json: spec.to_string(), spec })
+        Ok(PyMaterial { material, json: spec.to_string(), key: f32_rounded(&spec).to_string(), spec })
     }
 
     /// A material from what Python code passes: a Material, a dict, a str (preset or model name,
@@ -106,7 +119,12 @@ impl PyMaterial {
     pub fn from_spec(spec: &Bound<PyAny>) -> PyResult<PyMaterial> {
         if let Ok(m) = spec.cast::<PyMaterial>() {
             let m = m.get();
-            return Ok(PyMaterial { material: m.material.clone(), spec: m.spec.clone(), json: m.json.clone() });
+            return Ok(PyMaterial {
+                material: m.material.clone(),
+                spec: m.spec.clone(),
+                json: m.json.clone(),
+                key: m.key.clone(),
+            });
         }
         if spec.cast::<PyDict>().is_ok() {
             return PyMaterial::from_value(&to_value(spec, "")?, "material dict");
@@ -205,13 +223,13 @@ impl PyMaterial {
     }
 
     fn __eq__(&self, other: &Bound<PyAny>) -> bool {
-        other.cast::<PyMaterial>().is_ok_and(|o| o.get().spec == self.spec)
+        other.cast::<PyMaterial>().is_ok_and(|o| o.get().key == self.key)
     }
 
     fn __hash__(&self) -> u64 {
         use std::hash::{Hash, Hasher};
         let mut h = std::collections::hash_map::DefaultHasher::new();
-        self.json.hash(&mut h);
+        self.key.hash(&mut h);
         h.finish()
     }
 
