@@ -12,12 +12,28 @@ missing=()
 for p in "${APT_PACKAGES[@]}"; do
   dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
 done
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+# Runs an installer with its output kept in a log: one line says what is being installed, and the
+# whole log is printed only if the installer fails.
+quietly() {
+  local what=$1 log
+  shift
+  log=$(mktemp)
+  echo "setup: installing $what" >&2
+  if ! "$@" >"$log" 2>&1; then
+    cat "$log" >&2
+    rm -f "$log"
+    echo "setup: installing $what failed (output above)" >&2
+    exit 1
+  fi
+  rm -f "$log"
+}
+apt_install() {
+  $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "$@"
+}
 if ((${#missing[@]})); then
-  echo "setup: installing ${missing[*]}" >&2
-  SUDO=""
-  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
-  $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}"
+  quietly "system packages (${missing[*]})" apt_install "${missing[@]}"
 fi
 
 # Rust: edition 2024 needs cargo 1.85 or newer.
@@ -46,13 +62,9 @@ if ! "$VENV/bin/python" -c "import numpy, pytest, tqdm, dask.distributed, matplo
     exit 1
   fi
   if ! python3 -m venv "$VENV" >/dev/null 2>&1; then
-    echo "setup: installing python3-venv" >&2
-    SUDO=""
-    [ "$(id -u)" -eq 0 ] || SUDO="sudo"
-    $SUDO apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq python3-venv >/dev/null
+    quietly "python3-venv" apt_install python3-venv
     python3 -m venv "$VENV"
   fi
-  echo "setup: installing Python packages ${PY_PACKAGES[*]} into target/venv" >&2
-  "$VENV/bin/pip" install -q --disable-pip-version-check "${PY_PACKAGES[@]}"
+  quietly "Python packages (${PY_PACKAGES[*]}) into target/venv" \
+    "$VENV/bin/pip" install --disable-pip-version-check "${PY_PACKAGES[@]}"
 fi
