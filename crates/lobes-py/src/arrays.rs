@@ -47,9 +47,12 @@ pub fn real_array<'py>(py: Python<'py>, x: &Bound<'py, PyAny>, name: &str) -> Py
     Ok((a, precision))
 }
 
-/// `x` as an array whose last axis has length 3 (a direction or uniform triple per entry).
+/// `x` as a float32 or float64 array (by its [`Precision`]) whose last axis has length 3 (a
+/// direction or uniform triple per entry).
 pub fn triples<'py>(py: Python<'py>, x: &Bound<'py, PyAny>, name: &str) -> PyResult<(Bound<'py, PyAny>, Precision)> {
     let (a, p) = real_array(py, x, name)?;
+    let dtype = py.import("numpy")?.getattr(if p == Precision::F32 { "float32" } else { "float64" })?;
+    let a = py.import("numpy")?.call_method1("asarray", (a, dtype))?;
     let shape: Vec<usize> = a.getattr("shape")?.extract()?;
     if shape.last() != Some(&3) {
         return Err(PyValueError::new_err(format!(
@@ -186,4 +189,43 @@ pub fn rgb_array<'py>(
             PyArray1::from_vec(py, v).reshape(shape)?.into_any()
         }
     })
+}
+
+/// A float32 or float64 table of directions, borrowed from numpy.
+pub enum Table<'py> {
+    F32(PyReadonlyArrayDyn<'py, f32>),
+    F64(PyReadonlyArrayDyn<'py, f64>),
+}
+
+/// The directions of one argument of shape (..., 3) after broadcasting, as rows of a table
+/// without a copy where numpy's layout allows: the array itself when it is C-contiguous, its
+/// three numbers with row stride 0 when it is a single direction; otherwise a contiguous copy.
+pub struct RowsArg<'py> {
+    pub table: Table<'py>,
+    pub stride: usize,
+    /// The argument was one direction: errors name no index.
+    pub single: bool,
+}
+
+/// `original` ([`triples`]' array) as broadcast to `broadcast`, as rows.
+pub fn rows_arg<'py>(
+    py: Python<'py>,
+    original: &Bound<'py, PyAny>,
+    broadcast: &Bound<'py, PyAny>,
+) -> PyResult<RowsArg<'py>> {
+    let np = py.import("numpy")?;
+    let single = shape(original)? == [3];
+    let contiguous: bool = broadcast.getattr("flags")?.getattr("c_contiguous")?.extract()?;
+    let (source, stride) = if single {
+        (np.call_method1("ascontiguousarray", (original,))?, 0)
+    } else if contiguous {
+        (broadcast.clone(), 3)
+    } else {
+        (np.call_method1("ascontiguousarray", (broadcast,))?, 3)
+    };
+    let table = match source.extract::<PyReadonlyArrayDyn<f32>>() {
+        Ok(t) => Table::F32(t),
+        Err(_) => Table::F64(source.extract::<PyReadonlyArrayDyn<f64>>()?),
+    };
+    Ok(RowsArg { table, stride, single })
 }

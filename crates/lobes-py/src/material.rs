@@ -3,8 +3,9 @@
 use crate::arrays::{self, Precision};
 use crate::material_error;
 use glam::Vec3;
-use lobes::batch::{SoaVec, eval_batch};
+use lobes::batch::{BadRow, Rows, SoaVec, eval_rows};
 use lobes::{Bsdf, Material};
+use numpy::PyArrayMethods;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
@@ -252,13 +253,29 @@ impl PyMaterial {
         let (wi, pi) = arrays::triples(py, wi, "wi")?;
         let (wo, po) = arrays::triples(py, wo, "wo")?;
         let b = arrays::broadcast(py, &[(&wi, "wi"), (&wo, "wo")])?;
-        let shape = arrays::shape(&b[0])?;
-        let lead = &shape[..shape.len() - 1];
-        let wi = arrays::directions(py, &b[0], "wi")?;
-        let wo = arrays::directions(py, &b[1], "wo")?;
-        let mut f = SoaVec::zeros(wi.len());
-        py.detach(|| eval_batch(&self.material, wi.view(), wo.view(), f.view_mut(), cosine));
-        arrays::rgb_array(py, &f, lead, Precision::of(&[pi, po]))
+        let mut shape = arrays::shape(&b[0])?;
+        let lead = shape[..shape.len() - 1].to_vec();
+        let n: usize = lead.iter().product();
+        let (a, c) = (arrays::rows_arg(py, &wi, &b[0])?, arrays::rows_arg(py, &wo, &b[1])?);
+        let bad = |e: BadRow| {
+            let (name, arg) = if e.input == 0 { ("wi", &a) } else { ("wo", &c) };
+            let at = if arg.single { String::new() } else { arrays::index_text(e.row, &lead) };
+            PyValueError::new_err(format!("{name}{at} = {:?} {}", e.value, e.error))
+        };
+        shape.truncate(lead.len());
+        shape.push(3);
+        let m = &self.material;
+        let (x, y) = ((Numbers::of(&a.table), a.stride), (Numbers::of(&c.table), c.stride));
+        Ok(match Precision::of(&[pi, po]) {
+            Precision::F32 => {
+                let f: Vec<f32> = py.detach(|| eval_rows_of(m, x, y, n, cosine)).map_err(bad)?;
+                numpy::PyArray1::from_vec(py, f).reshape(shape)?.into_any()
+            }
+            Precision::F64 => {
+                let f: Vec<f64> = py.detach(|| eval_rows_of(m, x, y, n, cosine)).map_err(bad)?;
+                numpy::PyArray1::from_vec(py, f).reshape(shape)?.into_any()
+            }
+        })
     }
 
     /// The sampling density pdf(wo, wi) in 1/sr for directions of shape (..., 3); returns
@@ -385,6 +402,53 @@ impl PyMaterial {
             arrays::rgb_array(py, &err, &shape, Precision::F64)?,
         ))
     }
+}
+
+/// The numbers of a table of directions, borrowed from numpy (plain slices cross into the code
+/// that runs without the GIL).
+#[derive(Clone, Copy)]
+enum Numbers<'a> {
+    F32(&'a [f32]),
+    F64(&'a [f64]),
+}
+
+impl<'a> Numbers<'a> {
+    fn of(t: &'a arrays::Table) -> Numbers<'a> {
+        let contiguous = "rows_arg makes every table contiguous";
+        match t {
+            arrays::Table::F32(a) => Numbers::F32(a.as_slice().expect(contiguous)),
+            arrays::Table::F64(a) => Numbers::F64(a.as_slice().expect(contiguous)),
+        }
+    }
+}
+
+/// [`eval_rows`] over two tables of whichever float types they hold (row strides `si`, `so`):
+/// `n` pairs, RGB interleaved.
+fn eval_rows_of<O: From<f32> + Copy + Send + Default>(
+    m: &Material,
+    (wi, si): (Numbers, usize),
+    (wo, so): (Numbers, usize),
+    n: usize,
+    cosine: bool,
+) -> Result<Vec<O>, BadRow> {
+    use Numbers::{F32, F64};
+    let mut out = vec![O::default(); 3 * n];
+    let o = &mut out;
+    match (wi, wo) {
+        (F32(a), F32(b)) => {
+            eval_rows(m, Rows { data: a, stride: si, offset: 0 }, Rows { data: b, stride: so, offset: 0 }, cosine, o)
+        }
+        (F32(a), F64(b)) => {
+            eval_rows(m, Rows { data: a, stride: si, offset: 0 }, Rows { data: b, stride: so, offset: 0 }, cosine, o)
+        }
+        (F64(a), F32(b)) => {
+            eval_rows(m, Rows { data: a, stride: si, offset: 0 }, Rows { data: b, stride: so, offset: 0 }, cosine, o)
+        }
+        (F64(a), F64(b)) => {
+            eval_rows(m, Rows { data: a, stride: si, offset: 0 }, Rows { data: b, stride: so, offset: 0 }, cosine, o)
+        }
+    }?;
+    Ok(out)
 }
 
 /// A material argument: a Material or anything `Material(...)` accepts.

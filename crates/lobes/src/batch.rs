@@ -88,19 +88,105 @@ impl std::fmt::Display for BadDirection {
     }
 }
 
+/// Largest |len^2 - 1| of a direction that [`unit_direction`] takes as unit length: then |len - 1|
+/// < 2^-26, so dividing by len moves each component by less than half an f32 ulp, and an
+/// f32-representable component (any float32 input) rounds back to itself. Skipping the square
+/// root and divisions for such input gives the same directions, several times faster.
+const UNIT_LEN2_TOLERANCE: f64 = 1.0 / (1u64 << 25) as f64;
+
 /// A direction given as three f64 numbers, normalised in f64 and then rounded to f32: how every
 /// front end (`lobes eval --dirs`, Python's `Material.eval`) turns input into the evaluator's
 /// directions, so that they agree bit for bit.
+#[inline(always)]
 pub fn unit_direction(v: [f64; 3]) -> Result<Vec3, BadDirection> {
     if !v.iter().all(|x| x.is_finite()) {
         return Err(BadDirection::NotFinite);
     }
-    let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    let len2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    if (len2 - 1.0).abs() < UNIT_LEN2_TOLERANCE {
+        return Ok(Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32));
+    }
+    let len = len2.sqrt();
     // Directions shorter than this cannot be normalised reliably in f32.
     if len < 1e-12 {
         return Err(BadDirection::Zero);
     }
     Ok(Vec3::new((v[0] / len) as f32, (v[1] / len) as f32, (v[2] / len) as f32))
+}
+
+/// Directions held in the rows of a row-major table of numbers: direction k is
+/// `data[k * stride + offset..][..3]` (an (N, 3) array has stride 3 and offset 0; the (N, 6) pairs
+/// of `lobes eval --dirs` stride 6 with offsets 0 and 3).
+#[derive(Debug, Clone, Copy)]
+pub struct Rows<'a, T> {
+    pub data: &'a [T],
+    pub stride: usize,
+    pub offset: usize,
+}
+
+/// A row of [`eval_rows`]' input that is not a direction: the row, which input (0 = wi, 1 =
+/// wo), its numbers and why.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BadRow {
+    pub row: usize,
+    pub input: usize,
+    pub value: [f64; 3],
+    pub error: BadDirection,
+}
+
+/// Pairs per task of [`eval_rows`]: small enough that a task's directions and values stay in the
+/// L2 cache between normalising, evaluating and writing out.
+const ROW_CHUNK: usize = 4096;
+
+/// [`eval_batch`] over directions as rows of numbers, normalised by [`unit_direction`], writing
+/// interleaved RGB (`out[3 k..3 k + 3]`), in one parallel pass: each task normalises, evaluates
+/// and writes its pairs while they are in cache. The values are those of [`eval_batch`] on the
+/// normalised directions. A row that is not a direction is an error (the first in row order).
+///
+/// # Panics
+/// If a table holds fewer rows than `out` (a caller bug, not bad data).
+pub fn eval_rows<A, B, O>(m: &Material, wi: Rows<A>, wo: Rows<B>, cosine: bool, out: &mut [O]) -> Result<(), BadRow>
+where
+    A: Copy + Into<f64> + Sync,
+    B: Copy + Into<f64> + Sync,
+    O: From<f32> + Copy + Send,
+{
+    let n = out.len() / 3;
+    let rows_needed = |len: usize, stride: usize, offset: usize| n == 0 || len >= (n - 1) * stride + offset + 3;
+    assert!(rows_needed(wi.data.len(), wi.stride, wi.offset), "eval_rows: wi has too few rows");
+    assert!(rows_needed(wo.data.len(), wo.stride, wo.offset), "eval_rows: wo has too few rows");
+    out.par_chunks_mut(3 * ROW_CHUNK)
+        .enumerate()
+        .map(|(c, o)| {
+            let (base, len) = (c * ROW_CHUNK, o.len() / 3);
+            let (mut a, mut b, mut f) = (SoaVec::zeros(len), SoaVec::zeros(len), SoaVec::zeros(len));
+            fill_rows(&wi, 0, base, &mut a)?;
+            fill_rows(&wo, 1, base, &mut b)?;
+            eval_chunk(m, a.view(), b.view(), f.view_mut(), cosine);
+            for (k, rgb) in o.chunks_exact_mut(3).enumerate() {
+                rgb.copy_from_slice(&[f.x[k].into(), f.y[k].into(), f.z[k].into()]);
+            }
+            Ok(())
+        })
+        .reduce(
+            || Ok(()),
+            |x: Result<(), BadRow>, y| match (x, y) {
+                (Err(a), Err(b)) => Err(if (a.row, a.input) <= (b.row, b.input) { a } else { b }),
+                (Err(a), _) | (_, Err(a)) => Err(a),
+                _ => Ok(()),
+            },
+        )
+}
+
+/// Rows `base..base + d.len()` of `rows`, normalised into `d`.
+fn fill_rows<T: Copy + Into<f64>>(rows: &Rows<T>, input: usize, base: usize, d: &mut SoaVec) -> Result<(), BadRow> {
+    for j in 0..d.len() {
+        let at = (base + j) * rows.stride + rows.offset;
+        let v = [rows.data[at].into(), rows.data[at + 1].into(), rows.data[at + 2].into()];
+        let u = unit_direction(v).map_err(|error| BadRow { row: base + j, input, value: v, error })?;
+        (d.x[j], d.y[j], d.z[j]) = (u.x, u.y, u.z);
+    }
+    Ok(())
 }
 
 impl Soa<'_> {
@@ -451,6 +537,69 @@ pub fn zip_map<O: Elementwise>(op: O, a: &mut [f32], b: &[f32], c: &[f32]) {
 mod tests {
     use super::*;
     use crate::rng::Rng;
+
+    /// The unit-length shortcut of `unit_direction` changes nothing for float32 input: a
+    /// direction within 2^-25 of unit length squared comes out as the full normalisation gives it.
+    #[test]
+    fn unit_shortcut_equals_normalising() {
+        let mut rng = Rng::new(5);
+        for k in 0..200_000 {
+            let d = rng.hemisphere();
+            // Nudge the length by up to ~2^-24 either way so both branches are exercised.
+            let s = 1.0 + (rng.uniform() - 0.5) * 1.2e-7 * (k % 3) as f32;
+            let v = [(d.x * s) as f64, (d.y * s) as f64, (d.z * s) as f64];
+            let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            let full = Vec3::new((v[0] / len) as f32, (v[1] / len) as f32, (v[2] / len) as f32);
+            assert_eq!(unit_direction(v).unwrap(), full, "{v:?}");
+        }
+        assert_eq!(unit_direction([0.0, 0.0, 2.0]).unwrap(), Vec3::Z);
+        assert_eq!(unit_direction([0.0, 1e-13, 0.0]), Err(BadDirection::Zero));
+        assert_eq!(unit_direction([f64::NAN, 0.0, 1.0]), Err(BadDirection::NotFinite));
+    }
+
+    /// `eval_rows` gives `eval_batch`'s values on the normalised rows, whatever the strides, and
+    /// names the first bad row.
+    #[test]
+    fn rows_equal_the_batch_of_their_directions() {
+        let mut rng = Rng::new(9);
+        let n = 2 * ROW_CHUNK + 5;
+        let table: Vec<f64> =
+            (0..6 * n).map(|k| if k % 3 == 2 { 0.2 + rng.uniform_f64() } else { rng.uniform_f64() - 0.5 }).collect();
+        let unit = |k: usize, o: usize| {
+            unit_direction([table[6 * k + o], table[6 * k + o + 1], table[6 * k + o + 2]]).unwrap()
+        };
+        let wi = SoaVec::from_vecs(&(0..n).map(|k| unit(k, 0)).collect::<Vec<_>>());
+        let wo = SoaVec::from_vecs(&(0..n).map(|k| unit(k, 3)).collect::<Vec<_>>());
+        let m = crate::presets::find("brushed_aluminium").unwrap().material();
+        let mut want = SoaVec::zeros(n);
+        eval_batch(&m, wi.view(), wo.view(), want.view_mut(), true);
+        let mut got = vec![0f64; 3 * n];
+        let rows = |offset| Rows { data: &table[..], stride: 6, offset };
+        eval_rows(&m, rows(0), rows(3), true, &mut got).unwrap();
+        for k in 0..n {
+            assert_eq!(
+                [got[3 * k], got[3 * k + 1], got[3 * k + 2]],
+                [want.x[k] as f64, want.y[k] as f64, want.z[k] as f64]
+            );
+        }
+        // One direction for every row: stride 0.
+        let one = [0.0f32, 0.0, 1.0];
+        let mut single = vec![0f32; 3 * n];
+        eval_rows(&m, rows(0), Rows { data: &one[..], stride: 0, offset: 0 }, false, &mut single).unwrap();
+        assert_eq!(single[3 * 7], m.eval(wi.get(7), Vec3::Z).x);
+        let mut bad = table.clone();
+        for k in [ROW_CHUNK + 3, 2 * ROW_CHUNK + 1] {
+            bad[6 * k + 3..6 * k + 6].copy_from_slice(&[0.0; 3]);
+        }
+        let e = eval_rows(
+            &m,
+            Rows { data: &bad[..], stride: 6, offset: 0 },
+            Rows { data: &bad[..], stride: 6, offset: 3 },
+            false,
+            &mut got,
+        );
+        assert_eq!(e, Err(BadRow { row: ROW_CHUNK + 3, input: 1, value: [0.0; 3], error: BadDirection::Zero }));
+    }
 
     /// The specialised batch kernels give exactly what the scalar `Bsdf::eval` gives, for every
     /// preset and every model's defaults, with and without the cosine, on every SIMD level's path
