@@ -72,6 +72,32 @@ impl SoaVec {
     }
 }
 
+/// Runs `$body` compiled for the kernels' SIMD levels (the widest this CPU supports).
+macro_rules! simd_versions {
+    ($name:ident($($arg:ident: $ty:ty),*) -> $ret:ty $body:block) => {{
+        #[inline(always)]
+        fn body($($arg: $ty),*) -> $ret $body
+        #[cfg(target_arch = "x86_64")]
+        {
+            #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2,fma,bmi2")]
+            fn avx512($($arg: $ty),*) -> $ret {
+                body($($arg),*)
+            }
+            #[target_feature(enable = "avx2,fma")]
+            fn avx2($($arg: $ty),*) -> $ret {
+                body($($arg),*)
+            }
+            match simd_level() {
+                // SAFETY: the CPU supports the features these functions were compiled for.
+                SimdLevel::Avx512 => return unsafe { avx512($($arg),*) },
+                SimdLevel::Avx2 => return unsafe { avx2($($arg),*) },
+                SimdLevel::Baseline => {}
+            }
+        }
+        body($($arg),*)
+    }};
+}
+
 /// Why three numbers are not a direction.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BadDirection {
@@ -88,15 +114,18 @@ impl std::fmt::Display for BadDirection {
     }
 }
 
-/// Largest |len^2 - 1| of a direction that [`unit_direction`] takes as unit length: then |len - 1|
-/// < 2^-26, so dividing by len moves each component by less than half an f32 ulp, and an
-/// f32-representable component (any float32 input) rounds back to itself. Skipping the square
-/// root and divisions for such input gives the same directions, several times faster.
-const UNIT_LEN2_TOLERANCE: f64 = 1.0 / (1u64 << 25) as f64;
+/// Largest |len^2 - 1| of a direction that [`unit_direction`] takes as unit length, using its
+/// components as given (rounded to f32) instead of dividing by the length. Directions normalised in
+/// float32 (by numpy, a shader or a file writer) come within about 4e-7 of unit length squared, so
+/// they pass; their length is then within 5e-7 of 1, about four f32 ulps, below the rounding noise
+/// of the models' own f32 arithmetic. Skipping the square root and three divisions makes input
+/// conversion several times faster than the evaluation it feeds.
+const UNIT_LEN2_TOLERANCE: f64 = 1e-6;
 
-/// A direction given as three f64 numbers, normalised in f64 and then rounded to f32: how every
-/// front end (`lobes eval --dirs`, Python's `Material.eval`) turns input into the evaluator's
-/// directions, so that they agree bit for bit.
+/// A direction given as three f64 numbers, normalised in f64 and then rounded to f32 (or, when
+/// already unit to within [`UNIT_LEN2_TOLERANCE`], rounded as given): how every front end (`lobes
+/// eval --dirs`, Python's `Material.eval`) turns input into the evaluator's directions, so that
+/// they agree bit for bit.
 #[inline(always)]
 pub fn unit_direction(v: [f64; 3]) -> Result<Vec3, BadDirection> {
     if !v.iter().all(|x| x.is_finite()) {
@@ -147,8 +176,8 @@ const ROW_CHUNK: usize = 4096;
 /// If a table holds fewer rows than `out` (a caller bug, not bad data).
 pub fn eval_rows<A, B, O>(m: &Material, wi: Rows<A>, wo: Rows<B>, cosine: bool, out: &mut [O]) -> Result<(), BadRow>
 where
-    A: Copy + Into<f64> + Sync,
-    B: Copy + Into<f64> + Sync,
+    A: RowNumber,
+    B: RowNumber,
     O: From<f32> + Copy + Send,
 {
     let n = out.len() / 3;
@@ -178,15 +207,136 @@ where
         )
 }
 
-/// Rows `base..base + d.len()` of `rows`, normalised into `d`.
-fn fill_rows<T: Copy + Into<f64>>(rows: &Rows<T>, input: usize, base: usize, d: &mut SoaVec) -> Result<(), BadRow> {
-    for j in 0..d.len() {
+/// Rows `base..base + d.len()` of `rows`, normalised into `d` as [`unit_direction`] normalises
+/// them. One pass copies the rows out as they are, checking their squared lengths; that is the
+/// answer when every row is already unit length (the common case). Otherwise a SIMD pass
+/// normalises the rows ([`normalise`]), and a chunk holding a row neither pass can vouch for (not
+/// finite, too short, or with a squared length beyond f64) is redone row by row, which finds the
+/// error.
+fn fill_rows<T: RowNumber>(rows: &Rows<T>, input: usize, base: usize, d: &mut SoaVec) -> Result<(), BadRow> {
+    let n = d.len();
+    let row = |j: usize| {
         let at = (base + j) * rows.stride + rows.offset;
-        let v = [rows.data[at].into(), rows.data[at + 1].into(), rows.data[at + 2].into()];
+        let v: [f64; 3] = [rows.data[at].into(), rows.data[at + 1].into(), rows.data[at + 2].into()];
+        v
+    };
+    let (long, odd) = if rows.stride == 3 {
+        T::copy_rows(&rows.data[3 * base + rows.offset..][..3 * n], d.view_mut())
+    } else {
+        let mut flags = (false, false);
+        for j in 0..n {
+            let v = row(j);
+            let f = copy_row(v, j, &mut d.view_mut());
+            flags = (flags.0 | f.0, flags.1 | f.1);
+        }
+        flags
+    };
+    if !long && !odd {
+        return Ok(());
+    }
+    if !odd {
+        let (mut x, mut y, mut z) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
+        for v in (0..n).map(row) {
+            x.push(v[0]);
+            y.push(v[1]);
+            z.push(v[2]);
+        }
+        if normalise(&x, &y, &z, d.view_mut()) {
+            return Ok(());
+        }
+    }
+    for j in 0..n {
+        let v = row(j);
         let u = unit_direction(v).map_err(|error| BadRow { row: base + j, input, value: v, error })?;
         (d.x[j], d.y[j], d.z[j]) = (u.x, u.y, u.z);
     }
     Ok(())
+}
+
+/// Row `j` of `d` set to `v` rounded to f32; returns whether `v` is not unit length to within
+/// [`UNIT_LEN2_TOLERANCE`], and whether it is odd: a superset of what [`unit_direction`]
+/// refuses (NaN fails both comparisons), whose chunks go row by row.
+#[inline(always)]
+fn copy_row(v: [f64; 3], j: usize, d: &mut SoaMut) -> (bool, bool) {
+    let len2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    (d.x[j], d.y[j], d.z[j]) = (v[0] as f32, v[1] as f32, v[2] as f32);
+    ((len2 - 1.0).abs() >= UNIT_LEN2_TOLERANCE, !(len2 <= f64::MAX && len2 >= 1e-20))
+}
+
+/// The number types direction tables come in (numpy's float32 and float64).
+pub trait RowNumber: Copy + Into<f64> + Sync {
+    /// [`copy_row`] over contiguous rows of three (an (N, 3) array) into `d`; returns whether any
+    /// row is long or odd.
+    fn copy_rows(data: &[Self], d: SoaMut) -> (bool, bool);
+}
+
+/// Whether the rows `x, y, z` (f64 components) hold a long or an odd one ([`copy_row`]'s flags,
+/// as bits of an integer OR so that the loop vectorises).
+#[inline(always)]
+fn row_flags(x: impl Fn(usize) -> f64, y: impl Fn(usize) -> f64, z: impl Fn(usize) -> f64, n: usize) -> (bool, bool) {
+    let mut flags = 0u32;
+    for j in 0..n {
+        let (a, b, c) = (x(j), y(j), z(j));
+        let len2 = a * a + b * b + c * c;
+        let long = (len2 - 1.0).abs() >= UNIT_LEN2_TOLERANCE;
+        let odd = !((len2 <= f64::MAX) & (len2 >= 1e-20));
+        flags |= long as u32 | (odd as u32) << 1;
+    }
+    (flags & 1 != 0, flags & 2 != 0)
+}
+
+impl RowNumber for f32 {
+    /// Two passes over the chunk, each of which vectorises: the three components apart (exact),
+    /// then the squared lengths in f64 from them.
+    fn copy_rows(data: &[f32], d: SoaMut) -> (bool, bool) {
+        simd_versions!(f32_rows(data: &[f32], d: SoaMut) -> (bool, bool) {
+            let n = d.x.len();
+            let (data, x, y, z) = (&data[..3 * n], &mut d.x[..n], &mut d.y[..n], &mut d.z[..n]);
+            for (j, v) in data.chunks_exact(3).enumerate() {
+                (x[j], y[j], z[j]) = (v[0], v[1], v[2]);
+            }
+            row_flags(|j| x[j] as f64, |j| y[j] as f64, |j| z[j] as f64, n)
+        })
+    }
+}
+
+impl RowNumber for f64 {
+    /// The squared lengths need the f64 components, which are rounded to f32 only after.
+    fn copy_rows(data: &[f64], d: SoaMut) -> (bool, bool) {
+        simd_versions!(f64_rows(data: &[f64], d: SoaMut) -> (bool, bool) {
+            let n = d.x.len();
+            let (data, x, y, z) = (&data[..3 * n], &mut d.x[..n], &mut d.y[..n], &mut d.z[..n]);
+            for (j, v) in data.chunks_exact(3).enumerate() {
+                (x[j], y[j], z[j]) = (v[0] as f32, v[1] as f32, v[2] as f32);
+            }
+            row_flags(|j| data[3 * j], |j| data[3 * j + 1], |j| data[3 * j + 2], n)
+        })
+    }
+}
+
+/// [`unit_direction`] of every (x, y, z) into `out`, as a branch-free loop compiled for the
+/// kernels' SIMD levels: the unit-length shortcut is a select (dividing by 1 changes nothing), so
+/// each direction comes out exactly as [`unit_direction`] gives it. Returns false when some row
+/// is not finite, shorter than [`unit_direction`] accepts, or has a squared length beyond f64:
+/// then `out` is not to be used.
+fn normalise(x: &[f64], y: &[f64], z: &[f64], out: SoaMut) -> bool {
+    simd_versions!(normalise(x: &[f64], y: &[f64], z: &[f64], out: SoaMut) -> bool {
+        let mut bad = false;
+        let n = out.x.len();
+        let (x, y, z) = (&x[..n], &y[..n], &z[..n]);
+        for k in 0..n {
+            let (a, b, c) = (x[k], y[k], z[k]);
+            let len2 = a * a + b * b + c * c;
+            let len = len2.sqrt();
+            let s = if (len2 - 1.0).abs() < UNIT_LEN2_TOLERANCE { 1.0 } else { len };
+            out.x[k] = (a / s) as f32;
+            out.y[k] = (b / s) as f32;
+            out.z[k] = (c / s) as f32;
+            // NaN fails both comparisons; an infinite or overflowing component makes len2 infinite.
+            bad |= !(len2 <= f64::MAX && len >= 1e-12);
+        }
+        !bad
+    })
 }
 
 impl Soa<'_> {
@@ -538,19 +688,39 @@ mod tests {
     use super::*;
     use crate::rng::Rng;
 
-    /// The unit-length shortcut of `unit_direction` changes nothing for float32 input: a
-    /// direction within 2^-25 of unit length squared comes out as the full normalisation gives it.
+    /// `unit_direction` takes directions within the tolerance of unit length as given and
+    /// normalises the others in f64; either way the result is unit to within 6.5e-7 (5e-7 and the
+    /// rounding to f32). The SIMD pass
+    /// of `eval_rows` gives the same directions and refuses what it refuses.
     #[test]
-    fn unit_shortcut_equals_normalising() {
+    fn unit_directions_and_their_simd_pass() {
         let mut rng = Rng::new(5);
+        let mut rows = Vec::new();
         for k in 0..200_000 {
             let d = rng.hemisphere();
-            // Nudge the length by up to ~2^-24 either way so both branches are exercised.
-            let s = 1.0 + (rng.uniform() - 0.5) * 1.2e-7 * (k % 3) as f32;
-            let v = [(d.x * s) as f64, (d.y * s) as f64, (d.z * s) as f64];
-            let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-            let full = Vec3::new((v[0] / len) as f32, (v[1] / len) as f32, (v[2] / len) as f32);
-            assert_eq!(unit_direction(v).unwrap(), full, "{v:?}");
+            // Lengths from 1 - 2e-6 to 1 + 2e-6 (both sides of the tolerance), and some far off.
+            let s = 1.0 + (rng.uniform_f64() - 0.5) * 4e-6 * (k % 3) as f64 + if k % 5 == 0 { 2.0 } else { 0.0 };
+            let v = [d.x as f64 * s, d.y as f64 * s, d.z as f64 * s];
+            let len2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+            let u = unit_direction(v).unwrap();
+            if (len2 - 1.0).abs() < UNIT_LEN2_TOLERANCE {
+                assert_eq!(u, Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32));
+            } else {
+                let len = len2.sqrt();
+                assert_eq!(u, Vec3::new((v[0] / len) as f32, (v[1] / len) as f32, (v[2] / len) as f32));
+            }
+            assert!((u.as_dvec3().length() - 1.0).abs() < 6.5e-7, "{v:?} -> {u:?}");
+            rows.push(v);
+        }
+        let col = |i: usize| rows.iter().map(|r| r[i]).collect::<Vec<f64>>();
+        let mut out = SoaVec::zeros(rows.len());
+        assert!(normalise(&col(0), &col(1), &col(2), out.view_mut()));
+        for (k, r) in rows.iter().enumerate() {
+            assert_eq!(out.get(k), unit_direction(*r).unwrap(), "{r:?}");
+        }
+        for bad in [[0.0, 0.0, 0.0], [f64::NAN, 0.0, 1.0], [1e200, 0.0, 0.0]] {
+            let mut one = SoaVec::zeros(1);
+            assert!(!normalise(&[bad[0]], &[bad[1]], &[bad[2]], one.view_mut()), "{bad:?}");
         }
         assert_eq!(unit_direction([0.0, 0.0, 2.0]).unwrap(), Vec3::Z);
         assert_eq!(unit_direction([0.0, 1e-13, 0.0]), Err(BadDirection::Zero));
@@ -582,6 +752,13 @@ mod tests {
                 [want.x[k] as f64, want.y[k] as f64, want.z[k] as f64]
             );
         }
+        // Contiguous (N, 3) tables of either type, as numpy hands them over.
+        let wi64: Vec<f64> = (0..n).flat_map(|k| table[6 * k..6 * k + 3].to_vec()).collect();
+        let wo32: Vec<f32> = (0..n).flat_map(|k| [wo.x[k], wo.y[k], wo.z[k]]).collect();
+        let mut packed = vec![0f32; 3 * n];
+        let (a, b) = (Rows { data: &wi64[..], stride: 3, offset: 0 }, Rows { data: &wo32[..], stride: 3, offset: 0 });
+        eval_rows(&m, a, b, true, &mut packed).unwrap();
+        assert!((0..n).all(|k| packed[3 * k..3 * k + 3] == [want.x[k], want.y[k], want.z[k]]));
         // One direction for every row: stride 0.
         let one = [0.0f32, 0.0, 1.0];
         let mut single = vec![0f32; 3 * n];
@@ -599,6 +776,11 @@ mod tests {
             &mut got,
         );
         assert_eq!(e, Err(BadRow { row: ROW_CHUNK + 3, input: 1, value: [0.0; 3], error: BadDirection::Zero }));
+        // A NaN among unit rows of a contiguous table.
+        let mut nan = wo32.clone();
+        nan[3 * 5 + 1] = f32::NAN;
+        let e = eval_rows(&m, a, Rows { data: &nan[..], stride: 3, offset: 0 }, false, &mut packed).unwrap_err();
+        assert_eq!((e.row, e.input, e.error), (5, 1, BadDirection::NotFinite));
     }
 
     /// The specialised batch kernels give exactly what the scalar `Bsdf::eval` gives, for every
