@@ -229,3 +229,29 @@ pub fn rows_arg<'py>(
     };
     Ok(RowsArg { table, stride, single })
 }
+
+/// The array a result of `shape` goes into: `out` when given (checked: a writeable, C-contiguous
+/// numpy array of that shape and dtype), else a new zeroed one (numpy's zeros come from calloc:
+/// fresh pages, no memset).
+pub fn output<'py, T: numpy::Element>(
+    py: Python<'py>,
+    out: Option<&Bound<'py, PyAny>>,
+    shape: &[usize],
+) -> PyResult<Bound<'py, numpy::PyArrayDyn<T>>> {
+    let Some(out) = out else { return Ok(numpy::PyArrayDyn::<T>::zeros(py, shape.to_vec(), false)) };
+    let want = format!(
+        "a writeable C-contiguous {} array of shape {}",
+        std::any::type_name::<T>().replace("f32", "float32").replace("f64", "float64"),
+        shape_text(shape)
+    );
+    let a = out.cast::<numpy::PyArrayDyn<T>>().map_err(|_| PyTypeError::new_err(format!("out must be {want}")))?;
+    let flags = a.getattr("flags")?;
+    let ok = numpy::PyUntypedArrayMethods::shape(a) == shape
+        && flags.getattr("c_contiguous")?.extract::<bool>()?
+        && flags.getattr("writeable")?.extract::<bool>()?;
+    if !ok {
+        let got: Vec<usize> = numpy::PyUntypedArrayMethods::shape(a).to_vec();
+        return Err(PyValueError::new_err(format!("out must be {want}; found shape {}", shape_text(&got))));
+    }
+    Ok(a.clone())
+}

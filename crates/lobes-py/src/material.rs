@@ -241,21 +241,23 @@ impl PyMaterial {
     /// f(wi, wo) per RGB channel (f cos(theta_i) with cosine=True), for directions of shape
     /// (..., 3) that broadcast against each other, in the local frame (z = normal, x = tangent).
     /// Directions need not be unit length. Returns shape (..., 3): float32 when both inputs are
-    /// float32, float64 otherwise. Runs the batch SIMD evaluator with the GIL released.
-    #[pyo3(signature = (wi, wo, cosine = false))]
+    /// float32, float64 otherwise; `out`, a C-contiguous array of that shape and dtype, receives
+    /// the result instead of a new array (and is returned). Runs the batch SIMD evaluator with the
+    /// GIL released.
+    #[pyo3(signature = (wi, wo, cosine = false, out = None))]
     fn eval<'py>(
         &self,
         py: Python<'py>,
         wi: &Bound<'py, PyAny>,
         wo: &Bound<'py, PyAny>,
         cosine: bool,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let (wi, pi) = arrays::triples(py, wi, "wi")?;
         let (wo, po) = arrays::triples(py, wo, "wo")?;
         let b = arrays::broadcast(py, &[(&wi, "wi"), (&wo, "wo")])?;
         let mut shape = arrays::shape(&b[0])?;
         let lead = shape[..shape.len() - 1].to_vec();
-        let n: usize = lead.iter().product();
         let (a, c) = (arrays::rows_arg(py, &wi, &b[0])?, arrays::rows_arg(py, &wo, &b[1])?);
         let bad = |e: BadRow| {
             let (name, arg) = if e.input == 0 { ("wi", &a) } else { ("wo", &c) };
@@ -268,12 +270,18 @@ impl PyMaterial {
         let (x, y) = ((Numbers::of(&a.table), a.stride), (Numbers::of(&c.table), c.stride));
         Ok(match Precision::of(&[pi, po]) {
             Precision::F32 => {
-                let f: Vec<f32> = py.detach(|| eval_rows_of(m, x, y, n, cosine)).map_err(bad)?;
-                numpy::PyArray1::from_vec(py, f).reshape(shape)?.into_any()
+                let out = arrays::output::<f32>(py, out, &shape)?;
+                let mut w = out.readwrite();
+                let o = w.as_slice_mut()?;
+                py.detach(|| eval_rows_of(m, x, y, cosine, o)).map_err(bad)?;
+                out.into_any()
             }
             Precision::F64 => {
-                let f: Vec<f64> = py.detach(|| eval_rows_of(m, x, y, n, cosine)).map_err(bad)?;
-                numpy::PyArray1::from_vec(py, f).reshape(shape)?.into_any()
+                let out = arrays::output::<f64>(py, out, &shape)?;
+                let mut w = out.readwrite();
+                let o = w.as_slice_mut()?;
+                py.detach(|| eval_rows_of(m, x, y, cosine, o)).map_err(bad)?;
+                out.into_any()
             }
         })
     }
@@ -422,33 +430,30 @@ impl<'a> Numbers<'a> {
     }
 }
 
-/// [`eval_rows`] over two tables of whichever float types they hold (row strides `si`, `so`):
-/// `n` pairs, RGB interleaved.
-fn eval_rows_of<O: From<f32> + Copy + Send + Default>(
+/// [`eval_rows`] over two tables of whichever float types they hold (row strides `si`, `so`) into
+/// `out` (RGB interleaved).
+fn eval_rows_of<O: From<f32> + Copy + Send>(
     m: &Material,
     (wi, si): (Numbers, usize),
     (wo, so): (Numbers, usize),
-    n: usize,
     cosine: bool,
-) -> Result<Vec<O>, BadRow> {
+    out: &mut [O],
+) -> Result<(), BadRow> {
     use Numbers::{F32, F64};
-    let mut out = vec![O::default(); 3 * n];
-    let o = &mut out;
     match (wi, wo) {
         (F32(a), F32(b)) => {
-            eval_rows(m, Rows { data: a, stride: si, offset: 0 }, Rows { data: b, stride: so, offset: 0 }, cosine, o)
+            eval_rows(m, Rows { data: a, stride: si, offset: 0 }, Rows { data: b, stride: so, offset: 0 }, cosine, out)
         }
         (F32(a), F64(b)) => {
-            eval_rows(m, Rows { data: a, stride: si, offset: 0 }, Rows { data: b, stride: so, offset: 0 }, cosine, o)
+            eval_rows(m, Rows { data: a, stride: si, offset: 0 }, Rows { data: b, stride: so, offset: 0 }, cosine, out)
         }
         (F64(a), F32(b)) => {
-            eval_rows(m, Rows { data: a, stride: si, offset: 0 }, Rows { data: b, stride: so, offset: 0 }, cosine, o)
+            eval_rows(m, Rows { data: a, stride: si, offset: 0 }, Rows { data: b, stride: so, offset: 0 }, cosine, out)
         }
         (F64(a), F64(b)) => {
-            eval_rows(m, Rows { data: a, stride: si, offset: 0 }, Rows { data: b, stride: so, offset: 0 }, cosine, o)
+            eval_rows(m, Rows { data: a, stride: si, offset: 0 }, Rows { data: b, stride: so, offset: 0 }, cosine, out)
         }
-    }?;
-    Ok(out)
+    }
 }
 
 /// A material argument: a Material or anything `Material(...)` accepts.

@@ -114,3 +114,19 @@ def test_threads_share_a_material():
         t.join()
     for r in results:
         assert np.array_equal(r, want)
+
+
+def test_out_receives_the_result():
+    wi, wo = hemisphere(100, 14).astype(np.float32), hemisphere(100, 15).astype(np.float32)
+    out = np.empty((100, 3), np.float32)
+    r = M.eval(wi, wo, out=out)
+    assert r is out and np.array_equal(out, M.eval(wi, wo))
+    grid = np.empty((100, 1, 3))
+    M.eval(wi[:, None, :].astype(np.float64), wo[0], out=grid)
+    assert np.array_equal(grid[:, 0], M.eval(wi.astype(np.float64), wo[0].astype(np.float64)))
+    with pytest.raises(TypeError, match="out must be a writeable C-contiguous float32 array of shape"):
+        M.eval(wi, wo, out=np.empty((100, 3)))
+    with pytest.raises(ValueError, match=r"found shape \(99, 3\)"):
+        M.eval(wi, wo, out=np.empty((99, 3), np.float32))
+    with pytest.raises(ValueError, match="out must be"):
+        M.eval(wi, wo, out=np.empty((3, 100), np.float32).T)

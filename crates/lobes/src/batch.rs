@@ -58,6 +58,12 @@ impl SoaVec {
     pub fn len(&self) -> usize {
         self.x.len()
     }
+    /// Resizes every component to `n` (new entries are zero).
+    pub fn resize(&mut self, n: usize) {
+        for c in [&mut self.x, &mut self.y, &mut self.z] {
+            c.resize(n, 0.0);
+        }
+    }
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
     }
@@ -163,6 +169,12 @@ pub struct BadRow {
     pub error: BadDirection,
 }
 
+thread_local! {
+    /// Each thread's directions and values of one [`eval_rows`] task, kept between tasks: fresh
+    /// zeroed buffers per task cost as much as normalising the input.
+    static SCRATCH: std::cell::RefCell<[SoaVec; 3]> = std::cell::RefCell::default();
+}
+
 /// Pairs per task of [`eval_rows`]: small enough that a task's directions and values stay in the
 /// L2 cache between normalising, evaluating and writing out.
 const ROW_CHUNK: usize = 4096;
@@ -188,14 +200,18 @@ where
         .enumerate()
         .map(|(c, o)| {
             let (base, len) = (c * ROW_CHUNK, o.len() / 3);
-            let (mut a, mut b, mut f) = (SoaVec::zeros(len), SoaVec::zeros(len), SoaVec::zeros(len));
-            fill_rows(&wi, 0, base, &mut a)?;
-            fill_rows(&wo, 1, base, &mut b)?;
-            eval_chunk(m, a.view(), b.view(), f.view_mut(), cosine);
-            for (k, rgb) in o.chunks_exact_mut(3).enumerate() {
-                rgb.copy_from_slice(&[f.x[k].into(), f.y[k].into(), f.z[k].into()]);
-            }
-            Ok(())
+            SCRATCH.with_borrow_mut(|[a, b, f]| {
+                for s in [&mut *a, &mut *b, &mut *f] {
+                    s.resize(len);
+                }
+                fill_rows(&wi, 0, base, a)?;
+                fill_rows(&wo, 1, base, b)?;
+                eval_chunk(m, a.view(), b.view(), f.view_mut(), cosine);
+                for (k, rgb) in o.chunks_exact_mut(3).enumerate() {
+                    rgb.copy_from_slice(&[f.x[k].into(), f.y[k].into(), f.z[k].into()]);
+                }
+                Ok(())
+            })
         })
         .reduce(
             || Ok(()),
