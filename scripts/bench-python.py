@@ -6,7 +6,8 @@ environment (DRJIT_LIBLLVM_PATH set). For each of ROUNDS rounds, alternating, it
 2^22 random float32 pairs (uniform on the upper hemisphere, as the Mitsuba anchor draws them):
 
 - lobes: `m.eval(wi, wo, cosine=True)` on ggx_anisotropic (Mitsuba's eval includes the cosine),
-  the whole call: conversion, normalisation, evaluation and the result array;
+  the whole call: conversion, normalisation, evaluation and the result array; and the same with
+  `out=` a preallocated array (a loop's steady state);
 - `lobes bench ggx_anisotropic` (the CLI's batch evaluator alone, its median of --runs);
 - Mitsuba: `bsdf.eval` of roughconductor with the same parameters (llvm_ad_rgb), as the anchor.
 
@@ -88,19 +89,21 @@ try:
 except ImportError:
     mitsuba_eval, agree = None, None
 
+out = np.empty((a.n, 3), np.float32)
 rows = []
 for r in range(a.rounds):
     py = median_rate(lambda: material.eval(wi, wo, cosine=True))
+    py_out = median_rate(lambda: material.eval(wi, wo, cosine=True, out=out))
     out = subprocess.run(
         [a.lobes, "bench", "ggx_anisotropic", "--pairs", str(a.n), "--runs", str(a.runs), "--json"],
         capture_output=True, text=True, check=True,
     )
     cli = json.loads(out.stdout)[0]["m_evals_per_s"]
     mi_rate = median_rate(mitsuba_eval) if mitsuba_eval else None
-    rows.append({"python": py, "cli": cli, "mitsuba": mi_rate})
+    rows.append({"python": py, "python_out": py_out, "cli": cli, "mitsuba": mi_rate})
     if not a.json:
         extra = f", mitsuba {mi_rate:.1f}" if mi_rate else ""
-        print(f"round {r + 1}: lobes python {py:.1f}, lobes bench {cli:.1f}{extra} (M evals/s)")
+        print(f"round {r + 1}: lobes python {py:.1f} (out= {py_out:.1f}), lobes bench {cli:.1f}{extra} (M evals/s)")
 
 med = {k: statistics.median(x[k] for x in rows) if rows[0][k] else None for k in rows[0]}
 summary = {
@@ -108,16 +111,20 @@ summary = {
     "rounds": a.rounds,
     "median_m_evals_per_s": med,
     "python_over_cli": med["python"] / med["cli"],
+    "python_out_over_cli": med["python_out"] / med["cli"],
     "python_over_mitsuba": med["python"] / med["mitsuba"] if med["mitsuba"] else None,
+    "python_out_over_mitsuba": med["python_out"] / med["mitsuba"] if med["mitsuba"] else None,
     "max_relative_difference_vs_mitsuba": agree,
 }
 if a.json:
     print(json.dumps(summary, indent=2))
 else:
-    print(f"median M evals/s: lobes python {med['python']:.1f}, lobes bench {med['cli']:.1f} "
-          f"(python / bench {summary['python_over_cli']:.2f})", end="")
+    print(f"median M evals/s: lobes python {med['python']:.1f} (with out= {med['python_out']:.1f}), "
+          f"lobes bench {med['cli']:.1f} (python / bench {summary['python_over_cli']:.2f}, "
+          f"with out= {summary['python_out_over_cli']:.2f})", end="")
     if med["mitsuba"]:
-        print(f", mitsuba {med['mitsuba']:.1f} (python / mitsuba {summary['python_over_mitsuba']:.2f}); "
+        print(f", mitsuba {med['mitsuba']:.1f} (python / mitsuba {summary['python_over_mitsuba']:.2f}, "
+              f"with out= {summary['python_out_over_mitsuba']:.2f}); "
               f"f cos agrees with Mitsuba to {agree:.1e} relative")
     else:
         print("; Mitsuba 3 is not installed in this Python")

@@ -19,8 +19,9 @@ vec3 banks_eval(Banks m, vec3 wi, vec3 wo) {
     if (!lobes_above(wi, wo)) {
         return vec3(0.0);
     }
-    float l_n = lobes_safe_sqrt(1.0 - wi.x * wi.x);
-    float v_r = l_n * lobes_safe_sqrt(1.0 - wo.x * wo.x) - wi.x * wo.x;
+    // sin(T, wi) from the components across the tangent (banks.rs says why).
+    float l_n = lobes_safe_sqrt(wi.y * wi.y + wi.z * wi.z);
+    float v_r = l_n * lobes_safe_sqrt(wo.y * wo.y + wo.z * wo.z) - wi.x * wo.x;
     return m.kd * l_n + m.ks * lobes_pow(max(v_r, 0.0), m.exponent);
 }
 

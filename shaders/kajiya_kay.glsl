@@ -20,8 +20,9 @@ struct KajiyaKay {
 vec3 kajiya_kay_fibre_terms(vec3 t, vec3 wi, vec3 wo) {
     float ti = dot(t, wi);
     float to = dot(t, wo);
-    float si = lobes_safe_sqrt(1.0 - ti * ti);
-    float so = lobes_safe_sqrt(1.0 - to * to);
+    // The sines as |t x w| (kajiya_kay.rs says why).
+    float si = length(cross(t, wi));
+    float so = length(cross(t, wo));
     return vec3(si, so, si * so - ti * to);
 }
 

@@ -582,3 +582,21 @@ fn table_of_independent_values() {
     }
     assert!(failures.is_empty(), "{} of {} cases disagree:\n{}", failures.len(), cases.len(), failures.join("\n"));
 }
+
+/// Light within 1e-6 to 1e-3 rad of the tangent: the diffuse terms of Banks and Kajiya-Kay are
+/// kd sin(T, wi), which sqrt(1 - (wi.T)^2) would lose to cancellation in f32 (2.4% at 1e-3 rad,
+/// all of it below 3e-4 rad); from the components across the tangent they stay within 1e-5.
+#[test]
+fn fibre_sines_hold_near_the_tangent() {
+    let banks = mat(r#"{"model": "banks", "kd": 1.0, "ks": 0.0}"#);
+    let kk = mat(r#"{"model": "kajiya_kay", "kd": 1.0, "ks": 0.0}"#);
+    for eps in [1e-6f64, 1e-5, 1e-4, 3e-4, 1e-3] {
+        // wi at angle eps from T, tilted up toward the normal: sin(T, wi) = sin(eps).
+        let wi = Vec3::new(eps.cos() as f32, 0.0, eps.sin() as f32);
+        let want = eps.sin();
+        for m in [&banks, &kk] {
+            let f = m.eval(wi, dir(40.0, 200.0)).x as f64;
+            assert!(((f - want) / want).abs() < 1e-5, "eps {eps}: f = {f}, sin = {want}");
+        }
+    }
+}

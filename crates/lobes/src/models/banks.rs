@@ -67,8 +67,10 @@ impl Bsdf for Banks {
         if !above(wi, wo) {
             return Vec3::ZERO;
         }
-        let l_n = safe_sqrt(1.0 - wi.x * wi.x);
-        let v_r = l_n * safe_sqrt(1.0 - wo.x * wo.x) - wi.x * wo.x;
+        // sin(T, wi) from the components across the tangent: for a unit wi it equals sqrt(1 -
+        // (wi.T)^2), which cancels in f32 within about 1e-3 rad of the tangent (2% there).
+        let l_n = safe_sqrt(wi.y * wi.y + wi.z * wi.z);
+        let v_r = l_n * safe_sqrt(wo.y * wo.y + wo.z * wo.z) - wi.x * wo.x;
         self.kd * l_n + self.ks * pow(v_r.max(0.0), self.exponent)
     }
 

@@ -10,7 +10,7 @@
 //! Not reciprocal when kd > 0.
 
 use crate::bsdf::{Bsdf, Sample, above};
-use crate::math::{pow, safe_sqrt};
+use crate::math::pow;
 use crate::models::banks::MAX_INTENSITY;
 use crate::models::phong::MAX_EXPONENT;
 use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reciprocity};
@@ -42,7 +42,9 @@ pub const INFO: ModelInfo = ModelInfo {
 #[inline(always)]
 pub fn fibre_terms(t: Vec3, wi: Vec3, wo: Vec3) -> (f32, f32, f32) {
     let (ti, to) = (t.dot(wi), t.dot(wo));
-    let (si, so) = (safe_sqrt(1.0 - ti * ti), safe_sqrt(1.0 - to * to));
+    // The sines as |t x w|: for unit vectors they equal sqrt(1 - (t.w)^2), which cancels in f32
+    // within about 1e-3 rad of the fibre (2% there).
+    let (si, so) = (t.cross(wi).length(), t.cross(wo).length());
     (si, so, si * so - ti * to)
 }
 
