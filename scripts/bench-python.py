@@ -89,11 +89,11 @@ try:
 except ImportError:
     mitsuba_eval, agree = None, None
 
-out = np.empty((a.n, 3), np.float32)
+buffer = np.empty((a.n, 3), np.float32)
 rows = []
 for r in range(a.rounds):
     py = median_rate(lambda: material.eval(wi, wo, cosine=True))
-    py_out = median_rate(lambda: material.eval(wi, wo, cosine=True, out=out))
+    py_out = median_rate(lambda: material.eval(wi, wo, cosine=True, out=buffer))
     out = subprocess.run(
         [a.lobes, "bench", "ggx_anisotropic", "--pairs", str(a.n), "--runs", str(a.runs), "--json"],
         capture_output=True, text=True, check=True,
