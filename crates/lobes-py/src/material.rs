@@ -268,22 +268,25 @@ impl PyMaterial {
         shape.push(3);
         let m = &self.material;
         let (x, y) = ((Numbers::of(&a.table), a.stride), (Numbers::of(&c.table), c.stride));
-        Ok(match Precision::of(&[pi, po]) {
-            Precision::F32 => {
-                let out = arrays::output::<f32>(py, out, &shape)?;
-                let mut w = out.readwrite();
-                let o = w.as_slice_mut()?;
-                py.detach(|| eval_rows_of(m, x, y, cosine, o)).map_err(bad)?;
-                out.into_any()
-            }
-            Precision::F64 => {
-                let out = arrays::output::<f64>(py, out, &shape)?;
-                let mut w = out.readwrite();
-                let o = w.as_slice_mut()?;
-                py.detach(|| eval_rows_of(m, x, y, cosine, o)).map_err(bad)?;
-                out.into_any()
-            }
-        })
+        /// Evaluates into `out` (or a new array) of element type `O` without the GIL.
+        fn eval_into<'py, O: numpy::Element + From<f32> + Copy + Send>(
+            py: Python<'py>,
+            out: Option<&Bound<'py, PyAny>>,
+            shape: &[usize],
+            run: impl FnOnce(&mut [O]) -> Result<(), BadRow> + Send,
+            bad: impl FnOnce(BadRow) -> PyErr,
+        ) -> PyResult<Bound<'py, PyAny>> {
+            let out = arrays::output::<O>(py, out, shape)?;
+            let mut w = out.readwrite();
+            let o = w.as_slice_mut()?;
+            py.detach(|| run(o)).map_err(bad)?;
+            drop(w);
+            Ok(out.into_any())
+        }
+        match Precision::of(&[pi, po]) {
+            Precision::F32 => eval_into::<f32>(py, out, &shape, |o| eval_rows_of(m, x, y, cosine, o), bad),
+            Precision::F64 => eval_into::<f64>(py, out, &shape, |o| eval_rows_of(m, x, y, cosine, o), bad),
+        }
     }
 
     /// The sampling density pdf(wo, wi) in 1/sr for directions of shape (..., 3); returns
