@@ -85,6 +85,7 @@ fn run_one(data: &FitData, space: &Space, opts: &FitOptions, bar: &ProgressBar, 
             "{label}: start {}/{}, iteration {}, loss {:.5}",
             p.start, p.starts, p.iteration, p.best
         ));
+        true
     })
     .map_err(anyhow::Error::msg)?;
     bar.set_position(base + opts.starts as u64 * per_start);

@@ -27,7 +27,7 @@ fn fixes(fix: Option<&Bound<PyAny>>) -> PyResult<Vec<(String, String)>> {
 
 /// Fits `model` to `data` (a measured file, a samples file, or any material) and returns
 /// (Material, report). The options are those of `lobes fit`; progress(start, starts, iteration,
-/// best_loss) is called after every iteration.
+/// best_loss) is called after every iteration. An exception it raises, or Ctrl-C, stops the fit.
 #[pyfunction]
 #[pyo3(signature = (data, model, *, lobes = None, fix = None, init = None, loss = "cbrt", seed = 1,
     starts = fitting::DEFAULT_STARTS, pairs = fitting::data::DEFAULT_PAIRS, max_iterations = None, progress = None))]
@@ -70,23 +70,25 @@ pub fn fit<'py>(
     {
         return Err(PyTypeError::new_err("progress is a callable progress(start, starts, iteration, best_loss)"));
     }
-    // The first error a progress callback raised (KeyboardInterrupt included); it is raised once
-    // the fit returns, which has no way to stop early.
+    // The first error a progress callback raised, or Ctrl-C (checked after every iteration, with
+    // or without a callback): it stops the fit and is raised here.
     let failed: Mutex<Option<PyErr>> = Mutex::new(None);
     let progress = progress.map(|p| p.clone().unbind());
     let result = py.detach(|| {
         fitting::fit(&fit_data, &space, &opts, &|p| {
-            let Some(cb) = &progress else { return };
             Python::attach(|py| {
-                let mut failed = failed.lock().expect("no thread panics holding the lock");
-                if failed.is_none()
-                    && let Err(e) = py
-                        .check_signals()
-                        .and_then(|_| cb.call1(py, (p.start, p.starts, p.iteration, p.best)).map(drop))
-                {
-                    *failed = Some(e);
+                let outcome = py.check_signals().and_then(|_| match &progress {
+                    Some(cb) => cb.call1(py, (p.start, p.starts, p.iteration, p.best)).map(drop),
+                    None => Ok(()),
+                });
+                match outcome {
+                    Ok(()) => true,
+                    Err(e) => {
+                        failed.lock().expect("no thread panics holding the lock").get_or_insert(e);
+                        false
+                    }
                 }
-            });
+            })
         })
     });
     if let Some(e) = failed.into_inner().expect("no thread panicked holding the lock") {

@@ -51,3 +51,15 @@ def test_bad_fits():
         lobes.fit("ward", "ward", fix={"alpha_q": 0.1}, pairs=256, starts=1)
     with pytest.raises(lobes.MaterialError):
         lobes.fit({"model": "ward", "alpha_x": 9}, "ward")
+
+
+def test_an_exception_in_progress_stops_the_fit_and_is_raised():
+    calls = []
+
+    def stop(*args):
+        calls.append(args)
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        lobes.fit("brushed_aluminium", "ward", pairs=2048, starts=8, progress=stop)
+    assert len(calls) == 1

@@ -87,7 +87,7 @@ fn recover(truth: Value, isotropic: bool) {
     let lobes = truth.get("lobes").and_then(Value::as_array).map(Vec::len);
     let space = Space::new(model, &SpaceOptions { fixes, lobes, isotropic, init: None }).unwrap();
     let opts = FitOptions::default();
-    let r = fit::fit(&data, &space, &opts, &|_| {}).unwrap();
+    let r = fit::fit(&data, &space, &opts, &|_| true).unwrap();
     let (truth_loss, _) = fit::loss_of(&m, &data, opts.loss).unwrap();
     let mut failures = Vec::new();
     compare(&truth, &r.value, "", model, &mut failures);
@@ -212,7 +212,7 @@ fn three_lobes_fit_a_ggx_material() {
             &SpaceOptions { lobes: Some(lobes), isotropic: data.isotropic, ..Default::default() },
         )
         .unwrap();
-        fit::fit(&data, &space, &FitOptions::default(), &|_| {}).unwrap()
+        fit::fit(&data, &space, &FitOptions::default(), &|_| true).unwrap()
     };
     let (one, three) = (run(1), run(3));
     assert!(three.loss < 0.07 && three.loss < 0.6 * one.loss, "3 lobes: {}, 1 lobe: {}", three.loss, one.loss);
@@ -226,7 +226,7 @@ fn matte_finished_steel_refits_to_its_own_lobes() {
     let space =
         Space::new("lafortune", &SpaceOptions { lobes: Some(3), isotropic: true, ..Default::default() }).unwrap();
     let opts = FitOptions { starts: 16, ..FitOptions::default() };
-    let r = fit::fit(&data, &space, &opts, &|_| {}).unwrap();
+    let r = fit::fit(&data, &space, &opts, &|_| true).unwrap();
     // Channels are independent, so lobes may be ordered differently in each channel: compare
     // channel by channel, lobes sorted by exponent.
     let lobes_of = |v: &Value, c: usize| {
@@ -259,7 +259,7 @@ fn a_seed_makes_a_fit_repeatable() {
     let run = |seed| {
         let data = FitData::from_material(&truth, 4096, seed).unwrap();
         let space = Space::new("blinn_phong", &SpaceOptions::default()).unwrap();
-        fit::fit(&data, &space, &FitOptions { seed, starts: 3, ..FitOptions::default() }, &|_| {}).unwrap()
+        fit::fit(&data, &space, &FitOptions { seed, starts: 3, ..FitOptions::default() }, &|_| true).unwrap()
     };
     let (a, b, c) = (run(4), run(4), run(5));
     assert_eq!(a.value, b.value);
@@ -273,7 +273,7 @@ fn fit_toml_is_a_material_file_with_its_record() {
     let data = FitData::from_material(&truth, 2048, 1).unwrap();
     let space = Space::new("phong", &SpaceOptions { isotropic: true, ..Default::default() }).unwrap();
     let opts = FitOptions { starts: 2, ..FitOptions::default() };
-    let r = fit::fit(&data, &space, &opts, &|_| {}).unwrap();
+    let r = fit::fit(&data, &space, &opts, &|_| true).unwrap();
     let header = fit::fit_header("phong test", &data, &space, &opts, &r);
     let text = fit::fit_toml(&r, &header);
     for needle in [
@@ -299,4 +299,19 @@ fn bad_data_is_refused() {
     assert!(e.contains("pair 0") && e.contains("finite"), "{e}");
     let e = fit::Loss::parse("cube").unwrap_err();
     assert!(e.contains("cbrt, ngan, log, l2"), "{e}");
+}
+
+#[test]
+fn a_progress_callback_that_says_stop_ends_the_fit_at_once() {
+    let truth = material(&json!({ "model": "ward", "alpha_x": 0.2, "alpha_y": 0.2 }));
+    let data = samples(&truth, true, 2048, 0.0, 4);
+    let space = Space::new("ward", &SpaceOptions { isotropic: true, ..Default::default() }).unwrap();
+    let calls = std::sync::atomic::AtomicUsize::new(0);
+    let r = fit::fit(&data, &space, &FitOptions::default(), &|_| {
+        calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        false
+    });
+    assert_eq!(r.unwrap_err(), fit::STOPPED);
+    // No further iteration and no further start ran.
+    assert_eq!(calls.into_inner(), 1);
 }

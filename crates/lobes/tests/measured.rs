@@ -373,7 +373,7 @@ fn every_model_fits_every_shared_material() {
             let fixes = fixes.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
             let space =
                 Space::new(model, &SpaceOptions { fixes, isotropic: data.isotropic, ..Default::default() }).unwrap();
-            let r = fit::fit(&data, &space, &opts, &|_| {}).unwrap_or_else(|e| panic!("{name} {label}: {e}"));
+            let r = fit::fit(&data, &space, &opts, &|_| true).unwrap_or_else(|e| panic!("{name} {label}: {e}"));
             if r.loss > r.start_loss * (1.0 + 1e-6) {
                 failures.push(format!("{name} {label}: ended at {} above its start {}", r.loss, r.start_loss));
             }

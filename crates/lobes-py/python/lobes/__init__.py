@@ -103,6 +103,8 @@ def fit(
     loss: "cbrt" (Fores et al. 2012), "ngan" (Ngan et al. 2005), "log" (Low et al. 2012) or "l2".
     seed, starts, pairs, max_iterations: as ``lobes fit``.
     progress: a callable progress(start, starts, iteration, best_loss); True shows a tqdm bar.
+        An exception it raises stops the fit and is raised from fit; so does Ctrl-C
+        (KeyboardInterrupt), with or without a callback.
 
     Returns (Material, report): report is a dict with the loss, per-channel RMS, the loss of the
     first start, each start's outcome, evaluations, seconds, the pairs and how they were drawn,

@@ -47,14 +47,15 @@ pub struct Outcome {
     pub iterations: usize,
 }
 
-/// Minimises `p` from `u0` within `[lo, hi]`; `on_iteration(iteration, cost)` is called after each.
+/// Minimises `p` from `u0` within `[lo, hi]`; `on_iteration(iteration, cost)` is called after each
+/// and returns whether to go on (false stops here, with the outcome so far).
 pub fn minimise(
     p: &impl Problem,
     u0: &[f64],
     lo: &[f64],
     hi: &[f64],
     settings: Settings,
-    mut on_iteration: impl FnMut(usize, f64),
+    mut on_iteration: impl FnMut(usize, f64) -> bool,
 ) -> Option<Outcome> {
     let n = u0.len();
     let mut u: Vec<f64> = (0..n).map(|i| u0[i].clamp(lo[i], hi[i])).collect();
@@ -114,17 +115,15 @@ pub fn minimise(
                 u = trial;
                 mu *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
                 nu = 2.0;
-                on_iteration(iterations, cost);
-                if decrease < settings.relative_decrease {
+                if !on_iteration(iterations, cost) || decrease < settings.relative_decrease {
                     break;
                 }
             }
             None => {
                 mu *= nu;
                 nu *= 2.0;
-                on_iteration(iterations, cost);
                 // Damping this large means no step along any direction lowers the cost.
-                if mu > 1e16 {
+                if !on_iteration(iterations, cost) || mu > 1e16 {
                     break;
                 }
             }
@@ -154,14 +153,15 @@ mod tests {
 
     #[test]
     fn finds_the_rosenbrock_minimum() {
-        let out = minimise(&Rosenbrock, &[-1.2, 1.0], &[-5.0; 2], &[5.0; 2], Settings::default(), |_, _| {}).unwrap();
+        let out = minimise(&Rosenbrock, &[-1.2, 1.0], &[-5.0; 2], &[5.0; 2], Settings::default(), |_, _| true).unwrap();
         assert!((out.u[0] - 1.0).abs() < 1e-6 && (out.u[1] - 1.0).abs() < 1e-6, "{:?}", out.u);
     }
 
     #[test]
     fn stays_in_bounds_and_stops_on_the_bound() {
         // The minimum (1, 1) is outside x <= 0.5: the bounded minimum has x = 0.5, y = 0.25.
-        let out = minimise(&Rosenbrock, &[-1.2, 1.0], &[-5.0; 2], &[0.5, 5.0], Settings::default(), |_, _| {}).unwrap();
+        let out =
+            minimise(&Rosenbrock, &[-1.2, 1.0], &[-5.0; 2], &[0.5, 5.0], Settings::default(), |_, _| true).unwrap();
         assert!((out.u[0] - 0.5).abs() < 1e-9 && (out.u[1] - 0.25).abs() < 1e-5, "{:?}", out.u);
     }
 }

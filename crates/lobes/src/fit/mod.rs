@@ -396,12 +396,16 @@ pub fn error_table(m: &Material, data: &FitData, loss: Loss) -> Vec<BandError> {
         .collect()
 }
 
-/// Fits `space` to `data`. `progress` is called after every iteration.
+/// What [`fit`] says when its `progress` callback stopped it.
+pub const STOPPED: &str = "the fit was stopped before it finished";
+
+/// Fits `space` to `data`. `progress` is called after every iteration and returns whether to go
+/// on: false stops the fit, which then returns the error [`STOPPED`] (Python's Ctrl-C).
 pub fn fit(
     data: &FitData,
     space: &Space,
     opts: &FitOptions,
-    progress: &(dyn Fn(&Progress) + Sync),
+    progress: &(dyn Fn(&Progress) -> bool + Sync),
 ) -> Result<FitResult, String> {
     let clock = Instant::now();
     if opts.starts == 0 {
@@ -429,16 +433,22 @@ pub fn fit(
             continue;
         };
         let best_so_far = best.as_ref().map_or(f64::INFINITY, |b| b.1.cost).min(start_cost);
+        let mut stopped = false;
         let report = |iteration: usize, cost: f64| {
-            progress(&Progress {
+            stopped = !progress(&Progress {
                 start: s + 1,
                 starts: opts.starts,
                 iteration,
                 max_iterations: opts.settings.max_iterations,
                 best: res.loss_of_cost(best_so_far.min(cost)),
-            })
+            });
+            !stopped
         };
-        let Some(out) = lm::minimise(&objective, u0, &lo, &hi, opts.settings, report) else {
+        let minimised = lm::minimise(&objective, u0, &lo, &hi, opts.settings, report);
+        if stopped {
+            return Err(STOPPED.into());
+        }
+        let Some(out) = minimised else {
             outcomes.push(unusable);
             continue;
         };
