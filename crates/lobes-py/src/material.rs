@@ -363,8 +363,7 @@ impl PyMaterial {
                     (0..wo.len())
                         .into_par_iter()
                         .map(|k| {
-                            let mut rng =
-                                lobes::rng::Rng::new(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(k as u64));
+                            let mut rng = lobes::rng::Rng::stream(seed, k as u64);
                             m.sample(wo.get(k), [rng.uniform(), rng.uniform(), rng.uniform()])
                         })
                         .collect()

@@ -33,7 +33,7 @@ pub fn directional_albedo<B: Bsdf + Sync>(bsdf: &B, wo: Vec3, samples: usize, se
     let (sum, sum2) = (0..streams)
         .into_par_iter()
         .map(|s| {
-            let mut rng = Rng::new(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(s as u64));
+            let mut rng = Rng::stream(seed, s as u64);
             let n = STREAM.min(samples - s * STREAM);
             let (mut a, mut b) = (DVec3::ZERO, DVec3::ZERO);
             for _ in 0..n {

@@ -50,6 +50,12 @@ impl Rng {
         Rng(Pcg32::seed_from_u64(seed))
     }
 
+    /// Independent stream `k` of `seed`: work split into streams draws the same numbers whatever
+    /// the thread count (albedo estimates, `sampling::draw`, Python's per-direction samples).
+    pub fn stream(seed: u64, k: u64) -> Rng {
+        Rng::new(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(k))
+    }
+
     /// A uniform `f32` in [0, 1): the top 24 bits of a 32-bit draw, so every value is exact.
     #[inline]
     pub fn uniform(&mut self) -> f32 {

@@ -139,7 +139,7 @@ pub fn draw<B: Bsdf + Sync + ?Sized>(bsdf: &B, wo: Vec3, n: usize, seed: u64) ->
     (0..n.div_ceil(STREAM))
         .into_par_iter()
         .flat_map_iter(|s| {
-            let mut rng = crate::rng::Rng::new(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(s as u64));
+            let mut rng = crate::rng::Rng::stream(seed, s as u64);
             let count = STREAM.min(n - s * STREAM);
             (0..count).map(move |_| bsdf.sample(wo, [rng.uniform(), rng.uniform(), rng.uniform()])).collect::<Vec<_>>()
         })
