@@ -3,7 +3,7 @@
 use crate::arrays::{self, Precision};
 use crate::material_error;
 use glam::Vec3;
-use lobes::batch::{BadRow, Rows, SoaVec, eval_rows};
+use lobes::batch::{BadRow, Rows, SoaVec, ValueNumber, eval_rows};
 use lobes::{Bsdf, Material};
 use numpy::PyArrayMethods;
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -434,7 +434,7 @@ impl<'a> Numbers<'a> {
 
 /// [`eval_rows`] over two tables of whichever float types they hold (row strides `si`, `so`) into
 /// `out` (RGB interleaved).
-fn eval_rows_of<O: From<f32> + Copy + Send>(
+fn eval_rows_of<O: ValueNumber>(
     m: &Material,
     (wi, si): (Numbers, usize),
     (wo, so): (Numbers, usize),

@@ -76,6 +76,14 @@ impl SoaVec {
     pub fn view_mut(&mut self) -> SoaMut<'_> {
         SoaMut { x: &mut self.x, y: &mut self.y, z: &mut self.z }
     }
+    /// Entries `r` (a caller's range within the length).
+    pub fn part(&self, r: std::ops::Range<usize>) -> Soa<'_> {
+        Soa { x: &self.x[r.clone()], y: &self.y[r.clone()], z: &self.z[r] }
+    }
+    /// Entries `r`, to write.
+    pub fn part_mut(&mut self, r: std::ops::Range<usize>) -> SoaMut<'_> {
+        SoaMut { x: &mut self.x[r.clone()], y: &mut self.y[r.clone()], z: &mut self.z[r] }
+    }
 }
 
 /// Runs `$body` compiled for the kernels' SIMD levels (the widest this CPU supports).
@@ -169,20 +177,22 @@ pub struct BadRow {
     pub error: BadDirection,
 }
 
+/// Pairs per task of [`eval_rows`]: a task's directions and values (9 f32 each) fill 18 KiB,
+/// within the L1 data cache, where they are written, evaluated and read back.
+const ROW_BLOCK: usize = 512;
+
 thread_local! {
     /// Each thread's directions and values of one [`eval_rows`] task, kept between tasks: fresh
-    /// zeroed buffers per task cost as much as normalising the input.
-    static SCRATCH: std::cell::RefCell<[SoaVec; 3]> = std::cell::RefCell::default();
+    /// buffers per task cost as much as normalising the input.
+    static STAGE: std::cell::RefCell<[SoaVec; 3]> = std::cell::RefCell::default();
 }
 
-/// Pairs per task of [`eval_rows`]: small enough that a task's directions and values stay in the
-/// L2 cache between normalising, evaluating and writing out.
-const ROW_CHUNK: usize = 4096;
-
 /// [`eval_batch`] over directions as rows of numbers, normalised by [`unit_direction`], writing
-/// interleaved RGB (`out[3 k..3 k + 3]`), in one parallel pass: each task normalises, evaluates
-/// and writes its pairs while they are in cache. The values are those of [`eval_batch`] on the
-/// normalised directions. A row that is not a direction is an error (the first in row order).
+/// interleaved RGB (`out[3 k..3 k + 3]`), in one parallel pass: each task splits its rows into
+/// components (the kernels vectorise over components, not over interleaved rows), evaluates them
+/// and writes its values back while they are in cache, and meanwhile prefetches the next block
+/// (the rows are read once, so without that each block would wait for memory, then compute). The values are those of [`eval_batch`] on
+/// the normalised directions. A row that is not a direction is an error (the first in row order).
 ///
 /// # Panics
 /// If a table holds fewer rows than `out` (a caller bug, not bad data).
@@ -190,37 +200,115 @@ pub fn eval_rows<A, B, O>(m: &Material, wi: Rows<A>, wo: Rows<B>, cosine: bool, 
 where
     A: RowNumber,
     B: RowNumber,
-    O: From<f32> + Copy + Send,
+    O: ValueNumber,
 {
     let n = out.len() / 3;
     let rows_needed = |len: usize, stride: usize, offset: usize| n == 0 || len >= (n - 1) * stride + offset + 3;
     assert!(rows_needed(wi.data.len(), wi.stride, wi.offset), "eval_rows: wi has too few rows");
     assert!(rows_needed(wo.data.len(), wo.stride, wo.offset), "eval_rows: wo has too few rows");
-    out.par_chunks_mut(3 * ROW_CHUNK)
+    let first = |x: Result<(), BadRow>, y: Result<(), BadRow>| match (x, y) {
+        (Err(a), Err(b)) => Err(if (a.row, a.input) <= (b.row, b.input) { a } else { b }),
+        (Err(a), _) | (_, Err(a)) => Err(a),
+        _ => Ok(()),
+    };
+    // The output's address, for prefetching the next block's values (a hint, not an access), as
+    // an integer: raw pointers do not cross into parallel tasks.
+    let values = out.as_ptr() as usize;
+    out.par_chunks_mut(3 * ROW_BLOCK)
         .enumerate()
         .map(|(c, o)| {
-            let (base, len) = (c * ROW_CHUNK, o.len() / 3);
-            SCRATCH.with_borrow_mut(|[a, b, f]| {
+            let values = values as *const u8;
+            let (base, len) = (c * ROW_BLOCK, o.len() / 3);
+            STAGE.with_borrow_mut(|[a, b, f]| {
                 for s in [&mut *a, &mut *b, &mut *f] {
                     s.resize(len);
                 }
-                fill_rows(&wi, 0, base, a)?;
-                fill_rows(&wo, 1, base, b)?;
-                eval_chunk(m, a.view(), b.view(), f.view_mut(), cosine);
-                for (k, rgb) in o.chunks_exact_mut(3).enumerate() {
-                    rgb.copy_from_slice(&[f.x[k].into(), f.y[k].into(), f.z[k].into()]);
+                first(stage_rows(&wi, 0, base, a), stage_rows(&wo, 1, base, b))?;
+                // The block in slices, with the next block's rows fetched a slice at a time
+                // alongside: they arrive from memory while this block is evaluated (all at once,
+                // the requests would queue up and stall the evaluation instead).
+                let next = ROW_BLOCK.min(n - base - len);
+                let ahead = [
+                    wi.span(base + len, next),
+                    wo.span(base + len, next),
+                    (values.wrapping_add(3 * (base + len) * size_of::<O>()), 3 * next * size_of::<O>()),
+                ];
+                let slice = len.div_ceil(PREFETCH_SLICES).max(1);
+                for (k, start) in (0..len).step_by(slice).enumerate() {
+                    let r = start..(start + slice).min(len);
+                    eval_chunk(m, a.part(r.clone()), b.part(r.clone()), f.part_mut(r), cosine);
+                    for (start, bytes) in ahead {
+                        prefetch_part(start, bytes, k);
+                    }
                 }
+                O::write_rows(f.view(), o);
                 Ok(())
             })
         })
-        .reduce(
-            || Ok(()),
-            |x: Result<(), BadRow>, y| match (x, y) {
-                (Err(a), Err(b)) => Err(if (a.row, a.input) <= (b.row, b.input) { a } else { b }),
-                (Err(a), _) | (_, Err(a)) => Err(a),
-                _ => Ok(()),
-            },
-        )
+        .reduce(|| Ok(()), first)
+}
+
+/// Slices of an [`eval_rows`] block, each followed by a prefetch of its share of the next block.
+const PREFETCH_SLICES: usize = 8;
+
+/// Asks the CPU to bring share `k` (of [`PREFETCH_SLICES`]) of the `bytes` bytes from `start`
+/// into its L2 cache: a hint, which reads nothing the program sees (so `start` need not point
+/// into anything this code may read) and never faults.
+fn prefetch_part(start: *const u8, bytes: usize, k: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T1, _mm_prefetch};
+        let share = bytes.div_ceil(PREFETCH_SLICES);
+        for line in (k * share..((k + 1) * share).min(bytes)).step_by(64) {
+            // SAFETY: SSE is part of every x86-64 CPU, and a prefetch is no memory access.
+            unsafe { _mm_prefetch::<_MM_HINT_T1>(start.wrapping_add(line) as *const i8) };
+        }
+    }
+}
+
+impl<T> Rows<'_, T> {
+    /// Where rows `base..base + len` start, and their span in bytes (0 when `len` is 0).
+    fn span(&self, base: usize, len: usize) -> (*const u8, usize) {
+        let start = self.data.as_ptr().wrapping_add(base * self.stride + self.offset) as *const u8;
+        (start, len.checked_sub(1).map_or(0, |l| (l * self.stride + 3) * std::mem::size_of::<T>()))
+    }
+}
+
+/// Largest |len^2 - 1| of a float32 row, with len^2 summed in f32, that [`eval_rows`] takes as
+/// unit length. The f32 sum of three squares of numbers below 1 errs by at most 3 ulps of 1
+/// (1.8e-7) and the subtraction from 1 is exact, so the exact len^2 of such a row is within
+/// 6.8e-7 < [`UNIT_LEN2_TOLERANCE`] of 1: [`unit_direction`] takes it as given too.
+const F32_UNIT_LEN2: f32 = 5e-7;
+
+/// Rows into components; returns whether every row is unit length to within [`F32_UNIT_LEN2`]
+/// (false for NaN and infinities). One pass that vectorises: the shortcut of [`eval_rows`] for
+/// float32 input, which is nearly always unit length.
+fn split_unit(rows: &[[f32; 3]], d: SoaMut) -> bool {
+    simd_versions!(split_unit(rows: &[[f32; 3]], d: SoaMut) -> bool {
+        let n = rows.len();
+        let (x, y, z) = (&mut d.x[..n], &mut d.y[..n], &mut d.z[..n]);
+        // An integer OR of the failures, so that the loop vectorises.
+        let mut off = 0u32;
+        for (j, v) in rows.iter().enumerate() {
+            (x[j], y[j], z[j]) = (v[0], v[1], v[2]);
+            let len2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+            off |= !((len2 - 1.0).abs() < F32_UNIT_LEN2) as u32;
+        }
+        off == 0
+    })
+}
+
+/// Rows `base..base + d.len()` of `rows`, normalised into `d` as [`unit_direction`] normalises
+/// them: by [`split_unit`] when they are unit float32 rows of three back to back, else by
+/// [`fill_rows`].
+fn stage_rows<T: RowNumber>(rows: &Rows<T>, input: usize, base: usize, d: &mut SoaVec) -> Result<(), BadRow> {
+    if let Some(data) = T::as_f32(rows.data).filter(|_| rows.stride == 3) {
+        let n = d.len();
+        if split_unit(data[3 * base + rows.offset..][..3 * n].as_chunks().0, d.view_mut()) {
+            return Ok(());
+        }
+    }
+    fill_rows(rows, input, base, d)
 }
 
 /// Rows `base..base + d.len()` of `rows`, normalised into `d` as [`unit_direction`] normalises
@@ -284,6 +372,35 @@ pub trait RowNumber: Copy + Into<f64> + Sync {
     /// [`copy_row`] over contiguous rows of three (an (N, 3) array) into `d`; returns whether any
     /// row is long or odd.
     fn copy_rows(data: &[Self], d: SoaMut) -> (bool, bool);
+    /// The table as f32, when it is f32.
+    fn as_f32(data: &[Self]) -> Option<&[f32]>;
+}
+
+/// The number types [`eval_rows`] writes (numpy's float32 and float64).
+pub trait ValueNumber: Copy + Send {
+    /// Components `f` into interleaved RGB rows `out`.
+    fn write_rows(f: Soa, out: &mut [Self]);
+}
+
+impl ValueNumber for f32 {
+    fn write_rows(f: Soa, out: &mut [f32]) {
+        simd_versions!(f32_values(f: Soa, out: &mut [f32]) -> () {
+            let rows: &mut [[f32; 3]] = out.as_chunks_mut().0;
+            let n = rows.len();
+            let (x, y, z) = (&f.x[..n], &f.y[..n], &f.z[..n]);
+            for (j, v) in rows.iter_mut().enumerate() {
+                *v = [x[j], y[j], z[j]];
+            }
+        })
+    }
+}
+
+impl ValueNumber for f64 {
+    fn write_rows(f: Soa, out: &mut [f64]) {
+        for (k, rgb) in out.chunks_exact_mut(3).enumerate() {
+            rgb.copy_from_slice(&[f.x[k].into(), f.y[k].into(), f.z[k].into()]);
+        }
+    }
 }
 
 /// Whether the rows `x, y, z` (f64 components) hold a long or an odd one ([`copy_row`]'s flags,
@@ -314,6 +431,9 @@ impl RowNumber for f32 {
             row_flags(|j| x[j] as f64, |j| y[j] as f64, |j| z[j] as f64, n)
         })
     }
+    fn as_f32(data: &[f32]) -> Option<&[f32]> {
+        Some(data)
+    }
 }
 
 impl RowNumber for f64 {
@@ -327,6 +447,9 @@ impl RowNumber for f64 {
             }
             row_flags(|j| data[3 * j], |j| data[3 * j + 1], |j| data[3 * j + 2], n)
         })
+    }
+    fn as_f32(_: &[f64]) -> Option<&[f32]> {
+        None
     }
 }
 
@@ -743,12 +866,38 @@ mod tests {
         assert_eq!(unit_direction([f64::NAN, 0.0, 1.0]), Err(BadDirection::NotFinite));
     }
 
+    /// Whether `split_unit` takes these rows as unit length.
+    fn is_unit(rows: &[[f32; 3]]) -> bool {
+        split_unit(rows, SoaVec::zeros(rows.len()).view_mut())
+    }
+
+    /// A float32 row that `split_unit` takes as unit length is one `unit_direction` takes as given,
+    /// so the shortcut gives the directions the normalising path gives; rows just outside fail it.
+    #[test]
+    fn the_float32_shortcut_is_within_the_tolerance() {
+        let mut rng = Rng::new(12);
+        let (mut passed, mut failed) = (0, 0);
+        for _ in 0..400_000 {
+            let d = rng.hemisphere().as_dvec3() * (1.0 + (rng.uniform_f64() - 0.5) * 2e-6);
+            let v = d.as_vec3().to_array();
+            if is_unit(&[v]) {
+                passed += 1;
+                assert_eq!(unit_direction(v.map(f64::from)).unwrap(), Vec3::from_array(v), "{v:?}");
+            } else {
+                failed += 1;
+            }
+        }
+        // Lengths squared spread over 1 +- 2e-6: both outcomes are common.
+        assert!(passed > 100_000 && failed > 100_000, "{passed} passed, {failed} failed");
+        assert!(!is_unit(&[[f32::NAN, 0.0, 1.0]]) && !is_unit(&[[0.0, f32::INFINITY, 0.0]]));
+    }
+
     /// `eval_rows` gives `eval_batch`'s values on the normalised rows, whatever the strides, and
     /// names the first bad row.
     #[test]
     fn rows_equal_the_batch_of_their_directions() {
         let mut rng = Rng::new(9);
-        let n = 2 * ROW_CHUNK + 5;
+        let n = 2 * ROW_BLOCK + 5;
         let table: Vec<f64> =
             (0..6 * n).map(|k| if k % 3 == 2 { 0.2 + rng.uniform_f64() } else { rng.uniform_f64() - 0.5 }).collect();
         let unit = |k: usize, o: usize| {
@@ -781,7 +930,7 @@ mod tests {
         eval_rows(&m, rows(0), Rows { data: &one[..], stride: 0, offset: 0 }, false, &mut single).unwrap();
         assert_eq!(single[3 * 7], m.eval(wi.get(7), Vec3::Z).x);
         let mut bad = table.clone();
-        for k in [ROW_CHUNK + 3, 2 * ROW_CHUNK + 1] {
+        for k in [ROW_BLOCK + 3, 2 * ROW_BLOCK + 1] {
             bad[6 * k + 3..6 * k + 6].copy_from_slice(&[0.0; 3]);
         }
         let e = eval_rows(
@@ -791,7 +940,7 @@ mod tests {
             false,
             &mut got,
         );
-        assert_eq!(e, Err(BadRow { row: ROW_CHUNK + 3, input: 1, value: [0.0; 3], error: BadDirection::Zero }));
+        assert_eq!(e, Err(BadRow { row: ROW_BLOCK + 3, input: 1, value: [0.0; 3], error: BadDirection::Zero }));
         // A NaN among unit rows of a contiguous table.
         let mut nan = wo32.clone();
         nan[3 * 5 + 1] = f32::NAN;
@@ -850,16 +999,27 @@ mod tests {
                 Material::from_value(&serde_json::json!({"model": "ward", "variant": v}), "test").unwrap(),
             ));
         }
+        // The same directions as (N, 3) float32 tables, which eval_rows takes as unit length.
+        let table = |s: &SoaVec| (0..n).map(|k| s.get(k).to_array()).collect::<Vec<_>>();
+        let (wi_rows, wo_rows) = (table(&wi), table(&wo));
+        assert!(is_unit(&wi_rows) && is_unit(&wo_rows), "the tables should take the shortcut");
+        fn rows(t: &[[f32; 3]]) -> Rows<'_, f32> {
+            Rows { data: t.as_flattened(), stride: 3, offset: 0 }
+        }
         let mut out = SoaVec::zeros(n);
+        let mut interleaved = vec![0f32; 3 * n];
         for (name, m) in &materials {
             for cosine in [false, true] {
                 eval_batch(m, wi.view(), wo.view(), out.view_mut(), cosine);
+                eval_rows(m, rows(&wi_rows), rows(&wo_rows), cosine, &mut interleaved).unwrap();
                 for k in 0..n {
                     let mut want = m.eval(wi.get(k), wo.get(k));
                     if cosine {
                         want *= wi.get(k).z.max(0.0);
                     }
                     assert_eq!(out.get(k), want, "{name} (cosine {cosine}) pair {k}: batch differs from scalar");
+                    let got = Vec3::from_slice(&interleaved[3 * k..3 * k + 3]);
+                    assert_eq!(got, want, "{name} (cosine {cosine}) pair {k}: rows in place differ from scalar");
                 }
             }
         }
