@@ -108,7 +108,6 @@ pub fn run(materials: &[String], json: bool, pairs: usize, runs: usize, sampling
     } else {
         None
     };
-    anyhow::ensure!(!(sampling && loss), "--sample and --loss time different things; give one");
     if !json {
         let what = if sampling {
             "sampling, {pairs} random pairs"
@@ -137,6 +136,55 @@ pub fn run(materials: &[String], json: bool, pairs: usize, runs: usize, sampling
             rows.push(serde_json::json!({"material": name, key: (rate * 10.0).round() / 10.0}));
         } else {
             println!("  {name:32} {rate:9.1} {unit}");
+        }
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    }
+    Ok(())
+}
+
+/// `lobes bench --render`: each scene rendered `runs` times after a warm-up, on every core; prints
+/// the median M samples/s (and seconds), or with `json` a list of {"scene", "width", "height",
+/// "spp", "median_s", "m_samples_per_s"}.
+pub fn run_render(scenes: &[String], json: bool, runs: usize, spp: Option<u32>) -> Result<()> {
+    use lobes_render::scene::MAX_SPP;
+    use std::sync::atomic::AtomicBool;
+    anyhow::ensure!(!scenes.is_empty(), "--render needs one or more scene files");
+    anyhow::ensure!(runs > 0, "--runs must be positive");
+    if let Some(s) = spp {
+        anyhow::ensure!((1..=MAX_SPP).contains(&s), "--spp must be in [1, {MAX_SPP}], found {s}");
+    }
+    let mut rows = Vec::new();
+    if !json {
+        println!("CPU render, {} threads, median of {runs} runs after one warm-up", rayon::current_num_threads());
+    }
+    for path in scenes {
+        let mut scene = lobes_render::scene_file::load(std::path::Path::new(path))?;
+        if let Some(s) = spp {
+            scene.spp = s;
+        }
+        let never = AtomicBool::new(false);
+        let mut times = Vec::with_capacity(runs);
+        let mut samples = 0;
+        for r in 0..=runs {
+            let t = Instant::now();
+            samples = lobes_render::render::render(&scene, &|_, _| {}, &never).samples;
+            if r > 0 {
+                times.push(t.elapsed().as_secs_f64());
+            }
+        }
+        times.sort_by(f64::total_cmp);
+        let median = times[times.len() / 2];
+        let rate = samples as f64 / median / 1e6;
+        let (w, h) = (scene.film.width, scene.film.height);
+        if json {
+            rows.push(serde_json::json!({
+                "scene": path, "width": w, "height": h, "spp": scene.spp,
+                "median_s": median, "m_samples_per_s": (rate * 100.0).round() / 100.0,
+            }));
+        } else {
+            println!("  {path}: {w}x{h} at {} spp, {median:.3} s, {rate:.2} M samples/s", scene.spp);
         }
     }
     if json {

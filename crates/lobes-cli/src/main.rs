@@ -143,6 +143,13 @@ enum Cmd {
         /// Timed frames per material for --gpu (the median is reported), after one warm-up.
         #[arg(long, default_value_t = 5)]
         frames: usize,
+        /// Time the CPU renderer instead: the arguments are scene files, each rendered `--runs`
+        /// times after one warm-up (M samples/s, the median; no image is written).
+        #[arg(long)]
+        render: bool,
+        /// Samples per pixel for --render (default: each scene's own).
+        #[arg(long)]
+        spp: Option<u32>,
     },
     /// Four-panel PNG of one material for one incident direction.
     ///
@@ -285,8 +292,15 @@ fn run(cli: Cli) -> Result<()> {
         Cmd::Albedo { material, phi, plot, samples, seed, json } => {
             albedo::run(&albedo::Args { material, phi, plot, samples, seed, json })
         }
-        Cmd::Bench { materials, json, pairs, runs, sample, loss, gpu, size, frames } => {
-            if gpu {
+        Cmd::Bench { materials, json, pairs, runs, sample, loss, gpu, size, frames, render, spp } => {
+            anyhow::ensure!(
+                [sample, loss, gpu, render].iter().filter(|&&x| x).count() <= 1,
+                "--sample, --loss, --gpu and --render time different things; give one"
+            );
+            anyhow::ensure!(spp.is_none() || render, "--spp applies to --render");
+            if render {
+                bench::run_render(&materials, json, runs, spp)
+            } else if gpu {
                 bench::run_gpu(&materials, json, size, frames)
             } else {
                 bench::run(&materials, json, pairs, runs, sample, loss)

@@ -195,3 +195,32 @@ fn ctrl_c_stops_the_render_and_writes_nothing() {
     assert!(err.contains("interrupted") && err.contains("no image was written"), "{err}");
     assert_eq!(files(&dir), ["scene.toml"]);
 }
+
+/// `lobes bench --render` times the scenes it is given and reports what it rendered.
+#[test]
+fn bench_render_reports_samples_per_second() {
+    let (_dir, scene) = with_scene("bench-render", &scene_text());
+    let s = scene.to_str().unwrap();
+    let out = lobes(&["bench", "--render", s, "--runs", "2", "--spp", "2", "--json"]);
+    ok(&out);
+    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let row = &rows[0];
+    assert_eq!((row["scene"].as_str(), row["width"].as_u64(), row["height"].as_u64()), (Some(s), Some(24), Some(20)));
+    assert_eq!(row["spp"], 2);
+    let (secs, rate) = (row["median_s"].as_f64().unwrap(), row["m_samples_per_s"].as_f64().unwrap());
+    assert!(secs > 0.0 && rate > 0.0, "{row}");
+    // The rate is the samples over the median time (the rate rounded to 0.01 in the JSON).
+    let samples = 24.0 * 20.0 * 2.0;
+    assert!((rate - samples / secs / 1e6).abs() <= 0.0051, "{row}");
+    for (args, part) in [
+        (vec!["bench", "--render"], "needs one or more scene files"),
+        (vec!["bench", "--render", s, "--spp", "0"], "--spp must be in [1,"),
+        (vec!["bench", "--render", "--gpu", s], "give one"),
+        (vec!["bench", "--spp", "4"], "--spp applies to --render"),
+        (vec!["bench", "--render", "/nonexistent/scene.toml"], "/nonexistent/scene.toml"),
+    ] {
+        let o = lobes(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(part), "{args:?}: {err}");
+    }
+}

@@ -2,7 +2,7 @@
 
 use crate::geometry::{Ray, RayLanes};
 use glam::Vec3;
-use lobes::batch::Lanes3;
+use lobes::lanes::Lanes3;
 
 /// A pinhole camera at `position` looking at `target`, `up` giving the image's vertical.
 /// `fov_deg` is the full field of view across the image's width (Mitsuba's default `fov_axis =

@@ -484,36 +484,6 @@ impl Soa<'_> {
     }
 }
 
-/// `N` vectors as three fixed-size component arrays: the lanes of a packet of samples (the
-/// renderer's and the environment sampler's). Loops over `0..N` that read and write lanes through
-/// [`Lanes3::get`] and [`Lanes3::set`] vectorise.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Lanes3<const N: usize> {
-    pub x: [f32; N],
-    pub y: [f32; N],
-    pub z: [f32; N],
-}
-
-impl<const N: usize> Lanes3<N> {
-    pub const ZERO: Lanes3<N> = Lanes3 { x: [0.0; N], y: [0.0; N], z: [0.0; N] };
-
-    /// Every lane `v`.
-    #[inline(always)]
-    pub fn splat(v: Vec3) -> Lanes3<N> {
-        Lanes3 { x: [v.x; N], y: [v.y; N], z: [v.z; N] }
-    }
-
-    #[inline(always)]
-    pub fn get(&self, k: usize) -> Vec3 {
-        Vec3::new(self.x[k], self.y[k], self.z[k])
-    }
-
-    #[inline(always)]
-    pub fn set(&mut self, k: usize, v: Vec3) {
-        (self.x[k], self.y[k], self.z[k]) = (v.x, v.y, v.z);
-    }
-}
-
 /// Evaluates `m` on every pair (`wi[k]`, `wo[k]`) into `out[k]`: f, or f max(0, wi.z) with
 /// `cosine`. Directions must be unit vectors in the local frame (see [`crate::bsdf`]).
 ///

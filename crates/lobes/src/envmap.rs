@@ -45,8 +45,8 @@
 //! are affected (rounded down); more is an error. A map whose total luminance is zero is an error
 //! (it lights nothing and has no sampling distribution).
 
-use crate::batch::Lanes3;
 use crate::io::{decode_checked, guarded};
+use crate::lanes::Lanes3;
 use crate::math::{atan2, sin_cos_turns};
 use glam::{DVec3, Vec3};
 use image::ImageFormat;

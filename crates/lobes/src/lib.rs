@@ -23,6 +23,7 @@ pub mod fit;
 pub mod frame;
 pub mod glsl;
 pub mod io;
+pub mod lanes;
 pub mod lighting;
 pub mod material;
 pub mod math;

@@ -66,7 +66,7 @@ pub use error::GeometryError;
 pub use mesh::{MAX_TRIANGLES, Mesh, MeshAccel};
 
 use glam::{Affine3A, Mat3A, Vec2, Vec3, Vec3A, Vec4};
-use lobes::batch::Lanes3;
+use lobes::lanes::Lanes3;
 use std::sync::Arc;
 
 /// A ray `o + t d`, `d` of unit length.
