@@ -614,6 +614,23 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
+/// Found by fuzzing: a POSITION naming an accessor that does not exist made the gltf crate panic
+/// (an index out of bounds in its validation); it is an error naming the file, and nothing is
+/// printed.
+#[test]
+fn a_primitive_naming_a_missing_accessor_is_an_error() {
+    let json = std::fs::read_to_string(meshes_dir().join("knot.gltf")).unwrap();
+    let mut doc: serde_json::Value = serde_json::from_str(&json).unwrap();
+    doc.as_object_mut().unwrap().remove("accessors");
+    let path = scratch("missing-accessor").join("knot.gltf");
+    std::fs::write(&path, doc.to_string()).unwrap();
+    let e = Mesh::load(&path).unwrap_err().to_string();
+    assert!(e.contains("knot.gltf") && e.contains("malformed glTF"), "{e}");
+    // The panic hook still reports panics elsewhere (this thread reads no glTF now).
+    let caught = std::panic::catch_unwind(|| panic!("an ordinary panic"));
+    assert!(caught.is_err());
+}
+
 #[test]
 fn glb_and_node_transforms() {
     let dir = meshes_dir();

@@ -349,6 +349,14 @@ fn bad_merl_files_name_the_file_and_field() {
     let mut b = good.clone();
     b[12 + 8 * 70..20 + 8 * 70].copy_from_slice(&f64::NAN.to_le_bytes());
     assert!(err(&b).contains("field `green`: value 6 of the green plane is NaN"), "{}", err(&b));
+    // Found by fuzzing: a value of 1e43 became an infinite f32 and infinite sample weights.
+    let mut b = good.clone();
+    b[12 + 8 * 3..20 + 8 * 3].copy_from_slice(&1e43f64.to_le_bytes());
+    assert!(
+        err(&b).contains("field `red`: value 3 of the red plane is 1e43, f = 6.666666666666666e39 1/sr after the channel's scale; allowed up to 1e10 1/sr"),
+        "{}",
+        err(&b)
+    );
 }
 
 /// Every model fitted to every shared RGL material: no fit ends worse than its start, and for the

@@ -14,6 +14,43 @@ use gltf::mesh::Mode;
 use std::path::Path;
 
 pub(super) fn load(path: &Path, name: String) -> Result<Mesh, GeometryError> {
+    // The gltf crate panics on some malformed files instead of returning an error (version 1.4
+    // indexes past the accessors while validating a primitive whose POSITION names a missing one;
+    // found by fuzzing): a panic in it is that file's error, and it prints nothing.
+    QUIET.with(|q| q.set(true));
+    install_quiet_hook();
+    let result = std::panic::catch_unwind(|| read(path, name.clone()));
+    QUIET.with(|q| q.set(false));
+    result.unwrap_or_else(|p| {
+        let what = p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()));
+        Err(GeometryError::Parse {
+            mesh: name,
+            line: None,
+            message: format!("malformed glTF: the glTF reader failed ({})", what.unwrap_or_default()),
+        })
+    })
+}
+
+thread_local! {
+    /// Set while this thread reads a glTF file: the panic hook then stays silent.
+    static QUIET: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Wraps the process's panic hook, once, so that it prints nothing for a panic on a thread that
+/// is reading a glTF file ([`QUIET`]) and behaves as before everywhere else.
+fn install_quiet_hook() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !QUIET.with(|q| q.get()) {
+                previous(info);
+            }
+        }));
+    });
+}
+
+fn read(path: &Path, name: String) -> Result<Mesh, GeometryError> {
     let parse = |message: String, line: Option<usize>| GeometryError::Parse { mesh: name.clone(), line, message };
     let gltf = gltf::Gltf::open(path).map_err(|e| match e {
         gltf::Error::Io(io) if io.kind() == std::io::ErrorKind::NotFound => {

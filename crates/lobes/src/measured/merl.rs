@@ -132,6 +132,16 @@ impl Merl {
                 }
                 if x < 0.0 {
                     missing += usize::from(c == 0);
+                } else if x * SCALE[c] > super::MAX_VALUE {
+                    return Err(err(
+                        channel,
+                        format!(
+                            "value {i} of the {channel} plane is {x:e}, f = {:e} 1/sr after the channel's scale; \
+                             allowed up to {:e} 1/sr",
+                            x * SCALE[c],
+                            super::MAX_VALUE
+                        ),
+                    ));
                 } else {
                     v[c] = (x * SCALE[c]) as f32;
                 }

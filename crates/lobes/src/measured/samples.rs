@@ -95,8 +95,11 @@ impl Samples {
             wi.push(dir(&row[0..3], "wi")?);
             wo.push(dir(&row[3..6], "wo")?);
             let c = &row[6..9];
-            if !c.iter().all(|x| x.is_finite() && *x >= 0.0) {
-                return Err(err(format!("row {r} f"), format!("{c:?}; allowed finite, non-negative values")));
+            if !c.iter().all(|x| x.is_finite() && (0.0..=super::MAX_VALUE).contains(x)) {
+                return Err(err(
+                    format!("row {r} f"),
+                    format!("{c:?}; allowed finite values from 0 to {:e} 1/sr", super::MAX_VALUE),
+                ));
             }
             f.push(Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32));
         }

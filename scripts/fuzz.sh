@@ -1,0 +1,88 @@
+#!/usr/bin/env bash
+# Fuzzes every file reader (fuzz/fuzz_targets/) with cargo-fuzz and libFuzzer, each target for
+# SECONDS (default 60), from seed corpora made here from the shipped files and small inputs that
+# lobes itself writes. A crash, a panic, a hang over 10 s or an allocation over 2 GiB fails the
+# run; libFuzzer saves the input under fuzz/artifacts/TARGET/.
+#
+#   scripts/fuzz.sh [SECONDS] [TARGET ...]
+#
+# Needs the nightly toolchain and cargo-fuzz (scripts/setup-fuzz.sh installs it). Corpora grow in
+# target/fuzz-corpus/TARGET (kept between runs, not committed); the summary line of each target
+# (executions, corpus size) is printed at the end.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=${1:-60}
+shift || true
+scripts/setup-fuzz.sh
+all=$(sed -n 's/^name = "\([a-z_]*\)"$/\1/p' fuzz/Cargo.toml | grep -v '^lobes-fuzz$')
+targets=${*:-$all}
+seeds=target/fuzz-seeds
+corpus=target/fuzz-corpus
+rm -rf "$seeds"
+for t in $all; do mkdir -p "$seeds/$t" "$corpus/$t"; done
+
+# Seeds: what lobes ships and small files made with lobes itself.
+# The test profile's build (optimised; the one the test suite has already made).
+cargo build -q --profile test -p lobes-cli
+lobes=target/debug/lobes
+cat > "$seeds/tiny.toml" <<'TOML'
+[film]
+width = 4
+height = 4
+[render]
+spp = 1
+[camera]
+position = [0, 0, 4]
+look_at = [0, 0, 0]
+fov = 30
+[[lights]]
+type = "point"
+position = [0, 0, 4]
+intensity = 9
+[[shapes]]
+type = "sphere"
+material = { model = "lambert", albedo = 0.5 }
+TOML
+"$lobes" render "$seeds/tiny.toml" -o "$seeds/image_exr/tiny.exr" -q
+"$lobes" render "$seeds/tiny.toml" -o "$seeds/texture_png/tiny.png" -q
+cp scenes/*.toml "$seeds/tiny.toml" "$seeds/scene_toml/"
+cp scenes/meshes/*.obj "$seeds/mesh_obj/"
+cp scenes/meshes/*.gltf "$seeds/mesh_gltf/"
+cp scenes/textures/*.png "$seeds/texture_png/"
+printf '#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 1 +X 2\n\x80\x80\x80\x81\x40\x40\x40\x81' > "$seeds/image_hdr/tiny.hdr"
+"$lobes" sample white_lambert --wo 0,0,1 -n 8 -o "$seeds/directions_npy/sample.npy" --seed 1
+"$lobes" sample white_lambert --wo 0,0,1 -n 8 -o "$seeds/directions_csv/sample.csv" --seed 1
+for m in lambert phong blinn_phong banks ward cook_torrance ashikhmin_shirley kajiya_kay fakefur; do
+  echo "{\"model\": \"$m\"}" > "$seeds/material_json/$m.json"
+  echo "model = \"$m\"" > "$seeds/material_toml/$m.toml"
+done
+echo '{"model": "lafortune", "diffuse": 0.1, "lobes": [{"cxy": -1, "cz": 1, "n": 20}, {"cx": -0.5, "cy": -0.8, "cz": 0.9, "n": [5, 6, 7]}]}' \
+  > "$seeds/material_json/lafortune.json"
+echo '{"model": "fakefur", "skin": {"model": "ward", "alpha_x": 0.1}}' > "$seeds/material_json/fur-ward.json"
+printf 'model = "lafortune"\n[[lobes]]\ncxy = -1\ncz = 1\nn = 20\n' > "$seeds/material_toml/lafortune.toml"
+cp crates/lobes/presets/presets.toml "$seeds/material_toml/"
+# A 2 x 2 x 2 MERL table (three int32 extents, then three channels of doubles).
+python3 -c "import struct,sys; sys.stdout.buffer.write(struct.pack('<3i', 2, 2, 2) + struct.pack('<24d', *[0.5] * 24))" \
+  > "$seeds/measured_merl/tiny.binary"
+# The shared RGL measurements, where this checkout has them (read there, never copied in).
+if [ -d ../shared/data/measured ]; then
+  smallest=$(ls -S ../shared/data/measured/*.bsdf | tail -1)
+  cp "$smallest" "$seeds/measured_rgl/"
+fi
+
+failed=()
+for t in $targets; do
+  echo "== $t: $seconds s"
+  if ! cargo +nightly fuzz run --fuzz-dir fuzz "$t" "$corpus/$t" "$seeds/$t" -- \
+      -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=2048 -print_final_stats=1 \
+      > "target/fuzz-$t.log" 2>&1; then
+    failed+=("$t")
+    tail -40 "target/fuzz-$t.log"
+  fi
+  grep -E "^stat::number_of_executed_units|Done [0-9]+ runs" "target/fuzz-$t.log" | tail -1 | sed "s/^/  $t: /"
+  echo "  $t: corpus $(ls "$corpus/$t" | wc -l) files"
+done
+if [ ${#failed[@]} -gt 0 ]; then
+  echo "fuzzing found failures in: ${failed[*]} (inputs under fuzz/artifacts/)" >&2
+  exit 1
+fi
