@@ -74,11 +74,17 @@ def test_a_shipped_scene_renders(tmp_path):
 
 def test_ctrl_c_stops_the_render():
     big = dict(SCENE, film={"width": 400, "height": 300}, render={"spp": 4096, "integrator": "direct"})
+    # Python's own handler, which raises KeyboardInterrupt: a process started in the background
+    # (`cmd &` in a script) inherits SIGINT ignored, and Python then installs none.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
     timer.start()
     t = time.monotonic()
-    with pytest.raises(KeyboardInterrupt):
-        lobes.render(big)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            lobes.render(big)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert time.monotonic() - t < 30
 
 

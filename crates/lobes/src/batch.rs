@@ -191,8 +191,9 @@ thread_local! {
 /// interleaved RGB (`out[3 k..3 k + 3]`), in one parallel pass: each task splits its rows into
 /// components (the kernels vectorise over components, not over interleaved rows), evaluates them
 /// and writes its values back while they are in cache, and meanwhile prefetches the next block
-/// (the rows are read once, so without that each block would wait for memory, then compute). The values are those of [`eval_batch`] on
-/// the normalised directions. A row that is not a direction is an error (the first in row order).
+/// (the rows are read once, so without that each block would wait for memory, then compute). The
+/// values are those of [`eval_batch`] on the normalised directions. A row that is not a direction
+/// is an error (the first in row order).
 ///
 /// # Panics
 /// If a table holds fewer rows than `out` (a caller bug, not bad data).
