@@ -148,12 +148,11 @@ pub fn run(materials: &[String], json: bool, pairs: usize, runs: usize, sampling
 /// the median M samples/s (and seconds), or with `json` a list of {"scene", "width", "height",
 /// "spp", "median_s", "m_samples_per_s"}.
 pub fn run_render(scenes: &[String], json: bool, runs: usize, spp: Option<u32>) -> Result<()> {
-    use lobes_render::scene::MAX_SPP;
     use std::sync::atomic::AtomicBool;
     anyhow::ensure!(!scenes.is_empty(), "--render needs one or more scene files");
     anyhow::ensure!(runs > 0, "--runs must be positive");
     if let Some(s) = spp {
-        anyhow::ensure!((1..=MAX_SPP).contains(&s), "--spp must be in [1, {MAX_SPP}], found {s}");
+        crate::render::check_spp(s)?;
     }
     let mut rows = Vec::new();
     if !json {

@@ -26,9 +26,7 @@ pub fn run(a: &Args) -> Result<()> {
     check_output(&a.output)?;
     let mut scene = scene_file::load(&a.scene)?;
     if let Some(spp) = a.spp {
-        if !(1..=MAX_SPP).contains(&spp) {
-            bail!("--spp must be in [1, {MAX_SPP}], found {spp}");
-        }
+        check_spp(spp)?;
         scene.spp = spp;
     }
     if let Some(seed) = a.seed {
@@ -74,6 +72,14 @@ pub fn run(a: &Args) -> Result<()> {
 }
 
 /// Refuses an output whose format cannot be written, before any rendering time is spent.
+/// An `--spp` override within the renderer's range.
+pub fn check_spp(spp: u32) -> Result<()> {
+    if !(1..=MAX_SPP).contains(&spp) {
+        bail!("--spp must be in [1, {MAX_SPP}], found {spp}");
+    }
+    Ok(())
+}
+
 fn check_output(p: &Path) -> Result<()> {
     match p.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
         Some("png" | "exr") => Ok(()),
