@@ -205,12 +205,10 @@ impl<'a> Residuals<'a> {
             .enumerate()
             .map(|(b, ((x, y), z))| {
                 let r = b * RESIDUAL_BLOCK..b * RESIDUAL_BLOCK + x.len();
-                let view =
-                    |s: &'a SoaVec| crate::batch::Soa { x: &s.x[r.clone()], y: &s.y[r.clone()], z: &s.z[r.clone()] };
                 eval_batch(
                     m,
-                    view(&d.wi),
-                    view(&d.wo),
+                    d.wi.part(r.clone()),
+                    d.wo.part(r.clone()),
                     crate::batch::SoaMut { x: &mut *x, y: &mut *y, z: &mut *z },
                     false,
                 );
