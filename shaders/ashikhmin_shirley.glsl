@@ -45,4 +45,67 @@ vec3 ashikhmin_shirley_eval(AshikhminShirley m, vec3 wi, vec3 wo) {
     return fresnel * lobe + diffuse;
 }
 
+// The chance of the half-vector strategy (ashikhmin_shirley.rs specular_probability): Schlick's F
+// at wo.z against Rd (1 - Rs).
+float ashikhmin_shirley_specular_probability(AshikhminShirley m, vec3 wo) {
+    vec3 f = lobes_fresnel_schlick(m.rs, min(wo.z, 1.0));
+    return lobes_specular_probability(lobes_lum(f), lobes_lum(m.rd * (vec3(1.0) - m.rs)));
+}
+
+// A half vector from the paper's p_h (eq. 9; ashikhmin_shirley.rs sample_h): quarters of u1 pick
+// the quadrant (odd ones mirrored, so the map is continuous), the azimuth is atan(sqrt((nu + 1) /
+// (nv + 1)) tan(pi xi / 2)) without tan's pole, and cos(theta_h) = u2^(1 / (e + 1)) through expm1.
+vec3 ashikhmin_shirley_sample_h(AshikhminShirley m, float u1, float u2) {
+    float k = sqrt((m.nu + 1.0) / (m.nv + 1.0));
+    float v = 4.0 * u1;
+    int q = min(int(v), 3);
+    float xi = v - float(q);
+    if (q == 1 || q == 3) {
+        xi = 1.0 - xi;
+    }
+    vec2 sc = lobes_sin_cos_turns(0.25 * xi);
+    float c = max(sc.y, 0.0);
+    float s = k * sc.x;
+    float l = sqrt(c * c + s * s);
+    float c1 = c / l;
+    float s1 = s / l;
+    float cp = (q == 1 || q == 2) ? -c1 : c1;
+    float sp = q >= 2 ? -s1 : s1;
+    float e = m.nu * cp * cp + m.nv * sp * sp;
+    float one_minus_cos = -lobes_exp_m1(lobes_ln(u2) / (e + 1.0));
+    float sin_t = sqrt(max(one_minus_cos * (2.0 - one_minus_cos), 0.0));
+    return vec3(sin_t * cp, sin_t * sp, 1.0 - one_minus_cos);
+}
+
+// p_h(h) / (4 wo.h) at wi, both above the horizon (ashikhmin_shirley.rs specular_pdf), in the log
+// domain with ln(n.h) from the tangential part near the normal.
+float ashikhmin_shirley_specular_pdf(AshikhminShirley m, vec3 wo, vec3 wi) {
+    vec3 h = lobes_normalize(wi + wo);
+    float wo_h = 0.5 * lobes_length(wi + wo);
+    float e = ashikhmin_shirley_exponent(m, h);
+    float r2 = h.x * h.x + h.y * h.y;
+    float ln_hz = r2 < 0.5 ? 0.5 * lobes_ln_1p(-r2) : lobes_ln(h.z);
+    float norm = sqrt((m.nu + 1.0) * (m.nv + 1.0)) / (2.0 * LOBES_PI);
+    return min(lobes_exp(e * ln_hz + lobes_ln(norm / (4.0 * wo_h))), LOBES_FLOAT_MAX);
+}
+
+float ashikhmin_shirley_pdf(AshikhminShirley m, vec3 wo, vec3 wi) {
+    if (!lobes_above(wi, wo)) {
+        return 0.0;
+    }
+    return lobes_mixture_pdf(ashikhmin_shirley_specular_probability(m, wo), ashikhmin_shirley_specular_pdf(m, wo, wi),
+        wi);
+}
+
+// u.z picks the strategy (the half-vector lobe with ashikhmin_shirley_specular_probability).
+LobesSample ashikhmin_shirley_sample(AshikhminShirley m, vec3 wo, vec3 u) {
+    if (lobes_is_nan(wo.z) || wo.z <= LOBES_MIN_COS) {
+        return LOBES_SAMPLE_LOST;
+    }
+    vec3 wi = u.z < ashikhmin_shirley_specular_probability(m, wo)
+        ? lobes_reflect(wo, ashikhmin_shirley_sample_h(m, u.x, u.y))
+        : lobes_cosine_hemisphere(u.x, u.y);
+    return lobes_finish(ashikhmin_shirley_eval(m, wi, wo), wo, wi, ashikhmin_shirley_pdf(m, wo, wi));
+}
+
 #endif

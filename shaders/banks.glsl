@@ -25,4 +25,18 @@ vec3 banks_eval(Banks m, vec3 wi, vec3 wo) {
     return m.kd * l_n + m.ks * lobes_pow(max(v_r, 0.0), m.exponent);
 }
 
+// The fibre mixture of sampling.glsl: cosine hemisphere for kd, a band about the mirror cone
+// T.wi = -T.wo for ks (banks.rs; docs/sampling/banks.md).
+float banks_pdf(Banks m, vec3 wo, vec3 wi) {
+    return lobes_fibre_mix_pdf(m.kd, m.ks, m.exponent, wo, wi);
+}
+
+LobesSample banks_sample(Banks m, vec3 wo, vec3 u) {
+    if (wo.z <= LOBES_MIN_COS) {
+        return LOBES_SAMPLE_LOST;
+    }
+    vec3 wi = lobes_fibre_mix_sample(lobes_fibre_mix(m.kd, m.ks, m.exponent, wo), u);
+    return lobes_finish(banks_eval(m, wi, wo), wo, wi, banks_pdf(m, wo, wi));
+}
+
 #endif

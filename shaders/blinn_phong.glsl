@@ -32,4 +32,51 @@ vec3 blinn_phong_eval(BlinnPhong m, vec3 wi, vec3 wo) {
     return m.diffuse * LOBES_FRAC_1_PI + m.specular * lobe;
 }
 
+// Probabilities of the cosine and half-vector strategies (blinn_phong.rs strategy_probabilities).
+vec2 blinn_phong_strategy_probabilities(BlinnPhong m) {
+    return lobes_normalise2(lobes_lum(m.diffuse), lobes_lum(m.specular));
+}
+
+// p_d cos_i / pi + p_s (n + 1) / (2 pi) (n.h)^n / (4 wo.h) above both horizons (blinn_phong.rs
+// pdf), h as eval computes it.
+float blinn_phong_pdf(BlinnPhong m, vec3 wo, vec3 wi) {
+    if (!lobes_above(wi, wo)) {
+        return 0.0;
+    }
+    vec2 p = blinn_phong_strategy_probabilities(m);
+    float pdf = p.x * lobes_cosine_pdf(wi);
+    vec3 hv = wi + wo;
+    float l2 = dot(hv, hv);
+    if (p.y > 0.0 && l2 > 1e-20) {
+        vec3 h = hv / sqrt(l2);
+        float o_h = dot(wo, h);
+        if (h.z > 0.0 && o_h > 0.0) {
+            float n = m.exponent;
+            pdf += p.y * (n + 1.0) / (2.0 * LOBES_PI) * lobes_pow(h.z, n) / (4.0 * o_h);
+        }
+    }
+    return pdf;
+}
+
+// Cosine hemisphere, or h from the cos^n lobe about the normal and wi the mirror of wo about it
+// (docs/sampling/blinn_phong.md); h facing away from wo, or wi below the horizon, is lost.
+LobesSample blinn_phong_sample(BlinnPhong m, vec3 wo, vec3 u) {
+    if (wo.z <= LOBES_MIN_COS) {
+        return LOBES_SAMPLE_LOST;
+    }
+    vec2 p = blinn_phong_strategy_probabilities(m);
+    vec3 wi;
+    if (lobes_pick2(u.z, p.x, p.y) == 0) {
+        wi = lobes_cosine_hemisphere(u.x, u.y);
+    } else {
+        vec3 h = lobes_lobe_sample(vec3(0.0, 0.0, 1.0), m.exponent, u.x, u.y);
+        float o_h = dot(wo, h);
+        if (o_h <= 0.0) {
+            return LOBES_SAMPLE_LOST;
+        }
+        wi = lobes_normalize(2.0 * o_h * h - wo);
+    }
+    return lobes_finish(blinn_phong_eval(m, wi, wo), wo, wi, blinn_phong_pdf(m, wo, wi));
+}
+
 #endif

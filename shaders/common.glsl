@@ -153,6 +153,32 @@ float lobes_pow5(float x) {
     return x2 * x2 * x;
 }
 
+// atan2(y, x) in [-pi, pi] to 3e-7 relative, where GPUs' built-in atan carries about 1e-5 (the
+// fibre band's density divides angles by widths of 1e-2 and less). The argument is reduced to
+// [0, tan(pi/8)] (octant symmetries and atan(a) = pi/4 + atan((a - 1)/(a + 1))), then
+// atan(a) = a + a^3 P(a^2) with P of degree 4, a weighted least-squares fit to atan's relative
+// error on that interval (made for lobes; its largest float32 error there is 6.3e-8). 0 for
+// (0, 0).
+float lobes_atan2(float y, float x) {
+    float ax = abs(x);
+    float ay = abs(y);
+    float hi = max(ax, ay);
+    float a = hi > 0.0 ? min(ax, ay) / hi : 0.0;
+    bool shifted = a > 0.414213562;
+    float t = shifted ? (a - 1.0) / (a + 1.0) : a;
+    float t2 = t * t;
+    float p = -0.0606607124;
+    p = p * t2 + 0.105885722;
+    p = p * t2 - 0.142427444;
+    p = p * t2 + 0.199984238;
+    p = p * t2 - 0.333333135;
+    float r = t + t * t2 * p;
+    r = shifted ? 0.785398163 + r : r;
+    r = ay > ax ? 1.57079637 - r : r;
+    r = x < 0.0 ? LOBES_PI - r : r;
+    return (floatBitsToUint(y) & 0x80000000u) != 0u ? -r : r;
+}
+
 // Hermite smoothstep, 0 for x <= a, 1 for x >= b; needs a < b (math.rs smoothstep; the built-in
 // smoothstep may divide differently).
 float lobes_smoothstep(float a, float b, float x) {

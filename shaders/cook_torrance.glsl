@@ -151,4 +151,53 @@ vec3 cook_torrance_eval(CookTorrance m, vec3 wi, vec3 wo) {
     return f * spec + m.diffuse * LOBES_FRAC_1_PI;
 }
 
+// The chance of the microfacet strategy (cook_torrance.rs specular_probability): the lobe's albedo
+// estimated by F(wo.z), the diffuse term's by its luminance.
+float cook_torrance_specular_probability(CookTorrance m, vec3 wo) {
+    float d = lobes_lum(m.diffuse);
+    if (!(d > 0.0)) {
+        return 1.0;
+    }
+    return lobes_specular_probability(lobes_lum(cook_torrance_f(m, min(wo.z, 1.0))), d);
+}
+
+// The microfacet strategy's density at wi, both above the horizon (cook_torrance.rs specular_pdf):
+// GGX visible normals G1(wo) D(h) / (4 wo.z), Beckmann D(h) h.z / (4 wo.h).
+float cook_torrance_specular_pdf(CookTorrance m, vec3 wo, vec3 wi) {
+    vec3 h = lobes_normalize(wi + wo);
+    if (m.distribution == COOK_TORRANCE_GGX) {
+        float g1 = 1.0 / (1.0 + cook_torrance_lambda(m, wo));
+        return min(g1 * cook_torrance_d(m, h) / (4.0 * wo.z), LOBES_FLOAT_MAX);
+    }
+    float sx = h.x / m.alpha_x;
+    float sy = h.y / m.alpha_y;
+    float e = lobes_exp(-(sx * sx + sy * sy) / (h.z * h.z));
+    // wo.h = |wi + wo| / 2 for unit wi, wo: positive even where dot(wo, h) cancels.
+    return lobes_beckmann_reflection_pdf(e, m.alpha_x, m.alpha_y, h.z, 0.5 * lobes_length(wi + wo));
+}
+
+float cook_torrance_pdf(CookTorrance m, vec3 wo, vec3 wi) {
+    if (!lobes_above(wi, wo)) {
+        return 0.0;
+    }
+    return lobes_mixture_pdf(cook_torrance_specular_probability(m, wo), cook_torrance_specular_pdf(m, wo, wi), wi);
+}
+
+// u.z picks the strategy (microfacet with cook_torrance_specular_probability); the half vector
+// comes from GGX's visible normals (Heitz 2018) or Beckmann's D(h) cos(theta_h) (Walter 2005).
+LobesSample cook_torrance_sample(CookTorrance m, vec3 wo, vec3 u) {
+    if (lobes_is_nan(wo.z) || wo.z <= LOBES_MIN_COS) {
+        return LOBES_SAMPLE_LOST;
+    }
+    vec3 wi;
+    if (u.z < cook_torrance_specular_probability(m, wo)) {
+        vec3 h = m.distribution == COOK_TORRANCE_GGX ? lobes_sample_ggx_vndf(wo, m.alpha_x, m.alpha_y, u.x, u.y)
+                                                     : lobes_sample_beckmann_h(m.alpha_x, m.alpha_y, u.x, u.y);
+        wi = lobes_reflect(wo, h);
+    } else {
+        wi = lobes_cosine_hemisphere(u.x, u.y);
+    }
+    return lobes_finish(cook_torrance_eval(m, wi, wo), wo, wi, cook_torrance_pdf(m, wo, wi));
+}
+
 #endif

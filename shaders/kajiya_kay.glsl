@@ -34,4 +34,17 @@ vec3 kajiya_kay_eval(KajiyaKay m, vec3 wi, vec3 wo) {
     return m.kd * ft.x + m.ks * lobes_pow(max(ft.z, 0.0), m.exponent);
 }
 
+// The same fibre mixture as Banks (kajiya_kay.rs; docs/sampling/kajiya_kay.md).
+float kajiya_kay_pdf(KajiyaKay m, vec3 wo, vec3 wi) {
+    return lobes_fibre_mix_pdf(m.kd, m.ks, m.exponent, wo, wi);
+}
+
+LobesSample kajiya_kay_sample(KajiyaKay m, vec3 wo, vec3 u) {
+    if (wo.z <= LOBES_MIN_COS) {
+        return LOBES_SAMPLE_LOST;
+    }
+    vec3 wi = lobes_fibre_mix_sample(lobes_fibre_mix(m.kd, m.ks, m.exponent, wo), u);
+    return lobes_finish(kajiya_kay_eval(m, wi, wo), wo, wi, kajiya_kay_pdf(m, wo, wi));
+}
+
 #endif

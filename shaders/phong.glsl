@@ -24,4 +24,40 @@ vec3 phong_eval(Phong m, vec3 wi, vec3 wo) {
     return m.diffuse * LOBES_FRAC_1_PI + m.specular * lobe;
 }
 
+// Probabilities of the cosine and lobe strategies (phong.rs strategy_probabilities): the terms'
+// luminances; with n = 0 the lobe is constant and joins the cosine share.
+vec2 phong_strategy_probabilities(Phong m) {
+    if (m.exponent == 0.0) {
+        return lobes_normalise2(lobes_lum(m.diffuse) + lobes_lum(m.specular), 0.0);
+    }
+    return lobes_normalise2(lobes_lum(m.diffuse), lobes_lum(m.specular));
+}
+
+// p_d cos_i / pi + p_s (n + 1) / (2 pi) max(0, r.wi)^n above both horizons (phong.rs pdf).
+float phong_pdf(Phong m, vec3 wo, vec3 wi) {
+    if (!lobes_above(wi, wo)) {
+        return 0.0;
+    }
+    vec2 p = phong_strategy_probabilities(m);
+    float pdf = p.x * lobes_cosine_pdf(wi);
+    if (p.y > 0.0) {
+        float r_dot_o = -wi.x * wo.x - wi.y * wo.y + wi.z * wo.z;
+        float n = m.exponent;
+        pdf += p.y * (n + 1.0) / (2.0 * LOBES_PI) * lobes_pow(max(r_dot_o, 0.0), n);
+    }
+    return pdf;
+}
+
+// Cosine hemisphere or the cos^n lobe about the mirror direction (Lafortune & Willems 1994;
+// docs/sampling/phong.md); lobe samples below the horizon are lost.
+LobesSample phong_sample(Phong m, vec3 wo, vec3 u) {
+    if (wo.z <= LOBES_MIN_COS) {
+        return LOBES_SAMPLE_LOST;
+    }
+    vec2 p = phong_strategy_probabilities(m);
+    vec3 wi = lobes_pick2(u.z, p.x, p.y) == 0 ? lobes_cosine_hemisphere(u.x, u.y)
+                                                : lobes_lobe_sample(vec3(-wo.x, -wo.y, wo.z), m.exponent, u.x, u.y);
+    return lobes_finish(phong_eval(m, wi, wo), wo, wi, phong_pdf(m, wo, wi));
+}
+
 #endif

@@ -52,4 +52,39 @@ vec3 ward_eval(Ward m, vec3 wi, vec3 wo) {
     return m.diffuse * LOBES_FRAC_1_PI + m.specular * ward_lobe(m, wi, wo);
 }
 
+// The chance of the specular strategy (ward.rs specular_probability).
+float ward_specular_probability(Ward m) {
+    return lobes_specular_probability(lobes_lum(m.specular), lobes_lum(m.diffuse));
+}
+
+// Walter 2005's half-vector density at wi (ward.rs specular_pdf): the Gaussian factor as
+// ward_lobe computes it, and wo.h = |wi + wo| / 2 for the unit h (stays positive where wo.h
+// would cancel to noise).
+float ward_specular_pdf(Ward m, vec3 wo, vec3 wi) {
+    vec3 h = wi + wo;
+    float ax = m.alpha_x;
+    float ay = m.alpha_y;
+    float e = lobes_exp(-((h.x / ax) * (h.x / ax) + (h.y / ay) * (h.y / ay)) / (h.z * h.z));
+    float len = lobes_length(h);
+    return lobes_beckmann_reflection_pdf(e, ax, ay, h.z / len, 0.5 * len);
+}
+
+float ward_pdf(Ward m, vec3 wo, vec3 wi) {
+    if (!lobes_above(wi, wo)) {
+        return 0.0;
+    }
+    return lobes_mixture_pdf(ward_specular_probability(m), ward_specular_pdf(m, wo, wi), wi);
+}
+
+// u.z picks the strategy (specular with ward_specular_probability), u.xy draw the direction.
+LobesSample ward_sample(Ward m, vec3 wo, vec3 u) {
+    if (lobes_is_nan(wo.z) || wo.z <= LOBES_MIN_COS) {
+        return LOBES_SAMPLE_LOST;
+    }
+    vec3 wi = u.z < ward_specular_probability(m)
+        ? lobes_reflect(wo, lobes_sample_beckmann_h(m.alpha_x, m.alpha_y, u.x, u.y))
+        : lobes_cosine_hemisphere(u.x, u.y);
+    return lobes_finish(ward_eval(m, wi, wo), wo, wi, ward_pdf(m, wo, wi));
+}
+
 #endif

@@ -21,6 +21,7 @@ pub use render::{GpuRendered, GpuScene, check_scene};
 
 use glam::Vec3;
 use lobes::Material;
+use lobes::bsdf::Sample;
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -325,16 +326,41 @@ impl Gpu {
     /// The material's label (model name) and pipeline.
     fn material_pipeline(&self, material: &Material) -> Result<(String, Arc<wgpu::ComputePipeline>), GpuError> {
         let model = material.info().name;
-        lobes::glsl::check(material).map_err(|e| GpuError::NoShader { model: model.into(), reason: e.to_string() })?;
-        let library = lobes::glsl::library_source(model)
-            .ok_or_else(|| GpuError::NoShader { model: model.into(), reason: "no library file".into() })?;
-        let globals = format!(
-            "{library}\nconst {} M = {};\n",
-            lobes::glsl::struct_name(material),
-            lobes::glsl::struct_literal(material)
-        );
-        let source = compute_shader(&globals, &lobes::glsl::eval_call(material));
+        let source = compute_shader(&material_globals(material)?, &lobes::glsl::eval_call(material));
         Ok((model.to_string(), self.pipeline(model, &source)?))
+    }
+
+    /// Importance samples of `material` drawn by the GLSL library's `<model>_sample`: for each k,
+    /// the sample for the outgoing `wo[k]` (local frame, unit) and the uniform numbers `u[k]` in
+    /// [0, 1)^3, `None` where it is lost. What `lobes::Bsdf::sample` draws on the CPU, by the same
+    /// scheme (`docs/sampling.md`); `tests/sampling.rs` checks the two against each other.
+    pub fn sample(&self, material: &Material, wo: &[Vec3], u: &[Vec3]) -> Result<Vec<Option<Sample>>, GpuError> {
+        let model = material.info().name;
+        // Three passes over the same draws (the compute shader returns a vec3 per pair): the
+        // direction, the weight, then the pdf with a flag for the valid ones (lost draws give 0).
+        let globals = format!(
+            "{}\nLobesSample lobes_draw(vec3 wo, vec3 u) {{\n    return {};\n}}\n",
+            material_globals(material)?,
+            lobes::glsl::sample_call(material)
+        );
+        let label = format!("{model} sampling");
+        let pass = |expression: &str| {
+            let pipeline = self.pipeline(&label, &compute_shader(&globals, expression))?;
+            self.run(&label, &pipeline, u, wo)
+        };
+        let wi = pass("lobes_draw(wo, wi).wi")?;
+        let weight = pass("lobes_draw(wo, wi).weight")?;
+        let pdf = pass("lobes_draw(wo, wi).valid ? vec3(lobes_draw(wo, wi).pdf, 1.0, 0.0) : vec3(0.0)")?;
+        Ok((0..wi.len()).map(|k| (pdf[k].y == 1.0).then_some(Sample { wi: wi[k], weight: weight[k], pdf: pdf[k].x })).collect())
+    }
+
+    /// The sampling density of `material` by the GLSL library's `<model>_pdf`, in 1/sr: for each
+    /// k, `pdf(wo[k], wi[k])` as `lobes::Bsdf::pdf` computes it on the CPU.
+    pub fn pdf(&self, material: &Material, wo: &[Vec3], wi: &[Vec3]) -> Result<Vec<f32>, GpuError> {
+        let label = format!("{} pdf", material.info().name);
+        let expression = format!("vec3({}, 0.0, 0.0)", lobes::glsl::pdf_call(material));
+        let pipeline = self.pipeline(&label, &compute_shader(&material_globals(material)?, &expression))?;
+        Ok(self.run(&label, &pipeline, wi, wo)?.into_iter().map(|v| v.x).collect())
     }
 
     /// The pipeline for `source`, compiled on first use.
@@ -487,6 +513,16 @@ fn error_text(e: &wgpu::Error) -> String {
         source = s.source();
     }
     text
+}
+
+/// The model's library and the material as the constant `M`: the globals of every shader that
+/// evaluates or samples it.
+fn material_globals(material: &Material) -> Result<String, GpuError> {
+    let model = material.info().name;
+    lobes::glsl::check(material).map_err(|e| GpuError::NoShader { model: model.into(), reason: e.to_string() })?;
+    let library = lobes::glsl::library_source(model)
+        .ok_or_else(|| GpuError::NoShader { model: model.into(), reason: "no library file".into() })?;
+    Ok(format!("{library}\nconst {} M = {};\n", lobes::glsl::struct_name(material), lobes::glsl::struct_literal(material)))
 }
 
 /// Equal lengths and finite directions.

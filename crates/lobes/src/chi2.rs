@@ -481,29 +481,37 @@ fn chunk_seed(seed: u64, k: usize) -> u64 {
     seed ^ (k as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15)
 }
 
-/// Draws `cfg.samples` directions and bins them: per-cell counts, then lost, then invalid.
-fn histogram(sample: &(impl Fn([f32; 3]) -> Option<Vec3> + Sync), grid: &Grid, cfg: &Chi2Config) -> Vec<u64> {
-    let bins = grid.cells() + 2;
-    let chunks = cfg.samples.div_ceil(CHUNK);
-    (0..chunks)
+/// The uniform numbers of a run: `cfg.samples` triples, drawn in chunks of [`CHUNK`] with a
+/// seeded [`Rng`] each, so they depend on the seed alone.
+pub fn uniforms(cfg: &Chi2Config) -> Vec<[f32; 3]> {
+    (0..cfg.samples.div_ceil(CHUNK))
         .into_par_iter()
+        .flat_map_iter(|k| {
+            let mut rng = Rng::new(chunk_seed(cfg.seed, k));
+            let n = CHUNK.min(cfg.samples - k * CHUNK);
+            (0..n).map(move |_| [rng.uniform(), rng.uniform(), rng.uniform()]).collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+/// Bins drawn directions: per-cell counts, then lost (`None`), then invalid (not a finite unit
+/// vector).
+fn histogram(samples: &[Option<Vec3>], grid: &Grid) -> Vec<u64> {
+    let bins = grid.cells() + 2;
+    samples
+        .par_iter()
         .fold(
             || vec![0u64; bins],
-            |mut h, k| {
-                let mut rng = Rng::new(chunk_seed(cfg.seed, k));
-                let n = CHUNK.min(cfg.samples - k * CHUNK);
-                for _ in 0..n {
-                    let u = [rng.uniform(), rng.uniform(), rng.uniform()];
-                    let bin = match sample(u) {
-                        None => bins - 2,
-                        Some(w) => {
-                            let w = w.as_dvec3();
-                            let len = w.length();
-                            if w.is_finite() && (len - 1.0).abs() <= 1e-3 { grid.cell_of(w / len) } else { bins - 1 }
-                        }
-                    };
-                    h[bin] += 1;
-                }
+            |mut h, s| {
+                let bin = match s {
+                    None => bins - 2,
+                    Some(w) => {
+                        let w = w.as_dvec3();
+                        let len = w.length();
+                        if w.is_finite() && (len - 1.0).abs() <= 1e-3 { grid.cell_of(w / len) } else { bins - 1 }
+                    }
+                };
+                h[bin] += 1;
                 h
             },
         )
@@ -524,9 +532,28 @@ pub fn chi2_test(
     cfg: &Chi2Config,
     n_tests: usize,
 ) -> Chi2Result {
+    chi2_test_batch(|u| u.par_iter().map(|&u| sample(u)).collect(), pdf, cfg, n_tests)
+}
+
+/// As [`chi2_test`] for a sampler that draws a whole batch at once (a GPU): `sample_all` maps the
+/// run's [`uniforms`] to one direction (or `None`) each, in order.
+pub fn chi2_test_batch(
+    sample_all: impl FnOnce(&[[f32; 3]]) -> Vec<Option<Vec3>> + Send,
+    pdf: impl Fn(Vec3) -> f32 + Sync,
+    cfg: &Chi2Config,
+    n_tests: usize,
+) -> Chi2Result {
     let grid = Grid::new(cfg);
     let cells = grid.cells();
-    let (hist, (integrals, bad_pdf)) = rayon::join(|| histogram(&sample, &grid, cfg), || cell_integrals(&pdf, &grid));
+    let (hist, (integrals, bad_pdf)) = rayon::join(
+        || {
+            let u = uniforms(cfg);
+            let samples = sample_all(&u);
+            assert_eq!(samples.len(), u.len(), "chi2_test_batch: one direction per uniform triple");
+            histogram(&samples, &grid)
+        },
+        || cell_integrals(&pdf, &grid),
+    );
     let n = cfg.samples as f64;
     let pdf_integral: f64 = integrals.iter().sum();
     let mut expected: Vec<f64> = integrals.iter().map(|p| p * n).collect();

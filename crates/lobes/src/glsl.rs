@@ -1,8 +1,10 @@
 //! The GLSL shader library (`shaders/*.glsl`) and shaders generated from a material.
 //!
-//! The library holds one file per model plus `common.glsl`; each model file declares a
-//! `struct <Model>` whose fields mirror the Rust struct's and `vec3 <model>_eval(<Model> m, vec3 wi,
-//! vec3 wo)`, f without the cosine in the local frame of [`crate::bsdf`]. The files hold pure
+//! The library holds one file per model plus `common.glsl` and `sampling.glsl`; each model file
+//! declares a `struct <Model>` whose fields mirror the Rust struct's, `vec3 <model>_eval(<Model> m,
+//! vec3 wi, vec3 wo)`, f without the cosine in the local frame of [`crate::bsdf`], and its
+//! importance sampler `LobesSample <model>_sample(<Model> m, vec3 wo, vec3 u)` with its density
+//! `float <model>_pdf(<Model> m, vec3 wo, vec3 wi)`, the schemes of `docs/sampling.md`. The files hold pure
 //! functions and constants only, so one source serves every [`Target`] once its
 //! [`Target::preamble`] is put in front. `docs/glsl.md` documents the library and what this module
 //! generates:
@@ -29,10 +31,18 @@ use std::str::FromStr;
 /// `shaders/common.glsl`: constants, the math.rs approximations, Fresnel terms and frames.
 pub const COMMON: &str = include_str!("../../../shaders/common.glsl");
 
-/// Every library file, `(file name, source)`: `common.glsl` first, then the models in the order of
-/// [`crate::MODELS`] (the order [`library_source`] concatenates them in).
+/// `shaders/sampling.glsl`: the pieces the models' samplers share (`LobesSample`, cosine
+/// hemisphere, cos^n lobes, the fibre band, the microfacet half-vector samplers).
+pub const SAMPLING: &str = include_str!("../../../shaders/sampling.glsl");
+
+/// The library files every model needs before its own: [`COMMON`], then [`SAMPLING`].
+pub const SHARED: [&str; 2] = ["common.glsl", "sampling.glsl"];
+
+/// Every library file, `(file name, source)`: the [`SHARED`] files first, then the models in the
+/// order of [`crate::MODELS`] (the order [`library_source`] concatenates them in).
 pub const FILES: &[(&str, &str)] = &[
     ("common.glsl", COMMON),
+    ("sampling.glsl", SAMPLING),
     ("lambert.glsl", include_str!("../../../shaders/lambert.glsl")),
     ("phong.glsl", include_str!("../../../shaders/phong.glsl")),
     ("blinn_phong.glsl", include_str!("../../../shaders/blinn_phong.glsl")),
@@ -132,14 +142,14 @@ impl fmt::Display for GlslError {
 
 impl std::error::Error for GlslError {}
 
-/// The library for `model` (a name of [`crate::MODELS`]): `common.glsl`, then the files the model
+/// The library for `model` (a name of [`crate::MODELS`]): the [`SHARED`] files, then the files the model
 /// needs, then its own file (for `fakefur`: every model, since the skin can be any of them).
 /// `None` for an unknown model.
 pub fn library_source(model: &str) -> Option<String> {
     let own = format!("{model}.glsl");
-    let index = FILES.iter().position(|(name, _)| *name == own && *name != "common.glsl")?;
+    let index = FILES.iter().position(|(name, _)| *name == own && !SHARED.contains(name))?;
     let files: Vec<&str> =
-        if model == "fakefur" { FILES.iter().map(|f| f.1).collect() } else { vec![COMMON, FILES[index].1] };
+        if model == "fakefur" { FILES.iter().map(|f| f.1).collect() } else { vec![COMMON, SAMPLING, FILES[index].1] };
     Some(files.join("\n"))
 }
 
@@ -219,6 +229,19 @@ pub fn struct_name(material: &Material) -> &'static str {
 /// struct in `M` and the local directions in `wi`, `wo`.
 pub fn eval_call(material: &Material) -> String {
     format!("{}_eval(M, wi, wo)", material.info().name)
+}
+
+/// The GLSL call that importance-samples the material, `<model>_sample(M, wo, u)`: a `LobesSample`
+/// (`wi`, `weight` = f cos_i / pdf, `pdf`, `valid`) for the struct in `M`, the local `wo` and the
+/// uniform numbers in `vec3 u`.
+pub fn sample_call(material: &Material) -> String {
+    format!("{}_sample(M, wo, u)", material.info().name)
+}
+
+/// The GLSL call that gives the material's sampling density, `<model>_pdf(M, wo, wi)` (a `float`,
+/// 1/sr): what [`crate::bsdf::Bsdf::pdf`] computes on the CPU.
+pub fn pdf_call(material: &Material) -> String {
+    format!("{}_pdf(M, wo, wi)", material.info().name)
 }
 
 /// A self-contained fragment shader for `material` on `target`: the library, the material's

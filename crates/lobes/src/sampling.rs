@@ -195,6 +195,9 @@ pub struct ConeBand {
     b1: Vec3,
     b2: Vec3,
     theta_r: f32,
+    /// cos(theta_r) and sin(theta_r), up to a common positive factor.
+    cos_r: f32,
+    sin_r: f32,
     s: f32,
     lo: f32,
     hi: f32,
@@ -238,7 +241,7 @@ impl ConeBand {
         let hi = (FRAC_PI_2 + BAND_MARGIN).min(PI - theta_r);
         let cdf_lo = logistic_cdf(lo, s);
         let mass = logistic_cdf(hi, s) - cdf_lo;
-        ConeBand { t, b1, b2, theta_r, s, lo, hi, cdf_lo, mass, azimuth }
+        ConeBand { t, b1, b2, theta_r, cos_r: -to, sin_r: so, s, lo, hi, cdf_lo, mass, azimuth }
     }
 
     /// A direction from the band (may lie below the surface's horizon).
@@ -268,7 +271,10 @@ impl ConeBand {
         }
         let (x, y, z) = (w.dot(self.t), w.dot(self.b1), w.dot(self.b2));
         let st = (y * y + z * z).sqrt();
-        let d = st.atan2(x) - self.theta_r;
+        // d = theta - theta_r by one atan2 of its sine and cosine, which keeps d's relative
+        // accuracy near the cone (d ~ 0, where the density peaks and varies fastest); the
+        // difference of two atan2s would carry their absolute rounding there.
+        let d = (st * self.cos_r - x * self.sin_r).atan2(x * self.cos_r + st * self.sin_r);
         if d < self.lo || d > self.hi {
             return 0.0;
         }

@@ -217,7 +217,7 @@ fn model_files_are_pure_and_cite_their_sources() {
             let code: String = src.lines().filter(|l| !l.trim_start().starts_with("//")).collect::<Vec<_>>().join("\n");
             assert!(!code.contains(banned), "{name} contains `{banned}`");
         }
-        if *name == "common.glsl" {
+        if glsl::SHARED.contains(name) {
             continue;
         }
         let model = name.trim_end_matches(".glsl");
