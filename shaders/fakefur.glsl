@@ -26,16 +26,22 @@
 // Most nested hair layers a Fakefur holds.
 const int FAKEFUR_MAX_LAYERS = 4;
 
-// Values of Skin.model.
-const int SKIN_LAMBERT = 0;
-const int SKIN_PHONG = 1;
-const int SKIN_BLINN_PHONG = 2;
-const int SKIN_LAFORTUNE = 3;
-const int SKIN_BANKS = 4;
-const int SKIN_WARD = 5;
-const int SKIN_COOK_TORRANCE = 6;
-const int SKIN_ASHIKHMIN_SHIRLEY = 7;
-const int SKIN_KAJIYA_KAY = 8;
+// Values of Skin.model (macros, so that FAKEFUR_SKIN below can name them in #if).
+#define SKIN_LAMBERT 0
+#define SKIN_PHONG 1
+#define SKIN_BLINN_PHONG 2
+#define SKIN_LAFORTUNE 3
+#define SKIN_BANKS 4
+#define SKIN_WARD 5
+#define SKIN_COOK_TORRANCE 6
+#define SKIN_ASHIKHMIN_SHIRLEY 7
+#define SKIN_KAJIYA_KAY 8
+
+// FAKEFUR_SKIN: a shader for one material may define it, before this file, as its skin's SKIN_*
+// value; skin_eval, skin_sample and skin_pdf then compile that model's branch alone. Without it
+// they dispatch on Skin.model over all nine, which is correct for any skin but inlines every
+// model's sampler into fakefur_sample: seconds more of driver compile time (lobes::glsl::
+// material_source defines it).
 
 // The hair layer: everything of the model but the skin (fakefur.rs HairLayer).
 struct HairLayer {
@@ -95,25 +101,54 @@ const HairLayer HAIR_LAYER_NONE =
 
 // f of the skin's selected model.
 vec3 skin_eval(Skin s, vec3 wi, vec3 wo) {
-    // An if chain rather than a switch: naga's GLSL front end rejects cases that end in return.
+    // Ifs that return rather than a switch: naga's GLSL front end rejects cases that end in return.
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_LAMBERT
     if (s.model == SKIN_LAMBERT) {
         return lambert_eval(s.lambert, wi, wo);
-    } else if (s.model == SKIN_PHONG) {
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_PHONG
+    if (s.model == SKIN_PHONG) {
         return phong_eval(s.phong, wi, wo);
-    } else if (s.model == SKIN_BLINN_PHONG) {
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_BLINN_PHONG
+    if (s.model == SKIN_BLINN_PHONG) {
         return blinn_phong_eval(s.blinn_phong, wi, wo);
-    } else if (s.model == SKIN_LAFORTUNE) {
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_LAFORTUNE
+    if (s.model == SKIN_LAFORTUNE) {
         return lafortune_eval(s.lafortune, wi, wo);
-    } else if (s.model == SKIN_BANKS) {
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_BANKS
+    if (s.model == SKIN_BANKS) {
         return banks_eval(s.banks, wi, wo);
-    } else if (s.model == SKIN_WARD) {
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_WARD
+    if (s.model == SKIN_WARD) {
         return ward_eval(s.ward, wi, wo);
-    } else if (s.model == SKIN_COOK_TORRANCE) {
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_COOK_TORRANCE
+    if (s.model == SKIN_COOK_TORRANCE) {
         return cook_torrance_eval(s.cook_torrance, wi, wo);
-    } else if (s.model == SKIN_ASHIKHMIN_SHIRLEY) {
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_ASHIKHMIN_SHIRLEY
+    if (s.model == SKIN_ASHIKHMIN_SHIRLEY) {
         return ashikhmin_shirley_eval(s.ashikhmin_shirley, wi, wo);
     }
-    return kajiya_kay_eval(s.kajiya_kay, wi, wo);
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_KAJIYA_KAY
+    if (s.model == SKIN_KAJIYA_KAY) {
+        return kajiya_kay_eval(s.kajiya_kay, wi, wo);
+    }
+#endif
+    // No such model (a Skin other than glsl.rs builds, or FAKEFUR_SKIN naming another one).
+    return vec3(0.0);
 }
 
 // 1 - alpha_f(w) = exp(-D A_h g(w)), computed directly (fakefur.rs HairLayer::transmittance):
@@ -165,6 +200,226 @@ vec3 fakefur_eval(Fakefur m, vec3 wi, vec3 wo) {
         }
     }
     return f;
+}
+
+// The skin's own sampler and density (each model's <model>_sample and <model>_pdf).
+LobesSample skin_sample(Skin s, vec3 wo, vec3 u) {
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_LAMBERT
+    if (s.model == SKIN_LAMBERT) {
+        return lambert_sample(s.lambert, wo, u);
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_PHONG
+    if (s.model == SKIN_PHONG) {
+        return phong_sample(s.phong, wo, u);
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_BLINN_PHONG
+    if (s.model == SKIN_BLINN_PHONG) {
+        return blinn_phong_sample(s.blinn_phong, wo, u);
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_LAFORTUNE
+    if (s.model == SKIN_LAFORTUNE) {
+        return lafortune_sample(s.lafortune, wo, u);
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_BANKS
+    if (s.model == SKIN_BANKS) {
+        return banks_sample(s.banks, wo, u);
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_WARD
+    if (s.model == SKIN_WARD) {
+        return ward_sample(s.ward, wo, u);
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_COOK_TORRANCE
+    if (s.model == SKIN_COOK_TORRANCE) {
+        return cook_torrance_sample(s.cook_torrance, wo, u);
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_ASHIKHMIN_SHIRLEY
+    if (s.model == SKIN_ASHIKHMIN_SHIRLEY) {
+        return ashikhmin_shirley_sample(s.ashikhmin_shirley, wo, u);
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_KAJIYA_KAY
+    if (s.model == SKIN_KAJIYA_KAY) {
+        return kajiya_kay_sample(s.kajiya_kay, wo, u);
+    }
+#endif
+    // No such model (a Skin other than glsl.rs builds, or FAKEFUR_SKIN naming another one).
+    return LOBES_SAMPLE_LOST;
+}
+
+float skin_pdf(Skin s, vec3 wo, vec3 wi) {
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_LAMBERT
+    if (s.model == SKIN_LAMBERT) {
+        return lambert_pdf(s.lambert, wo, wi);
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_PHONG
+    if (s.model == SKIN_PHONG) {
+        return phong_pdf(s.phong, wo, wi);
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_BLINN_PHONG
+    if (s.model == SKIN_BLINN_PHONG) {
+        return blinn_phong_pdf(s.blinn_phong, wo, wi);
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_LAFORTUNE
+    if (s.model == SKIN_LAFORTUNE) {
+        return lafortune_pdf(s.lafortune, wo, wi);
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_BANKS
+    if (s.model == SKIN_BANKS) {
+        return banks_pdf(s.banks, wo, wi);
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_WARD
+    if (s.model == SKIN_WARD) {
+        return ward_pdf(s.ward, wo, wi);
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_COOK_TORRANCE
+    if (s.model == SKIN_COOK_TORRANCE) {
+        return cook_torrance_pdf(s.cook_torrance, wo, wi);
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_ASHIKHMIN_SHIRLEY
+    if (s.model == SKIN_ASHIKHMIN_SHIRLEY) {
+        return ashikhmin_shirley_pdf(s.ashikhmin_shirley, wo, wi);
+    }
+#endif
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_KAJIYA_KAY
+    if (s.model == SKIN_KAJIYA_KAY) {
+        return kajiya_kay_pdf(s.kajiya_kay, wo, wi);
+    }
+#endif
+    // No such model (a Skin other than glsl.rs builds, or FAKEFUR_SKIN naming another one).
+    return 0.0;
+}
+
+// One hair layer's sampling mixture for wo above the horizon (fakefur.rs HairLayer::mixture,
+// docs/sampling/fakefur.md): probabilities of [what lies under the layer, the uniform hemisphere,
+// the band about the hair's mirror cone] (the under part's share is 1 - alpha_f(wo); the hair's is
+// split by the integrals of its diffuse and specular terms), and the band (with exponent 0 the
+// specular term is constant and has no band: its share joins the uniform one).
+struct HairMixture {
+    vec3 probs;
+    bool has_band;
+    LobesConeBand band;
+};
+
+HairMixture hair_layer_mixture(HairLayer l, vec3 wo) {
+    vec3 t = l.hair_tangent;
+    float to = dot(t, wo);
+    float so = sqrt(max(1.0 - to * to, 0.0));
+    float a_o = hair_layer_opacity(l, wo, so);
+    float a_d = lobes_lum(l.kd) * (LOBES_PI * LOBES_PI / 2.0);
+    float a_b = 0.0;
+    HairMixture mix;
+    mix.has_band = l.exponent != 0.0;
+    if (mix.has_band) {
+        a_b = lobes_lum(l.ks) * LOBES_PI * so * lobes_cos_power_width(l.exponent);
+        mix.band = lobes_cone_band(t, wo, l.exponent, LOBES_AZIMUTH_UNIFORM, vec3(0.0, 0.0, 1.0));
+    } else {
+        a_d += lobes_lum(l.ks) * 2.0 * LOBES_PI;
+        mix.band = lobes_cone_band(t, wo, 1.0, LOBES_AZIMUTH_UNIFORM, vec3(0.0, 0.0, 1.0));
+    }
+    float hair = a_d + a_b;
+    vec3 w = hair > 0.0 ? vec3(1.0 - a_o, a_o * a_d / hair, a_o * a_b / hair) : vec3(1.0 - a_o, 0.0, 0.0);
+    // sampling.rs normalise with fallback 1 (the uniform hemisphere).
+    w = vec3(w.x > 0.0 && !lobes_is_inf(w.x) ? w.x : 0.0, w.y > 0.0 && !lobes_is_inf(w.y) ? w.y : 0.0,
+        w.z > 0.0 && !lobes_is_inf(w.z) ? w.z : 0.0);
+    float total = w.x + w.y + w.z;
+    mix.probs = total > 0.0 && !lobes_is_inf(total) ? w / total : vec3(0.0, 1.0, 0.0);
+    return mix;
+}
+
+// Strategy 0, 1 or 2 of probs from u, and u rescaled to [0, 1) within the chosen interval
+// (sampling.rs pick: strategies of probability 0 are never chosen).
+int fakefur_pick(float u, vec3 probs, out float rescaled) {
+    float start = 0.0;
+    int last = 0;
+    for (int k = 0; k < 3; ++k) {
+        float p = probs[k];
+        if (!(p > 0.0)) {
+            continue;
+        }
+        last = k;
+        if (u < start + p) {
+            rescaled = clamp((u - start) / p, 0.0, 1.0 - LOBES_HALF_EPSILON);
+            return k;
+        }
+        start += p;
+    }
+    // Rounding left u just past the last interval: it belongs to the last live strategy.
+    rescaled = 1.0 - LOBES_HALF_EPSILON;
+    return last;
+}
+
+// The mixture density at wi, both above the horizon: from the skin outward, each layer gives
+// p_under pdf_under + p_u / (2 pi) + p_band pdf_band (fakefur.rs FurAt::mixture_pdf, unrolled
+// over the flattened layers).
+float fakefur_pdf(Fakefur m, vec3 wo, vec3 wi) {
+    if (!lobes_above(wi, wo)) {
+        return 0.0;
+    }
+    float p = skin_pdf(m.skin, wo, wi);
+    for (int j = FAKEFUR_MAX_LAYERS - 1; j >= 0; --j) {
+        if (j < m.layer_count) {
+            HairMixture mix = hair_layer_mixture(m.hair[j], wo);
+            float under = mix.probs.x > 0.0 ? mix.probs.x * p : 0.0;
+            float spread = mix.probs.y > 0.0 ? mix.probs.y * lobes_uniform_pdf(wi) : 0.0;
+            float band = mix.probs.z > 0.0 && mix.has_band ? mix.probs.z * lobes_cone_band_pdf(mix.band, wi) : 0.0;
+            p = under + spread + band;
+        }
+    }
+    return p;
+}
+
+// From the outer layer inward, u.z picks what lies under the layer, the uniform hemisphere or the
+// hair's band, and (rescaled) becomes the next pick's number; reaching the skin, its own sampler
+// draws (fakefur.rs FurAt::sample, unrolled). A lost skin sample, or a wi below the horizon, is
+// lost.
+LobesSample fakefur_sample(Fakefur m, vec3 wo, vec3 u) {
+    if (wo.z <= LOBES_MIN_COS) {
+        return LOBES_SAMPLE_LOST;
+    }
+    vec3 wi = vec3(0.0);
+    bool drawn = false;
+    float uz = u.z;
+    for (int j = 0; j < FAKEFUR_MAX_LAYERS; ++j) {
+        if (drawn || j >= m.layer_count) {
+            break;
+        }
+        HairMixture mix = hair_layer_mixture(m.hair[j], wo);
+        float rescaled;
+        int k = fakefur_pick(uz, mix.probs, rescaled);
+        if (k == 2 && mix.has_band) {
+            wi = lobes_cone_band_sample(mix.band, u.x, u.y);
+            drawn = true;
+        } else if (k != 0) {
+            wi = lobes_uniform_hemisphere(u.x, u.y);
+            drawn = true;
+        }
+        uz = rescaled;
+    }
+    if (!drawn) {
+        LobesSample s = skin_sample(m.skin, wo, vec3(u.x, u.y, uz));
+        if (!s.valid) {
+            return LOBES_SAMPLE_LOST;
+        }
+        wi = s.wi;
+    }
+    if (!lobes_above(wi, wo)) {
+        return LOBES_SAMPLE_LOST;
+    }
+    return lobes_finish(fakefur_eval(m, wi, wo), wo, wi, fakefur_pdf(m, wo, wi));
 }
 
 #endif

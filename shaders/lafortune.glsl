@@ -53,4 +53,176 @@ vec3 lafortune_eval(Lafortune m, vec3 wi, vec3 wo) {
     return f;
 }
 
+// Most strategies of the sampling mixture besides the cosine one: one per lobe and distinct
+// colour channel (lafortune.rs MAX_STRATEGIES).
+const int LAFORTUNE_MAX_STRATEGIES = 3 * LAFORTUNE_MAX_LOBES;
+
+// The share of the lobe mixture's probability spread evenly over its strategies (lafortune.rs
+// DEFENSIVE_SHARE): every strategy keeps a density wherever f is.
+const float LAFORTUNE_DEFENSIVE_SHARE = 1e-3;
+
+// The sampling mixture for one view (lafortune.rs Mixture): the cosine strategy's probability and
+// the cos^n lobe strategies (axis, exponent, probability). Strategy slot 3 j + c belongs to lobe j,
+// channel c, and holds probability 0 when that channel has no strategy of its own (Rust's list of
+// strategies is the live slots in order): fixed slots keep every array index a constant once the
+// loops unroll, which shader compilers need to keep the arrays in registers.
+struct LafortuneMixture {
+    float p_cos;
+    vec3 axis[LAFORTUNE_MAX_STRATEGIES];
+    float n[LAFORTUNE_MAX_STRATEGIES];
+    float p[LAFORTUNE_MAX_STRATEGIES];
+};
+
+// ln E[max(0, wi.z)] for wi from the cos^n lobe about a unit axis of z component az, by a Gaussian
+// approximation (lafortune.rs ln_expected_cos).
+float lafortune_ln_expected_cos(float az, float n) {
+    float mean = az * (n + 1.0) / (n + 2.0);
+    float sigma = sqrt(max(1.0 - az * az, 0.0) / (n + 2.0));
+    // The four cases of the Rust code with one logarithm between them (each logarithm costs
+    // shader compilers as much as the rest of the function).
+    float x = 1.7 * mean / sigma;
+    float arg = max(mean, 1e-30);
+    float add = 0.0;
+    if (sigma < 1e-12) {
+        arg = max(mean, 1e-30);
+    } else if (x > 15.0) {
+        arg = mean;
+    } else if (x < -15.0) {
+        arg = sigma;
+        add = x - lobes_ln(1.7);
+    } else {
+        arg = max(sigma * lobes_ln_1p(lobes_exp(x)) / 1.7, 1e-30);
+    }
+    return lobes_ln(arg) + add;
+}
+
+// The mixture for wo above the horizon (lafortune.rs Lafortune::mixture, where the weights are
+// derived): per lobe and distinct channel, its albedo estimate in ln space; channels with n = 0
+// join the cosine strategy; probabilities (1 - DEFENSIVE_SHARE) w / sum w + DEFENSIVE_SHARE / K.
+LafortuneMixture lafortune_mixture(Lafortune m, vec3 wo) {
+    LafortuneMixture mix;
+    float ln_w[LAFORTUNE_MAX_STRATEGIES];
+    int live = 0;
+    float cos_weight = lobes_lum(m.diffuse);
+    for (int k = 0; k < LAFORTUNE_MAX_STRATEGIES; ++k) {
+        mix.axis[k] = vec3(0.0, 0.0, 1.0);
+        mix.n[k] = 0.0;
+        mix.p[k] = 0.0;
+        ln_w[k] = -lobes_infinity();
+    }
+    // Loops to lobe_count rather than LAFORTUNE_MAX_LOBES: a compiler that knows the count
+    // (a material baked in as a constant) unrolls only the lobes there are.
+    int count = min(m.lobe_count, LAFORTUNE_MAX_LOBES);
+    for (int j = 0; j < count; ++j) {
+        LafortuneLobe l = m.lobes[j];
+        for (int c = 0; c < 3; ++c) {
+            int k = 3 * j + c;
+            vec4 ch = vec4(l.cx[c], l.cy[c], l.cz[c], l.n[c]);
+            bool seen = false;
+            for (int e = 0; e < c; ++e) {
+                seen = seen || vec4(l.cx[e], l.cy[e], l.cz[e], l.n[e]) == ch;
+            }
+            if (seen) {
+                continue; // counted with the first equal channel
+            }
+            float share = 0.0;
+            for (int e = c; e < 3; ++e) {
+                if (vec4(l.cx[e], l.cy[e], l.cz[e], l.n[e]) == ch) {
+                    share += LOBES_LUMINANCE[e];
+                }
+            }
+            float n = ch.w;
+            if (n == 0.0) {
+                cos_weight += share * LOBES_PI;
+                continue;
+            }
+            vec3 v = vec3(ch.x * wo.x, ch.y * wo.y, ch.z * wo.z);
+            float len = lobes_length(v);
+            if (!(len > 0.0) || lobes_is_inf(len) || (v.x == 0.0 && v.y == 0.0 && v.z < 0.0)) {
+                continue;
+            }
+            vec3 a = v / len;
+            ln_w[k] = n * lobes_ln(len) + lobes_ln(LOBES_TAU / (n + 1.0)) + lobes_ln(share)
+                + lafortune_ln_expected_cos(a.z, n);
+            mix.axis[k] = a;
+            mix.n[k] = n;
+            live += 1;
+        }
+    }
+    if (live == 0) {
+        // Only the cosine strategy (f is rho_d / pi plus constant channels, or 0).
+        mix.p_cos = 1.0;
+        return mix;
+    }
+    float ln_cos = cos_weight > 0.0 ? lobes_ln(cos_weight) : -lobes_infinity();
+    float top = ln_cos;
+    for (int k = 0; k < 3 * count; ++k) {
+        top = max(top, ln_w[k]);
+    }
+    float w_cos = cos_weight > 0.0 ? lobes_exp(ln_cos - top) : 0.0;
+    float total = w_cos;
+    for (int k = 0; k < 3 * count; ++k) {
+        // A dead slot's -inf weight gives exactly 0 here.
+        mix.p[k] = lobes_exp(ln_w[k] - top);
+        total += mix.p[k];
+    }
+    float scale = 1.0 - LAFORTUNE_DEFENSIVE_SHARE;
+    float floor_share = LAFORTUNE_DEFENSIVE_SHARE / float(live + 1);
+    mix.p_cos = scale * w_cos / total + floor_share;
+    for (int k = 0; k < 3 * count; ++k) {
+        mix.p[k] = ln_w[k] > -lobes_infinity() ? scale * mix.p[k] / total + floor_share : 0.0;
+    }
+    return mix;
+}
+
+float lafortune_mixture_pdf(LafortuneMixture mix, vec3 wi) {
+    float p = mix.p_cos * lobes_cosine_pdf(wi);
+    for (int k = 0; k < LAFORTUNE_MAX_STRATEGIES; ++k) {
+        if (mix.p[k] > 0.0) {
+            p += mix.p[k] * lobes_lobe_pdf(mix.axis[k], mix.n[k], wi);
+        }
+    }
+    return p;
+}
+
+// p_cos cos_i / pi + sum_k p_k (n_k + 1) / (2 pi) max(0, a_k.wi)^n_k above both horizons.
+float lafortune_pdf(Lafortune m, vec3 wo, vec3 wi) {
+    if (!lobes_above(wi, wo)) {
+        return 0.0;
+    }
+    return lafortune_mixture_pdf(lafortune_mixture(m, wo), wi);
+}
+
+// Lafortune et al. 1997's lobe mixture (docs/sampling/lafortune.md): u.z picks the cosine strategy
+// or one lobe strategy; lobe samples below the horizon are lost.
+LobesSample lafortune_sample(Lafortune m, vec3 wo, vec3 u) {
+    if (wo.z <= LOBES_MIN_COS) {
+        return LOBES_SAMPLE_LOST;
+    }
+    LafortuneMixture mix = lafortune_mixture(m, wo);
+    // sampling.rs pick over [p_cos, the live slots in order]; dead slots have probability 0.
+    int chosen = 0;
+    float start = mix.p_cos;
+    if (!(mix.p_cos > 0.0 && u.z < start)) {
+        chosen = -1;
+        for (int k = 0; k < LAFORTUNE_MAX_STRATEGIES; ++k) {
+            if (mix.p[k] > 0.0) {
+                chosen = k + 1;
+                if (u.z < start + mix.p[k]) {
+                    break;
+                }
+                start += mix.p[k];
+            }
+        }
+        // Rounding left u just past the last interval: it belongs to the last live strategy.
+        chosen = max(chosen, 0);
+    }
+    vec3 wi = chosen == 0 ? lobes_cosine_hemisphere(u.x, u.y)
+                          : lobes_lobe_sample(mix.axis[chosen - 1], mix.n[chosen - 1], u.x, u.y);
+    if (!lobes_above(wi, wo)) {
+        return LOBES_SAMPLE_LOST;
+    }
+    return lobes_finish(lafortune_eval(m, wi, wo), wo, wi, lafortune_mixture_pdf(mix, wi));
+}
+
 #endif

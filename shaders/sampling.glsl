@@ -133,6 +133,19 @@ float lobes_cosine_pdf(vec3 wi) {
     return wi.z > LOBES_MIN_COS ? wi.z * LOBES_FRAC_1_PI : 0.0;
 }
 
+// A uniformly distributed direction on the upper hemisphere (sampling.rs uniform_hemisphere).
+vec3 lobes_uniform_hemisphere(float u1, float u2) {
+    float z = 1.0 - u1;
+    float r = sqrt(max(u1 * (2.0 - u1), 0.0));
+    vec2 sc = lobes_sin_cos_turns(u2);
+    return vec3(r * sc.y, r * sc.x, z);
+}
+
+// The density of lobes_uniform_hemisphere: 1 / (2 pi) above the horizon band, else 0.
+float lobes_uniform_pdf(vec3 w) {
+    return w.z > LOBES_MIN_COS ? 0.5 * LOBES_FRAC_1_PI : 0.0;
+}
+
 // Strategy 0 or 1 of a two-way mixture of probabilities p0 + p1 = 1 from u (sampling.rs pick on
 // two entries: a strategy of probability 0 is never chosen).
 int lobes_pick2(float u, float p0, float p1) {
@@ -193,8 +206,10 @@ float lobes_lobe_pdf(vec3 axis, float n, vec3 w) {
     float lw = lobes_length(w);
     vec3 d = w - axis;
     float one_minus_cos = clamp((dot(d, d) - (lw - la) * (lw - la)) / (2.0 * la * lw), 0.0, 1.0);
-    float p = one_minus_cos < 0.5 ? lobes_exp(n * lobes_ln_1p(-one_minus_cos)) : lobes_pow(c / (la * lw), n);
-    return norm * p;
+    // ln(cos) from 1 - cos near the axis, else directly; then one exponential (the Rust powf of
+    // the second case is the same exp(n ln(cos)) to rounding).
+    float ln_cos = one_minus_cos < 0.5 ? lobes_ln_1p(-one_minus_cos) : lobes_ln(c / (la * lw));
+    return norm * lobes_exp(n * ln_cos);
 }
 
 // sqrt(2 pi / (p + 0.6)), the width of a cos^p fall-off in one dimension (sampling.rs

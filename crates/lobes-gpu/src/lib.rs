@@ -3,7 +3,7 @@
 //! [`Gpu`] opens a headless device (any backend wgpu finds: a Vulkan GPU, Metal, D3D12, or Mesa's
 //! lavapipe software Vulkan driver, which `scripts/setup.sh` installs) and evaluates a material on
 //! N direction pairs with a GLSL 4.50 compute shader: the model's shader library
-//! (`lobes::glsl::library_source`), the material's parameters as a GLSL constant
+//! (`lobes::glsl::material_source`), the material's parameters as a GLSL constant
 //! (`lobes::glsl::struct_literal`) and one `<model>_eval` call per pair (`lobes::glsl::eval_call`).
 //! The pairs travel as rows of six `f32` (wi xyz, then wo xyz, local frame; the rows of
 //! `lobes eval --dirs`) and come back as rows of three (f per RGB channel, without the cosine).
@@ -109,8 +109,10 @@ fn batch_limit(l: &wgpu::Limits) -> usize {
     usize::try_from(pairs).unwrap_or(usize::MAX)
 }
 
-/// The GLSL 4.50 compute shader that evaluates `expression` (GLSL of type `vec3` in `wi` and `wo`)
-/// on every pair, after `globals` (the model library and the material constant).
+/// The GLSL 4.50 compute shader that evaluates `expression` (GLSL of type `vec3` in `wi` and `wo`,
+/// and `pass_index`, a number the dispatch sets: one shader can give several results of the same
+/// work, one per dispatch) on every pair, after `globals` (the model library and the material
+/// constant).
 pub fn compute_shader(globals: &str, expression: &str) -> String {
     format!(
         "#version 450
@@ -122,7 +124,7 @@ layout(local_size_x = {WORKGROUP_SIZE}) in;
 // Rows of six floats (wi xyz, wo xyz) in, rows of three (f rgb) out.
 layout(std430, set = 0, binding = 0) readonly buffer Pairs {{ float pairs[]; }};
 layout(std430, set = 0, binding = 1) buffer Values {{ float values[]; }};
-layout(std140, set = 0, binding = 2) uniform Batch {{ uint count; }};
+layout(std140, set = 0, binding = 2) uniform Batch {{ uint count; uint pass_index; }};
 
 void main() {{
     uint k = gl_GlobalInvocationID.x;
@@ -296,7 +298,7 @@ impl Gpu {
             .map(|start| {
                 let len = self.max_batch.min(n - start);
                 let b = self.buffers(len)?;
-                self.upload(&b, &wi[start..start + len], &wo[start..start + len]);
+                self.upload(&b, &wi[start..start + len], &wo[start..start + len], 0);
                 Ok((len, b))
             })
             .collect::<Result<_, GpuError>>()?;
@@ -336,22 +338,30 @@ impl Gpu {
     /// scheme (`docs/sampling.md`); `tests/sampling.rs` checks the two against each other.
     pub fn sample(&self, material: &Material, wo: &[Vec3], u: &[Vec3]) -> Result<Vec<Option<Sample>>, GpuError> {
         let model = material.info().name;
-        // Three passes over the same draws (the compute shader returns a vec3 per pair): the
-        // direction, the weight, then the pdf with a flag for the valid ones (lost draws give 0).
+        // One shader, three passes over the same draws (it returns a vec3 per pair); the sampler
+        // is called once in it, since every call site inlines a copy for the driver to compile.
         let globals = format!(
-            "{}\nLobesSample lobes_draw(vec3 wo, vec3 u) {{\n    return {};\n}}\n",
+            "{}
+// Draws once and gives one part of the sample: 0 the direction, 1 the weight, 2 (pdf, 1, 0)
+// (zeros for a lost draw).
+vec3 lobes_draw(vec3 wo, vec3 u, uint part) {{
+    LobesSample s = {};
+    if (!s.valid) {{
+        return vec3(0.0);
+    }}
+    return part == 0u ? s.wi : (part == 1u ? s.weight : vec3(s.pdf, 1.0, 0.0));
+}}
+",
             material_globals(material)?,
             lobes::glsl::sample_call(material)
         );
         let label = format!("{model} sampling");
-        let pass = |expression: &str| {
-            let pipeline = self.pipeline(&label, &compute_shader(&globals, expression))?;
-            self.run(&label, &pipeline, u, wo)
-        };
-        let wi = pass("lobes_draw(wo, wi).wi")?;
-        let weight = pass("lobes_draw(wo, wi).weight")?;
-        let pdf = pass("lobes_draw(wo, wi).valid ? vec3(lobes_draw(wo, wi).pdf, 1.0, 0.0) : vec3(0.0)")?;
-        Ok((0..wi.len()).map(|k| (pdf[k].y == 1.0).then_some(Sample { wi: wi[k], weight: weight[k], pdf: pdf[k].x })).collect())
+        let pipeline = self.pipeline(&label, &compute_shader(&globals, "lobes_draw(wo, wi, pass_index)"))?;
+        let [wi, weight, pdf] = [0, 1, 2].map(|pass| self.run_pass(&label, &pipeline, u, wo, pass));
+        let (wi, weight, pdf) = (wi?, weight?, pdf?);
+        Ok((0..wi.len())
+            .map(|k| (pdf[k].y == 1.0).then_some(Sample { wi: wi[k], weight: weight[k], pdf: pdf[k].x }))
+            .collect())
     }
 
     /// The sampling density of `material` by the GLSL library's `<model>_pdf`, in 1/sr: for each
@@ -383,6 +393,18 @@ impl Gpu {
         wi: &[Vec3],
         wo: &[Vec3],
     ) -> Result<Vec<Vec3>, GpuError> {
+        self.run_pass(label, pipeline, wi, wo, 0)
+    }
+
+    /// As [`Gpu::run`], with the shader's `pass_index` set to `pass`.
+    fn run_pass(
+        &self,
+        label: &str,
+        pipeline: &wgpu::ComputePipeline,
+        wi: &[Vec3],
+        wo: &[Vec3],
+        pass: u32,
+    ) -> Result<Vec<Vec3>, GpuError> {
         check_pairs(wi, wo)?;
         let n = wi.len();
         let mut out = Vec::with_capacity(n);
@@ -392,7 +414,7 @@ impl Gpu {
         let b = self.buffers(self.max_batch.min(n))?;
         for start in (0..n).step_by(b.capacity) {
             let len = b.capacity.min(n - start);
-            self.upload(&b, &wi[start..start + len], &wo[start..start + len]);
+            self.upload(&b, &wi[start..start + len], &wo[start..start + len], pass);
             self.dispatch(pipeline, &b, len, true);
             self.read_back(&b, len, &mut out)?;
         }
@@ -418,7 +440,7 @@ impl Gpu {
         let input = buffer("lobes-gpu pairs", cap * BYTES_IN, U::STORAGE | U::COPY_DST);
         let output = buffer("lobes-gpu values", cap * BYTES_OUT, U::STORAGE | U::COPY_SRC);
         let readback = buffer("lobes-gpu read-back", cap * BYTES_OUT, U::MAP_READ | U::COPY_DST);
-        // A std140 block of one uint occupies 16 bytes.
+        // A std140 block of two uints occupies 16 bytes.
         let params = buffer("lobes-gpu batch", 16, U::UNIFORM | U::COPY_DST);
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(self.run_error("buffer allocation", &e));
@@ -435,12 +457,12 @@ impl Gpu {
         Ok(Buffers { capacity, input, output, readback, params, bind_group })
     }
 
-    /// Writes the pairs as rows of six floats and their count.
-    fn upload(&self, b: &Buffers, wi: &[Vec3], wo: &[Vec3]) {
+    /// Writes the pairs as rows of six floats, their count and the pass index.
+    fn upload(&self, b: &Buffers, wi: &[Vec3], wo: &[Vec3], pass: u32) {
         let rows: Vec<f32> = wi.iter().zip(wo).flat_map(|(i, o)| [i.x, i.y, i.z, o.x, o.y, o.z]).collect();
         self.queue.write_buffer(&b.input, 0, bytemuck::cast_slice(&rows));
         let count = u32::try_from(wi.len()).expect("batch_limit keeps a batch within u32");
-        self.queue.write_buffer(&b.params, 0, bytemuck::cast_slice(&[count, 0, 0, 0]));
+        self.queue.write_buffer(&b.params, 0, bytemuck::cast_slice(&[count, pass, 0, 0]));
     }
 
     /// Submits one dispatch over `len` pairs (and the copy to the read-back buffer with `copy`).
@@ -520,9 +542,12 @@ fn error_text(e: &wgpu::Error) -> String {
 fn material_globals(material: &Material) -> Result<String, GpuError> {
     let model = material.info().name;
     lobes::glsl::check(material).map_err(|e| GpuError::NoShader { model: model.into(), reason: e.to_string() })?;
-    let library = lobes::glsl::library_source(model)
-        .ok_or_else(|| GpuError::NoShader { model: model.into(), reason: "no library file".into() })?;
-    Ok(format!("{library}\nconst {} M = {};\n", lobes::glsl::struct_name(material), lobes::glsl::struct_literal(material)))
+    let library = lobes::glsl::material_source(material);
+    Ok(format!(
+        "{library}\nconst {} M = {};\n",
+        lobes::glsl::struct_name(material),
+        lobes::glsl::struct_literal(material)
+    ))
 }
 
 /// Equal lengths and finite directions.

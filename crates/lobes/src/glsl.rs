@@ -9,7 +9,8 @@
 //! [`Target::preamble`] is put in front. `docs/glsl.md` documents the library and what this module
 //! generates:
 //!
-//! - [`library_source`]: the files one model needs, in order;
+//! - [`library_source`]: the files one model needs, in order; [`material_source`]: the same for one
+//!   material (fake fur's skin dispatch narrowed to its skin);
 //! - [`uniforms`]: a material's parameters as named uniform values;
 //! - [`struct_literal`], [`struct_name`] and [`eval_call`]: a GLSL expression that builds the
 //!   material's struct and the call that evaluates it (to bake a material into a shader);
@@ -153,6 +154,21 @@ pub fn library_source(model: &str) -> Option<String> {
     Some(files.join("\n"))
 }
 
+/// The library for one material: [`library_source`] of its model, and for fake fur a first line
+/// `#define FAKEFUR_SKIN <id>` naming its innermost skin's model (the `SKIN_*` value), so that
+/// the skin's eval, sample and pdf dispatch compiles that model alone (see `fakefur.glsl`).
+/// Every shader built for one material starts its library with this.
+pub fn material_source(material: &Material) -> String {
+    let model = material.info().name;
+    let library = library_source(model).unwrap_or_default();
+    let Material::Fakefur(_) = material else { return library };
+    let skin = fur_layers(material).1.info().name;
+    match SKIN_IDS.iter().position(|(name, _)| *name == skin) {
+        Some(id) => format!("#define FAKEFUR_SKIN {id}\n{library}"),
+        None => library,
+    }
+}
+
 /// Whether the generators below can express `material` in GLSL: every value finite, at most
 /// [`MAX_LOBES`] Lafortune lobes, fake fur nested at most [`FAKEFUR_MAX_LAYERS`] deep. Materials
 /// from the readers pass unless their fur is nested deeper.
@@ -279,7 +295,7 @@ pub fn fragment_shader(material: &Material, target: Target) -> String {
          // tangent parallel to N falls back to a basis built from N). Output frag_color: rgb = f Li\n\
          // max(0, cos_i), Li = light_intensity / |light_position - v_position|^2, alpha = 1.\n\n",
     );
-    s.push_str(&library_source(info.name).unwrap_or_default());
+    s.push_str(&material_source(material));
     s.push_str("\n// The material and the scene.\n");
     match target {
         Target::Vulkan => {
@@ -422,7 +438,8 @@ fn material_expr(b: &mut Builder, material: &Material) -> String {
     format!("Fakefur(Skin({}), HairLayer[FAKEFUR_MAX_LAYERS]({}), {count})", fields.join(", "), hair.join(", "))
 }
 
-/// The models a `Skin` can hold, in its field order, with their `SKIN_*` ids.
+/// The models a `Skin` can hold, in its field order, with their `SKIN_*` ids (whose values are
+/// the positions here).
 const SKIN_IDS: [(&str, &str); 9] = [
     ("lambert", "SKIN_LAMBERT"),
     ("phong", "SKIN_PHONG"),

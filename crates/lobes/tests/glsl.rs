@@ -228,6 +228,17 @@ fn model_files_are_pure_and_cite_their_sources() {
         let year = info.citation.split(',').find(|p| p.trim().chars().all(|c| c.is_ascii_digit())).unwrap().trim();
         assert!(header.contains(author) && header.contains(year), "{name}: header lacks `{author}` / `{year}`");
         assert!(src.contains(&format!("vec3 {model}_eval(")), "{name} lacks {model}_eval");
+        let struct_type = struct_name(&preset(
+            lobes::presets::REPRESENTATIVE[lobes::MODELS.iter().position(|m| m.name == model).unwrap()],
+        ));
+        assert!(
+            src.contains(&format!("LobesSample {model}_sample({struct_type} m, vec3 wo, vec3 u)")),
+            "{name} lacks {model}_sample with the Rust argument order"
+        );
+        assert!(
+            src.contains(&format!("float {model}_pdf({struct_type} m, vec3 wo, vec3 wi)")),
+            "{name} lacks {model}_pdf with the Rust argument order"
+        );
     }
 }
 
@@ -244,6 +255,35 @@ fn library_source_orders_its_files() {
         assert!(pos >= at, "{name} out of order");
         at = pos;
     }
+}
+
+#[test]
+fn material_source_narrows_fake_fur_to_its_skin() {
+    // The SKIN_* values fakefur.glsl defines, by model name.
+    let ids: Vec<(String, usize)> = file("fakefur.glsl")
+        .lines()
+        .filter_map(|l| l.strip_prefix("#define SKIN_"))
+        .map(|l| {
+            let (name, value) = l.split_once(' ').unwrap();
+            (name.to_lowercase(), value.trim().parse().unwrap())
+        })
+        .collect();
+    assert_eq!(ids.len(), 9, "{ids:?}");
+    for (skin, id) in &ids {
+        let named = lobes::presets::REPRESENTATIVE[lobes::MODELS.iter().position(|m| m.name == skin).unwrap()];
+        let fur = Material::from_value(&json!({"model": "fakefur", "skin": named}), "test")
+            .unwrap_or_else(|e| panic!("{skin}: {e}"));
+        let src = glsl::material_source(&fur);
+        assert!(src.starts_with(&format!("#define FAKEFUR_SKIN {id}\n")), "{skin}: {}", &src[..40]);
+        assert!(src.ends_with(&library_source("fakefur").unwrap()));
+        // Fur over fur narrows to the innermost skin.
+        let deep =
+            Material::from_value(&json!({"model": "fakefur", "skin": {"model": "fakefur", "skin": named}}), "test")
+                .unwrap();
+        assert!(glsl::material_source(&deep).starts_with(&format!("#define FAKEFUR_SKIN {id}\n")), "{skin}");
+    }
+    let ward = preset("brushed_aluminium");
+    assert_eq!(glsl::material_source(&ward), library_source("ward").unwrap());
 }
 
 fn find<'a>(us: &'a [glsl::Uniform], name: &str) -> &'a glsl::Uniform {
