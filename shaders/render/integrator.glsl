@@ -2,7 +2,8 @@
 // MAX_DEPTH 2), one invocation per pixel, `sample_count` samples each per dispatch, the mirror of
 // crates/lobes-render/src/integrator.rs and render.rs. crates/lobes-gpu/src/render.rs puts in front of this file: the model library, the
 // scene's constants (sizes, offsets into `words`, camera, film, seed; see there), and
-// `vec3 material_eval(uint id, float coverage, vec3 wi, vec3 wo)`.
+// `material_eval(id, coverage, wi, wo)`, `material_sample(id, coverage, wo, u)` and
+// `material_pdf(id, coverage, wo, wi)`, each model's <model>_eval, <model>_sample and <model>_pdf.
 //
 // With LOBES_TORUS defined, shaders/render/torus.glsl comes before this file and the torus
 // (instance kind 5) is intersected in double precision.
@@ -13,7 +14,8 @@
 // - random numbers: a 32-bit PCG (LCG step, RXS-M-XS output) per (seed, pixel, sample) instead of
 //   one PCG32 stream per pixel;
 // - the BSDF-side strategy (the MIS partner of the environment and the quad lights, and the path's
-//   continuation) is cosine-weighted hemisphere sampling (the models' own samplers are Rust only);
+//   continuation) is the models' own importance sampler, as on the CPU, but with the driver's
+//   sin, cos and sqrt, so individual directions differ by rounding;
 // - triangles are intersected by Moller-Trumbore (the CPU's watertight test needs f64 for its
 //   fallback); instances are tested one after another behind their world boxes.
 
@@ -804,12 +806,6 @@ vec4 quad_emission(uint lb, vec3 d, float dist) {
     return vec4(wv3(lb + 10u), dist * dist / (cos_l * area));
 }
 
-// The BSDF-side density: cosine-weighted hemisphere sampling (the models' own samplers are Rust
-// only; any density covering the hemisphere gives the same expected image).
-float bsdf_pdf(vec3 wi) {
-    return max(wi.z, 0.0) * LOBES_FRAC_1_PI;
-}
-
 // Light sampling at a shading point: every light once and the environment once, MIS against
 // the BSDF-side density for the quads and the environment (integrator.rs direct).
 vec3 direct(Hit h, LobesFrame fr, vec3 ng, uint material, float coverage, vec3 wo) {
@@ -863,7 +859,7 @@ vec3 direct(Hit h, LobesFrame fr, vec3 ng, uint material, float coverage, vec3 w
         if (occluded(spawn(h, wi_w), wi_w, dist * SHADOW_SHORTEN)) {
             continue;
         }
-        float w = kind == 2u ? power_heuristic(pdf, bsdf_pdf(wi)) : 1.0;
+        float w = kind == 2u ? power_heuristic(pdf, material_pdf(material, coverage, wo, wi)) : 1.0;
         l += f * li_over_pdf * (wi.z * w);
     }
     if (HAS_ENV) {
@@ -874,7 +870,7 @@ vec3 direct(Hit h, LobesFrame fr, vec3 ng, uint material, float coverage, vec3 w
             if (wi.z > LOBES_MIN_COS && dot(wi_w, ng) > 0.0) {
                 vec3 f = material_eval(material, coverage, wi, wo);
                 if (f != vec3(0.0) && !occluded(spawn(h, wi_w), wi_w, lobes_infinity())) {
-                    float w = power_heuristic(s.w, bsdf_pdf(wi));
+                    float w = power_heuristic(s.w, material_pdf(material, coverage, wo, wi));
                     l += f * s.xyz * (wi.z * w / s.w);
                 }
             }
@@ -946,22 +942,19 @@ vec3 radiance(vec3 ro, vec3 rd) {
         if (depth + 1u >= MAX_DEPTH && !HAS_ENV && !HAS_EMITTERS) {
             break;
         }
+        // The material's own importance sampler (sampling.glsl and the model files).
+        float u0 = uniform1();
         float u1 = uniform1();
         float u2 = uniform1();
-        float r = sqrt(u1);
-        float phi = 2.0 * LOBES_PI * u2;
-        vec3 wi = vec3(r * cos(phi), r * sin(phi), sqrt(max(1.0 - u1, 0.0)));
-        if (wi.z <= LOBES_MIN_COS) {
+        LobesSample bs = material_sample(material, coverage, wo, vec3(u0, u1, u2));
+        if (!bs.valid || bs.weight == vec3(0.0)) {
             break;
         }
-        vec3 f = material_eval(material, coverage, wi, wo);
-        // f cos / pdf = pi f for the cosine density.
-        vec3 weight = f * LOBES_PI;
-        vec3 wi_w = lobes_to_world(fr, wi);
-        if (weight == vec3(0.0) || dot(wi_w, ng) <= 0.0) {
+        vec3 wi_w = lobes_to_world(fr, bs.wi);
+        if (dot(wi_w, ng) <= 0.0) {
             break;
         }
-        throughput *= weight;
+        throughput *= bs.weight;
         if (depth >= 4u) {
             float q = min(dot(throughput, vec3(0.2126, 0.7152, 0.0722)), 0.95);
             // A NaN throughput ends the path (its sample is then counted as bad).
@@ -970,7 +963,7 @@ vec3 radiance(vec3 ro, vec3 rd) {
             }
             throughput /= q;
         }
-        prev_pdf = bsdf_pdf(wi);
+        prev_pdf = bs.pdf;
         ro = spawn(h, wi_w);
         rd = wi_w;
     }

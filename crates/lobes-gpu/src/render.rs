@@ -13,8 +13,8 @@
 //! estimation, MIS and Russian roulette); spheres, discs, quads, planes, cylinders and triangle
 //! meshes under instance transforms; every tangent source and rotation (tangent and rotation maps
 //! included); point and directional lights (exact, with shadow rays), quad area lights and the
-//! environment map (MIS of their own sampling, the map's with the same tables, against a
-//! cosine-weighted BSDF side, which also continues paths); fake fur with constant or textured
+//! environment map (MIS of their own sampling, the map's with the same tables, against the
+//! models' own importance samplers, which also continue paths); fake fur with constant or textured
 //! density, length and radii; the torus in double precision (`shaders/render/torus.glsl`), on
 //! adapters with 64-bit floats (elsewhere a torus is refused with [`GpuError::Unsupported`]).
 //!
@@ -199,7 +199,8 @@ impl Packer {
     }
 }
 
-/// The generated declarations: distinct materials as constants and `material_eval`.
+/// The generated declarations: distinct materials as constants, `material_eval`, `material_sample`
+/// and `material_pdf`.
 fn material_source(scene: &Scene) -> (String, Vec<u32>) {
     let mut literals: Vec<(String, &Material)> = Vec::new();
     let mut index = Vec::with_capacity(scene.objects.len());
@@ -215,24 +216,38 @@ fn material_source(scene: &Scene) -> (String, Vec<u32>) {
     for (i, (_, m)) in literals.iter().enumerate() {
         let _ = writeln!(s, "const {} M{i} = {};", lobes::glsl::struct_name(m), lobes::glsl::struct_literal(m));
     }
+    // f, the importance sample and its density of material `id`, each a chain over the materials.
+    let functions = [
+        ("vec3 material_eval(uint id, float coverage, vec3 wi, vec3 wo)", "eval", "wi, wo", "vec3(0.0)"),
+        (
+            "LobesSample material_sample(uint id, float coverage, vec3 wo, vec3 u)",
+            "sample",
+            "wo, u",
+            "LOBES_SAMPLE_LOST",
+        ),
+        ("float material_pdf(uint id, float coverage, vec3 wo, vec3 wi)", "pdf", "wo, wi", "0.0"),
+    ];
     s.push_str(
-        "\n// f of material `id`; for fake fur, a coverage >= 0 replaces the outer hair layer's (textured\n\
-         // hair sizes, scene.rs FurMaps::layer).\n\
-         vec3 material_eval(uint id, float coverage, vec3 wi, vec3 wo) {\n",
+        "\n// f (material_eval), the importance sample (material_sample) and its density (material_pdf)\n\
+         // of material `id`; for fake fur, a coverage >= 0 replaces the outer hair layer's (textured\n\
+         // hair sizes, scene.rs FurMaps::layer).\n",
     );
-    for (i, (_, m)) in literals.iter().enumerate() {
-        let model = m.info().name;
-        let call = if let Material::Fakefur(_) = m {
-            format!(
-                "Fakefur m = M{i};\n        if (coverage >= 0.0) {{\n            m.hair[0].coverage = coverage;\n        }}\n        \
-                 return fakefur_eval(m, wi, wo);"
-            )
-        } else {
-            format!("return {model}_eval(M{i}, wi, wo);")
-        };
-        let _ = writeln!(s, "    if (id == {i}u) {{\n        {call}\n    }}");
+    for (signature, what, args, none) in functions {
+        let _ = writeln!(s, "{signature} {{");
+        for (i, (_, m)) in literals.iter().enumerate() {
+            let model = m.info().name;
+            let call = if let Material::Fakefur(_) = m {
+                format!(
+                    "Fakefur m = M{i};\n        if (coverage >= 0.0) {{\n            m.hair[0].coverage = coverage;\n        }}\n        \
+                     return fakefur_{what}(m, {args});"
+                )
+            } else {
+                format!("return {model}_{what}(M{i}, {args});")
+            };
+            let _ = writeln!(s, "    if (id == {i}u) {{\n        {call}\n    }}");
+        }
+        let _ = writeln!(s, "    return {none};\n}}");
     }
-    s.push_str("    return vec3(0.0);\n}\n");
     (s, index)
 }
 
@@ -511,7 +526,7 @@ impl Gpu {
             glsl_vec3(cam_r),
             glsl_vec3(cam_u),
         );
-        let library = lobes::glsl::library_source("fakefur").expect("the fakefur library holds every model");
+        let library = lobes::glsl::shared_source(&scene.objects.iter().map(|o| &o.material).collect::<Vec<_>>());
         let seed_consts = "layout(std140, set = 0, binding = 4) uniform Seed { uint SEED_LO; uint SEED_HI; };\n";
         let torus_source = if torus.is_some() { format!("#define LOBES_TORUS\n{TORUS_GLSL}\n") } else { String::new() };
         let source = format!(

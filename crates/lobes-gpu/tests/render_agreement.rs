@@ -370,22 +370,27 @@ translate = [0.9, 0.6, 0]
 material = { model = "lambert", albedo = [0.2, 0.5, 0.3] }
 "#;
 
+/// Two CPU renders (seeds 1, 2) and two GPU renders (seeds 11, 12) of `s`, as flat values.
+/// The GPU has seeds of its own: the two renderers seed their generators alike per pixel, and
+/// the same seed would correlate their noise (the statistics assume independent renders).
+fn two_renders_each(s: &Scene) -> [Vec<f64>; 4] {
+    let g = gpu();
+    let c1 = values(&cpu_image(&with_seed(s, 1)));
+    let c2 = values(&cpu_image(&with_seed(s, 2)));
+    let prepared = g.prepare_scene(s).unwrap();
+    let cancel = AtomicBool::new(false);
+    let gr1 = prepared.render(&g, s.spp, 11, &|_, _| {}, &cancel).unwrap();
+    let gr2 = prepared.render(&g, s.spp, 12, &|_, _| {}, &cancel).unwrap();
+    assert_eq!(gr1.bad_samples + gr2.bad_samples, 0);
+    [c1, c2, values(&gr1.image), values(&gr2.image)]
+}
+
 /// Two independent renders on each side measure each renderer's per-pixel variance; the GPU
 /// and CPU images must then differ by no more than that noise (mean square), and the mean of
 /// each image quadrant and channel must agree within four standard errors.
 fn within_noise(name: &str, text: &str) {
-    let g = gpu();
     let s = scene(name, text);
-    let c1 = values(&cpu_image(&with_seed(&s, 1)));
-    let c2 = values(&cpu_image(&with_seed(&s, 2)));
-    let prepared = g.prepare_scene(&s).unwrap();
-    let cancel = AtomicBool::new(false);
-    // Seeds of their own: the two renderers seed their generators alike per pixel, and the
-    // same seed would correlate their noise (the statistic assumes independent renders).
-    let gr1 = prepared.render(&g, s.spp, 11, &|_, _| {}, &cancel).unwrap();
-    let gr2 = prepared.render(&g, s.spp, 12, &|_, _| {}, &cancel).unwrap();
-    assert_eq!(gr1.bad_samples + gr2.bad_samples, 0);
-    let (g1, g2) = (values(&gr1.image), values(&gr2.image));
+    let [c1, c2, g1, g2] = two_renders_each(&s);
     // Per-value variances of one render.
     let var_c = mean_sq(&c1, &c2) / 2.0;
     let var_g = mean_sq(&g1, &g2) / 2.0;
@@ -490,4 +495,27 @@ fn a_set_cancel_flag_stops_the_render() {
     let s = scene("cancel", &point_scene(8, 8, 16, SPHERE_AND_MESH));
     let e = g.render(&s, &|_, _| {}, &AtomicBool::new(true)).unwrap_err();
     assert!(matches!(e, GpuError::Cancelled), "{e}");
+}
+
+/// The race scene (`scenes/bench-sphere.toml`: the anisotropic GGX sphere under the environment,
+/// direct lighting with MIS) at 128 x 128 and 16 samples per pixel: both renderers are unbiased
+/// (the tests above), so each one's RMSE is its noise, measured as the per-value variance of two
+/// independent renders; with the models' own samplers on the BSDF side the GPU's is no worse than
+/// the CPU's (10% allowed for the scatter of the two estimates, whose own standard error is about
+/// 1% here).
+#[test]
+fn race_scene_gpu_noise_is_no_worse_than_the_cpus() {
+    let path = scenes_dir().join("bench-sphere.toml");
+    let mut s = scene_file::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    s.film.width = 128;
+    s.film.height = 128;
+    s.spp = 16;
+    let [c1, c2, g1, g2] = two_renders_each(&s);
+    let rmse_c = (mean_sq(&c1, &c2) / 2.0).sqrt();
+    let rmse_g = (mean_sq(&g1, &g2) / 2.0).sqrt();
+    println!(
+        "race scene, 128 x 128 at 16 spp: RMSE CPU {rmse_c:.5}, GPU {rmse_g:.5} (GPU / CPU {:.3})",
+        rmse_g / rmse_c
+    );
+    assert!(rmse_g <= 1.1 * rmse_c, "GPU RMSE {rmse_g} against the CPU's {rmse_c}");
 }

@@ -9,8 +9,9 @@
 //! [`Target::preamble`] is put in front. `docs/glsl.md` documents the library and what this module
 //! generates:
 //!
-//! - [`library_source`]: the files one model needs, in order; [`material_source`]: the same for one
-//!   material (fake fur's skin dispatch narrowed to its skin);
+//! - [`library_source`]: the files one model needs, in order; [`material_source`] and
+//!   [`shared_source`]: the same for one material or several (fake fur's skin dispatch narrowed to
+//!   its skin);
 //! - [`uniforms`]: a material's parameters as named uniform values;
 //! - [`struct_literal`], [`struct_name`] and [`eval_call`]: a GLSL expression that builds the
 //!   material's struct and the call that evaluates it (to bake a material into a shader);
@@ -159,13 +160,22 @@ pub fn library_source(model: &str) -> Option<String> {
 /// the skin's eval, sample and pdf dispatch compiles that model alone (see `fakefur.glsl`).
 /// Every shader built for one material starts its library with this.
 pub fn material_source(material: &Material) -> String {
-    let model = material.info().name;
-    let library = library_source(model).unwrap_or_default();
-    let Material::Fakefur(_) = material else { return library };
-    let skin = fur_layers(material).1.info().name;
-    match SKIN_IDS.iter().position(|(name, _)| *name == skin) {
-        Some(id) => format!("#define FAKEFUR_SKIN {id}\n{library}"),
-        None => library,
+    match material {
+        Material::Fakefur(_) => shared_source(&[material]),
+        _ => library_source(material.info().name).unwrap_or_default(),
+    }
+}
+
+/// The library for a shader that holds several materials (a scene): every model's file, with
+/// fake fur's skin dispatch narrowed (`#define FAKEFUR_SKIN`) when all the fur among `materials`
+/// lies over skins of one model.
+pub fn shared_source(materials: &[&Material]) -> String {
+    let library = library_source("fakefur").unwrap_or_default();
+    let mut skins = materials.iter().filter(|m| matches!(m, Material::Fakefur(_))).map(|m| fur_layers(m).1.info().name);
+    let Some(first) = skins.next() else { return library };
+    match SKIN_IDS.iter().position(|(name, _)| *name == first) {
+        Some(id) if skins.all(|s| s == first) => format!("#define FAKEFUR_SKIN {id}\n{library}"),
+        _ => library,
     }
 }
 

@@ -284,6 +284,14 @@ fn material_source_narrows_fake_fur_to_its_skin() {
     }
     let ward = preset("brushed_aluminium");
     assert_eq!(glsl::material_source(&ward), library_source("ward").unwrap());
+    // A scene's library narrows only when all its fur lies over one skin model.
+    let fur = library_source("fakefur").unwrap();
+    let (brown, sparse) = (preset("brown_fur"), preset("sparse_white_fur"));
+    let over_ward = Material::from_value(&json!({"model": "fakefur", "skin": "brushed_aluminium"}), "test").unwrap();
+    assert_eq!(glsl::shared_source(&[&ward]), fur);
+    assert_eq!(glsl::shared_source(&[&ward, &over_ward]), glsl::material_source(&over_ward));
+    assert_eq!(glsl::shared_source(&[&brown, &over_ward]), fur);
+    assert!(glsl::shared_source(&[&brown, &sparse, &ward]).starts_with("#define FAKEFUR_SKIN "));
 }
 
 fn find<'a>(us: &'a [glsl::Uniform], name: &str) -> &'a glsl::Uniform {
