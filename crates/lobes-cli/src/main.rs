@@ -113,6 +113,23 @@ enum Cmd {
         #[arg(long)]
         json: bool,
     },
+    /// A live BRDF explorer in the browser: serves the page and its API on a local port
+    /// (docs/explore.md).
+    Explore {
+        /// Materials to open with (each as `lobes eval` takes it); measured files named here are
+        /// the only files the page may read.
+        materials: Vec<String>,
+        /// Port to listen on (0: any free port).
+        #[arg(long, default_value_t = 8417)]
+        port: u16,
+        /// Address to listen on; other machines reach the explorer only when this is not the
+        /// loopback address.
+        #[arg(long, default_value = "127.0.0.1")]
+        host: String,
+        /// Do not open a browser.
+        #[arg(long)]
+        no_open: bool,
+    },
     /// Batch-evaluation throughput (M evals/s) on random pairs.
     Bench {
         /// Materials to time; by default one representative preset per model.
@@ -291,6 +308,10 @@ fn run(cli: Cli) -> Result<()> {
         Cmd::Pdf { material, dirs, output } => sample::pdf(&material, &dirs, &output),
         Cmd::Albedo { material, phi, plot, samples, seed, json } => {
             albedo::run(&albedo::Args { material, phi, plot, samples, seed, json })
+        }
+        Cmd::Explore { materials, port, host, no_open } => {
+            lobes_explore::run(&lobes_explore::Options { materials, host, port, open: !no_open })
+                .map_err(anyhow::Error::msg)
         }
         Cmd::Bench { materials, json, pairs, runs, sample, loss, gpu, size, frames, render, spp } => {
             anyhow::ensure!(
