@@ -5,8 +5,9 @@ set -euo pipefail
 
 # System packages (Debian names). The CPU core and CLI are pure Rust; a C toolchain links them.
 # glslang-tools validates the GLSL shader library; mesa-vulkan-drivers is lavapipe, the software
-# Vulkan device on which the GPU tests run where no GPU is present.
-APT_PACKAGES=(build-essential pkg-config glslang-tools mesa-vulkan-drivers)
+# Vulkan device on which the GPU tests run where no GPU is present. chromium (headless, WebGL 2 on
+# SwiftShader) runs the explorer page's tests (crates/lobes-explore/tests/browser.rs).
+APT_PACKAGES=(build-essential pkg-config glslang-tools mesa-vulkan-drivers chromium)
 
 missing=()
 for p in "${APT_PACKAGES[@]}"; do

@@ -8,7 +8,7 @@
 //! | `GET /api/presets` | | `{name: {"model", "source", "material"}}`, materials completed |
 //! | `GET /api/session` | | the materials named on the command line, completed, and the limits |
 //! | `POST /api/material` | `{"material"}` | the completed table, its TOML and JSON text, `lobes info` lines, whether GLSL can draw it |
-//! | `POST /api/eval` | `{"material", "wi", "wo", "cosine"}` | `{"n", "f": [r, g, b, ...]}` (the batch evaluator of `lobes eval --dirs`) |
+//! | `POST /api/eval` | `{"material", "wi", "wo" or "half_diff", "cosine"}` | `{"n", "f": [r, g, b, ...]}` (the batch evaluator of `lobes eval --dirs`) |
 //! | `POST /api/albedo` | `{"material", "theta_o", "phi_o", "samples", "seed"}` | mean and standard error per angle (`lobes albedo`) |
 //! | `POST /api/glsl` | `{"material", "target"}` | the fragment shader of `lobes export-glsl` and its uniforms |
 //!
@@ -318,13 +318,62 @@ pub fn hemisphere_grid(nt: usize, np: usize) -> Vec<f64> {
     out
 }
 
+/// Pairs generated on the Rusinkiewicz half/difference grid (the theta_h / theta_d slice of `lobes
+/// plot`): pair (j, k), row major, at theta_d = (j + 0.5) / n_d x 90 degrees, theta_h = (k + 0.5)
+/// / n_h x 90 degrees, with the azimuths given in degrees, by [`lobes::angles::half_diff_to_dirs`].
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct HalfDiff {
+    /// [n_h, n_d].
+    size: [usize; 2],
+    #[serde(default)]
+    phi_h: f64,
+    #[serde(default = "right_angle")]
+    phi_d: f64,
+}
+
+fn right_angle() -> f64 {
+    90.0
+}
+
+impl HalfDiff {
+    fn pairs(&self) -> Result<(Vec<f64>, Vec<f64>), ApiError> {
+        let [nh, nd] = self.size;
+        if !(1..=MAX_GRID).contains(&nh) || !(1..=MAX_GRID).contains(&nd) || nh * nd > MAX_PAIRS {
+            return Err(ApiError::bad(
+                "half_diff.size",
+                format!("{nh} x {nd}: each side 1 to {MAX_GRID}, at most {MAX_PAIRS} pairs"),
+            ));
+        }
+        for (field, x) in [("half_diff.phi_h", self.phi_h), ("half_diff.phi_d", self.phi_d)] {
+            if !x.is_finite() || !(-360.0..=360.0).contains(&x) {
+                return Err(ApiError::bad(field, format!("{x}: allowed -360 to 360 (degrees)")));
+            }
+        }
+        let (mut wi, mut wo) = (Vec::with_capacity(3 * nh * nd), Vec::with_capacity(3 * nh * nd));
+        let (ph, pd) = (self.phi_h.to_radians() as f32, self.phi_d.to_radians() as f32);
+        for j in 0..nd {
+            let td = ((j as f64 + 0.5) / nd as f64 * 90.0).to_radians() as f32;
+            for k in 0..nh {
+                let th = ((k as f64 + 0.5) / nh as f64 * 90.0).to_radians() as f32;
+                let (i, o) = lobes::angles::half_diff_to_dirs(th, ph, td, pd);
+                wi.extend(i.to_array().map(f64::from));
+                wo.extend(o.to_array().map(f64::from));
+            }
+        }
+        Ok((wi, wo))
+    }
+}
+
+/// An eval request: `wi` and `wo` ([`Dirs`]), or `half_diff` ([`HalfDiff`]) for both.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct EvalRequest {
     #[serde(default)]
     material: Value,
-    wi: Dirs,
-    wo: Dirs,
+    wi: Option<Dirs>,
+    wo: Option<Dirs>,
+    half_diff: Option<HalfDiff>,
     #[serde(default)]
     cosine: bool,
 }
@@ -332,7 +381,11 @@ struct EvalRequest {
 pub async fn eval(Shared(state): Shared<Arc<State>>, Body(bytes): Body) -> ApiResult {
     let req: EvalRequest = body(&bytes)?;
     let m = material(&state, &req.material)?;
-    let (wi, wo) = (req.wi.rows("wi")?, req.wo.rows("wo")?);
+    let (wi, wo) = match (&req.wi, &req.wo, &req.half_diff) {
+        (Some(wi), Some(wo), None) => (wi.rows("wi")?, wo.rows("wo")?),
+        (None, None, Some(hd)) => hd.pairs()?,
+        _ => return Err(ApiError::bad("wi", "give wi and wo, or half_diff")),
+    };
     let (ni, no) = (wi.len() / 3, wo.len() / 3);
     let n = ni.max(no);
     if ni != no && ni != 1 && no != 1 {

@@ -404,3 +404,30 @@ fn a_thousand_malformed_requests_leave_the_server_answering() {
     let want = library_eval(&Material::from_source("ward").unwrap(), &[0.0, 0.0, 1.0], &[0.0, 0.0, 1.0], false);
     assert_eq!(floats(&v["f"]), want);
 }
+
+#[test]
+fn half_diff_pairs_are_the_plots_slice() {
+    let addr = server(&[]);
+    let (status, v) =
+        post(addr, "/api/eval", &json!({ "material": "satin", "half_diff": { "size": [6, 4], "phi_h": 30, "phi_d": 90 } }));
+    assert_eq!(status, 200, "{v}");
+    let (mut wi, mut wo) = (Vec::new(), Vec::new());
+    for j in 0..4 {
+        for k in 0..6 {
+            let (th, td) = ((k as f64 + 0.5) / 6.0 * 90.0, (j as f64 + 0.5) / 4.0 * 90.0);
+            let (i, o) = lobes::angles::half_diff_to_dirs(
+                th.to_radians() as f32,
+                30f64.to_radians() as f32,
+                td.to_radians() as f32,
+                90f64.to_radians() as f32,
+            );
+            wi.extend(i.to_array().map(f64::from));
+            wo.extend(o.to_array().map(f64::from));
+        }
+    }
+    assert_eq!(floats(&v["f"]), library_eval(&Material::from_source("satin").unwrap(), &wi, &wo, false));
+    let (status, v) = post(addr, "/api/eval", &json!({ "material": "satin", "half_diff": { "size": [300, 300] } }));
+    assert!(status == 400 && error_text(&v).contains("at most 65536 pairs"), "{v}");
+    let (status, v) = post(addr, "/api/eval", &json!({ "material": "satin", "wi": [0, 0, 1] }));
+    assert!(status == 400 && error_text(&v).contains("give wi and wo, or half_diff"), "{v}");
+}

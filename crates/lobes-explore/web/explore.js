@@ -1,1 +1,1192 @@
+// lobes explore: the page. It computes no reflectance of its own: every value it plots comes from
+// the server's API (the lobes library, as the CLI calls it), and the lit view runs the project's
+// GLSL library (the fragment shader of `lobes export-glsl --target gles300`, from /api/glsl) with
+// the material's uniforms as the API lists them. This file draws, and keeps the page's state in
+// the URL.
 
+const MAX_SLOTS = 4;
+const SLOT_COLOURS = ['#1f5fbf', '#c2410c', '#15803d', '#7e22ce'];
+// Rec. 709 luminance weights, as `lobes plot` uses for its luminance curves.
+const LUM = [0.2126, 0.7152, 0.0722];
+// The lit view's scene, the race scene's camera (scenes/bench-sphere.toml): camera at (0, 0, 4)
+// looking at the origin, +y up, 30 degrees across the width; the point light at distance 5.
+const CAMERA = [0, 0, 4];
+const FOV_DEG = 30;
+const LIGHT_DISTANCE = 5;
+// light_intensity / distance^2 = 1 at the object's centre: radiance 1 before exposure.
+const LIGHT_INTENSITY = LIGHT_DISTANCE * LIGHT_DISTANCE;
+// Polar plots: one sample per degree from -90 to 90.
+const POLAR_STEPS = 181;
+// Log-scale plots show four decades below the maximum.
+const DECADES = 4;
+// Live albedo: every 5 degrees, 2^14 samples each (the server's `lobes albedo` estimator).
+const ALBEDO_ANGLES = Array.from({ length: 19 }, (_, i) => i * 5);
+const ALBEDO_SAMPLES = 1 << 14;
+// 3D lobe grid and theta_h / theta_d slice sizes.
+const LOBE_GRID = [32, 64];
+const SLICE_SIZE = 128;
+
+const $ = (id) => document.getElementById(id);
+const lum = (f, k) => LUM[0] * f[3 * k] + LUM[1] * f[3 * k + 1] + LUM[2] * f[3 * k + 2];
+const deg = Math.PI / 180;
+const spherical = (theta, phi) => [Math.sin(theta) * Math.cos(phi), Math.sin(theta) * Math.sin(phi), Math.cos(theta)];
+
+class ApiError extends Error {
+  constructor(error) {
+    super(error.text);
+    this.error = error;
+  }
+}
+
+async function api(route, body) {
+  const init = body === undefined ? {} : { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body) };
+  const r = await fetch('/api/' + route, init);
+  const v = await r.json();
+  if (!r.ok) throw new ApiError(v.error);
+  return v;
+}
+
+const state = {
+  models: {},
+  presets: {},
+  session: null,
+  files: [],
+  // Each slot: { material (completed table), json, toml, glslError }.
+  slots: [],
+  active: 0,
+  view: { theta_i: 45, phi_i: 0, light: [-0.45, 0.55, 0.7], rotation: 0, exposure: 0, object: 'sphere', log: false },
+  draft: null,
+  // Data of the last plots, kept for the tests and for redraws: per slot.
+  polar: [],
+  albedo: [],
+  lobe: null,
+  slice: null,
+};
+
+// ---- URL state ----
+
+function saveUrl() {
+  const s = { slots: state.slots.map((x) => x.material), active: state.active, view: state.view };
+  history.replaceState(null, '', '#' + encodeURIComponent(JSON.stringify(s)));
+}
+
+function loadUrl() {
+  if (location.hash.length < 2) return null;
+  try {
+    const s = JSON.parse(decodeURIComponent(location.hash.slice(1)));
+    if (!Array.isArray(s.slots) || s.slots.length === 0) return null;
+    return s;
+  } catch (e) {
+    status(`the link's state is not readable (${e.message}); starting afresh`);
+    return null;
+  }
+}
+
+function status(text) {
+  $('status').textContent = text;
+}
+
+// ---- Materials ----
+
+// Requests and timers under way; the tests wait until there are none.
+let inflight = 0;
+let commitTimer = null;
+let refreshTimer = null;
+let textTimer = null;
+
+// Latest-wins request tokens: an answer to an older request than the slot's latest is dropped.
+const tokens = [];
+
+async function setMaterial(i, value) {
+  const token = (tokens[i] = (tokens[i] || 0) + 1);
+  const v = await api('material', { material: value });
+  if (token !== tokens[i]) return false;
+  state.slots[i] = { material: v.material, json: v.json, toml: v.toml, glslError: v.glsl_error, info: v.info };
+  return true;
+}
+
+function showError(e) {
+  const el = $('error');
+  if (e) {
+    el.textContent = e.message;
+    el.hidden = false;
+  } else {
+    el.hidden = true;
+    el.textContent = '';
+  }
+}
+
+// Applies a value to the active slot; `rebuild` regenerates the controls (after a structural
+// change: model, choice, lobe count), `keepText` leaves the text box as the user typed it.
+async function applyActive(value, options = {}) {
+  inflight++;
+  try {
+    await applyNow(value, options);
+  } finally {
+    inflight--;
+  }
+}
+
+async function applyNow(value, { rebuild = false, keepText = false }) {
+  try {
+    if (!(await setMaterial(state.active, value))) return;
+    showError(null);
+  } catch (e) {
+    showError(e);
+    return;
+  }
+  const slot = state.slots[state.active];
+  state.draft = structuredClone(slot.material);
+  if (!keepText) showText();
+  if (rebuild) buildPanel();
+  else $('citation').textContent = citation(slot.material.model);
+  saveUrl();
+  refresh();
+}
+
+function citation(model) {
+  const m = state.models[model];
+  return m ? `${m.title}. ${m.citation}` : '';
+}
+
+function showText() {
+  const slot = state.slots[state.active];
+  const kind = document.querySelector('input[name=textkind]:checked').value;
+  $('text').value = kind === 'toml' ? slot.toml : slot.json;
+}
+
+// ---- The material panel, generated from the parameter tables ----
+
+function buildSlots() {
+  const box = $('slots');
+  box.replaceChildren();
+  state.slots.forEach((s, i) => {
+    const b = document.createElement('button');
+    b.setAttribute('role', 'tab');
+    b.setAttribute('aria-selected', String(i === state.active));
+    const sw = document.createElement('span');
+    sw.className = 'swatch';
+    sw.style.background = SLOT_COLOURS[i];
+    b.append(sw, `${i + 1}: ${s.material.model}`);
+    b.onclick = () => {
+      state.active = i;
+      state.draft = structuredClone(s.material);
+      buildPanel();
+      showText();
+      saveUrl();
+    };
+    box.append(b);
+  });
+  if (state.slots.length < MAX_SLOTS) {
+    const add = document.createElement('button');
+    add.textContent = '+ compare';
+    add.title = 'Compare: add a copy of this material';
+    add.onclick = () => {
+      state.slots.push(structuredClone(state.slots[state.active]));
+      state.active = state.slots.length - 1;
+      buildPanel();
+      saveUrl();
+      refresh();
+    };
+    box.append(add);
+  }
+  if (state.slots.length > 1) {
+    const rm = document.createElement('button');
+    rm.textContent = 'remove';
+    rm.onclick = () => {
+      state.slots.splice(state.active, 1);
+      state.active = Math.min(state.active, state.slots.length - 1);
+      state.draft = structuredClone(state.slots[state.active].material);
+      buildPanel();
+      showText();
+      saveUrl();
+      refresh();
+    };
+    box.append(rm);
+  }
+}
+
+function buildPanel() {
+  buildSlots();
+  const m = state.draft;
+  $('model').value = m.model;
+  const preset = Object.entries(state.presets).find(([, p]) => JSON.stringify(p.material) === JSON.stringify(m));
+  $('preset').value = preset ? preset[0] : '';
+  $('citation').textContent = citation(m.model);
+  const box = $('controls');
+  box.replaceChildren();
+  buildParams(box, state.models[m.model].params, m);
+}
+
+// Slider position (0..1000) to value and back: logarithmic for wide positive ranges, log(1 + x)
+// for ranges from 0 over several decades (exponents), linear otherwise.
+function scale(p) {
+  const lo = p.min, hi = p.max;
+  if (lo > 0 && hi / lo > 100) {
+    return { to: (s) => lo * Math.pow(hi / lo, s / 1000), from: (v) => (1000 * Math.log(v / lo)) / Math.log(hi / lo) };
+  }
+  if (lo === 0 && hi > 100) {
+    const L = Math.log1p(hi);
+    return { to: (s) => Math.expm1((s / 1000) * L), from: (v) => (1000 * Math.log1p(Math.max(v, 0))) / L };
+  }
+  return { to: (s) => lo + ((hi - lo) * s) / 1000, from: (v) => (1000 * (v - lo)) / (hi - lo) };
+}
+
+const round = (x) => Number(x.toPrecision(5));
+const toSrgb = (x) => {
+  const c = Math.min(Math.max(x, 0), 1);
+  return c <= 0.0031308 ? 12.92 * c : 1.055 * Math.pow(c, 1 / 2.4) - 0.055;
+};
+const fromSrgb = (c) => (c <= 0.04045 ? c / 12.92 : Math.pow((c + 0.055) / 1.055, 2.4));
+const hex = (rgb) => '#' + rgb.map((x) => Math.round(toSrgb(x) * 255).toString(16).padStart(2, '0')).join('');
+
+// Debounced commit of the draft: slider moves arrive faster than answers.
+function commit(rebuild = false) {
+  clearTimeout(commitTimer);
+  const value = structuredClone(state.draft);
+  commitTimer = setTimeout(() => {
+    commitTimer = null;
+    applyActive(value, { rebuild });
+  }, rebuild ? 0 : 15);
+}
+
+function numberControl(p, get, set) {
+  const sc = scale(p);
+  const range = document.createElement('input');
+  range.type = 'range';
+  range.min = 0;
+  range.max = 1000;
+  range.step = 1;
+  range.setAttribute('aria-label', p.name);
+  const num = document.createElement('input');
+  num.type = 'number';
+  num.step = 'any';
+  num.setAttribute('aria-label', p.name + ' value');
+  const show = () => {
+    const v = get();
+    range.value = String(Math.round(sc.from(v)));
+    num.value = String(v);
+  };
+  range.oninput = () => {
+    set(round(sc.to(Number(range.value))));
+    num.value = String(get());
+    commit();
+  };
+  num.onchange = () => {
+    set(num.value === '' ? NaN : Number(num.value));
+    range.value = String(Math.round(sc.from(get())));
+    commit();
+  };
+  show();
+  return [range, num];
+}
+
+function row(label, title, ...inputs) {
+  const div = document.createElement('div');
+  div.className = 'param';
+  const l = document.createElement('label');
+  l.textContent = label;
+  l.title = title;
+  div.append(l, ...inputs);
+  return div;
+}
+
+function visible(p, table) {
+  return !p.only_when || p.only_when.values.includes(table[p.only_when.key]);
+}
+
+function defaultOf(p) {
+  if (p.default !== null) return structuredClone(p.default);
+  if (p.kind === 'rgb') return [p.min, p.min, p.min].map((x) => Math.max(x, 0.5));
+  return Math.max(p.min, Math.min(p.max, 1));
+}
+
+function buildParams(box, params, table) {
+  for (const p of params) {
+    if (!visible(p, table)) continue;
+    const title = `${p.meaning} (${p.allowed})`;
+    const optional = p.default === null && !p.required;
+    let toggle = null;
+    if (optional) {
+      toggle = document.createElement('input');
+      toggle.type = 'checkbox';
+      toggle.checked = p.name in table;
+      toggle.title = `use ${p.name}`;
+      toggle.setAttribute('aria-label', `use ${p.name}`);
+      toggle.onchange = () => {
+        if (toggle.checked) table[p.name] = defaultOf(p);
+        else delete table[p.name];
+        commit(true);
+      };
+    }
+    const present = p.name in table;
+    if (p.kind === 'number') {
+      if (!present && !optional) table[p.name] = defaultOf(p);
+      const inputs = present || !optional ? numberControl(p, () => table[p.name], (v) => (table[p.name] = v)) : [document.createElement('span')];
+      box.append(row(p.name, title, ...(toggle ? [wrap(toggle, inputs[0])] : [inputs[0]]), inputs[1] || document.createElement('span')));
+    } else if (p.kind === 'rgb') {
+      if (!present && !optional) table[p.name] = defaultOf(p);
+      const cell = document.createElement('div');
+      cell.className = 'rgb';
+      if (toggle) cell.append(toggle);
+      if (p.name in table) {
+        const rgb = table[p.name];
+        const colour = document.createElement('input');
+        colour.type = 'color';
+        colour.value = hex(rgb);
+        colour.setAttribute('aria-label', p.name + ' colour');
+        const nums = [0, 1, 2].map((c) => {
+          const n = document.createElement('input');
+          n.type = 'number';
+          n.step = 'any';
+          n.value = String(rgb[c]);
+          n.setAttribute('aria-label', `${p.name} ${'rgb'[c]}`);
+          n.onchange = () => {
+            rgb[c] = n.value === '' ? NaN : Number(n.value);
+            colour.value = hex(rgb);
+            commit();
+          };
+          return n;
+        });
+        colour.oninput = () => {
+          const v = colour.value;
+          [1, 3, 5].forEach((k, c) => {
+            rgb[c] = round(fromSrgb(parseInt(v.slice(k, k + 2), 16) / 255));
+            nums[c].value = String(rgb[c]);
+          });
+          commit();
+        };
+        cell.append(colour, ...nums);
+      }
+      box.append(row(p.name, title, cell, document.createElement('span')));
+    } else if (p.kind === 'choice') {
+      const sel = document.createElement('select');
+      sel.setAttribute('aria-label', p.name);
+      for (const c of p.choices) sel.add(new Option(c, c));
+      sel.value = table[p.name] ?? p.default;
+      sel.onchange = () => {
+        table[p.name] = sel.value;
+        commit(true);
+      };
+      box.append(row(p.name, title, sel, document.createElement('span')));
+    } else if (p.kind === 'material') {
+      const fs = document.createElement('fieldset');
+      const lg = document.createElement('legend');
+      lg.textContent = `${p.name}: ${p.meaning}`;
+      const sel = document.createElement('select');
+      sel.setAttribute('aria-label', `${p.name} model`);
+      for (const name of Object.keys(state.models)) if (name !== 'measured' || state.files.length) sel.add(new Option(name, name));
+      const inner = typeof table[p.name] === 'object' ? table[p.name] : { model: 'lambert' };
+      table[p.name] = inner;
+      sel.value = inner.model;
+      sel.onchange = () => {
+        table[p.name] = { model: sel.value };
+        if (sel.value === 'measured') table[p.name].file = state.files[0];
+        commit(true);
+      };
+      fs.append(lg, sel);
+      buildParams(fs, state.models[inner.model].params, inner);
+      box.append(fs);
+    } else if (p.kind === 'list') {
+      const items = Array.isArray(table[p.name]) ? table[p.name] : (table[p.name] = []);
+      items.forEach((item, k) => {
+        const fs = document.createElement('fieldset');
+        const lg = document.createElement('legend');
+        lg.textContent = `${p.name} ${k + 1}`;
+        fs.append(lg);
+        if (items.length > p.min) {
+          const rm = document.createElement('button');
+          rm.textContent = `remove ${p.name} ${k + 1}`;
+          rm.onclick = () => {
+            items.splice(k, 1);
+            commit(true);
+          };
+          fs.append(rm);
+        }
+        buildParams(fs, p.rows, item);
+        box.append(fs);
+      });
+      if (items.length < p.max) {
+        const add = document.createElement('button');
+        add.textContent = `add ${p.name}`;
+        add.onclick = () => {
+          items.push(items.length ? structuredClone(items[items.length - 1]) : {});
+          commit(true);
+        };
+        box.append(add);
+      }
+    } else if (p.kind === 'file') {
+      const sel = document.createElement('select');
+      sel.setAttribute('aria-label', p.name);
+      for (const f of state.files) sel.add(new Option(f, f));
+      sel.value = table[p.name];
+      sel.onchange = () => {
+        table[p.name] = sel.value;
+        commit(true);
+      };
+      box.append(row(p.name, title, sel, document.createElement('span')));
+    }
+  }
+}
+
+function wrap(...els) {
+  const s = document.createElement('span');
+  s.append(...els);
+  return s;
+}
+
+// ---- Views ----
+
+function refresh() {
+  clearTimeout(refreshTimer);
+  refreshTimer = setTimeout(() => {
+    refreshTimer = null;
+    refreshNow().catch((e) => status(`a view failed: ${e.message}`));
+  }, 0);
+}
+
+let refreshCount = 0;
+
+async function refreshNow() {
+  inflight++;
+  try {
+    await refreshViews();
+  } finally {
+    inflight--;
+  }
+}
+
+async function refreshViews() {
+  const n = ++refreshCount;
+  const t0 = performance.now();
+  const v = state.view;
+  $('incidence').textContent = `theta_i ${v.theta_i.toFixed(1)}, phi_i ${v.phi_i.toFixed(1)} degrees`;
+  await Promise.all([refreshPolar(), refreshAlbedo(), refreshLobe(), refreshSlice(), refreshLit()]);
+  if (n === refreshCount) status(`views updated in ${(performance.now() - t0).toFixed(0)} ms`);
+}
+
+// wi in the plane phi_i; wo from -90 to 90 degrees in that plane (positive angles on the mirror
+// side) and in the plane across it (phi_i + 90 degrees).
+function polarDirs() {
+  const v = state.view;
+  const wi = spherical(v.theta_i * deg, v.phi_i * deg);
+  const wo = [];
+  for (const plane of [v.phi_i + 180, v.phi_i + 90]) {
+    for (let k = 0; k < POLAR_STEPS; k++) {
+      const t = (-90 + (180 * k) / (POLAR_STEPS - 1)) * deg;
+      const d = spherical(Math.abs(t), (plane + (t < 0 ? 180 : 0)) * deg);
+      wo.push(...d);
+    }
+  }
+  return { wi, wo };
+}
+
+async function refreshPolar() {
+  const { wi, wo } = polarDirs();
+  const answers = await Promise.all(state.slots.map((s) => api('eval', { material: s.material, wi, wo })));
+  state.polar = answers.map((a) => ({ wi, wo, f: a.f }));
+  drawPolar();
+}
+
+function drawPolar() {
+  const c = $('polar');
+  const g = c.getContext('2d');
+  g.clearRect(0, 0, c.width, c.height);
+  const R = 140;
+  const centres = [[165, 170], [475, 170]];
+  let max = 0;
+  for (const d of state.polar) for (let k = 0; k < 2 * POLAR_STEPS; k++) max = Math.max(max, lum(d.f, k));
+  const radius = (x) => {
+    if (!(max > 0)) return 0;
+    if (!state.view.log) return x / max;
+    return x > 0 ? Math.max(0, 1 + Math.log10(x / max) / DECADES) : 0;
+  };
+  g.font = '12px system-ui, sans-serif';
+  g.fillStyle = '#5b6570';
+  centres.forEach(([cx, cy], plane) => {
+    g.strokeStyle = '#d4d9de';
+    for (const r of [0.25, 0.5, 0.75, 1]) {
+      g.beginPath();
+      g.arc(cx, cy, r * R, Math.PI, 2 * Math.PI);
+      g.stroke();
+    }
+    g.beginPath();
+    g.moveTo(cx - R, cy);
+    g.lineTo(cx + R, cy);
+    g.moveTo(cx, cy);
+    g.lineTo(cx, cy - R);
+    g.stroke();
+    g.fillText(plane === 0 ? 'in the plane of incidence' : 'across the plane of incidence', cx - R, cy + 22);
+    if (plane === 0) {
+      const t = -state.view.theta_i * deg;
+      g.strokeStyle = '#b3261e';
+      g.beginPath();
+      g.moveTo(cx, cy);
+      g.lineTo(cx + R * Math.sin(t), cy - R * Math.cos(t));
+      g.stroke();
+    }
+    state.polar.forEach((d, i) => {
+      g.strokeStyle = SLOT_COLOURS[i];
+      g.lineWidth = i === state.active ? 2 : 1.2;
+      g.beginPath();
+      for (let k = 0; k < POLAR_STEPS; k++) {
+        const t = (-90 + (180 * k) / (POLAR_STEPS - 1)) * deg;
+        const r = radius(lum(d.f, plane * POLAR_STEPS + k)) * R;
+        const x = cx + r * Math.sin(t), y = cy - r * Math.cos(t);
+        if (k === 0) g.moveTo(x, y);
+        else g.lineTo(x, y);
+      }
+      g.stroke();
+      g.lineWidth = 1;
+    });
+  });
+  g.fillText(state.view.log ? `log: ${DECADES} decades below ${max.toPrecision(3)}` : `linear: outer ring ${max.toPrecision(3)} per sr`, 10, 16);
+}
+
+async function refreshAlbedo() {
+  const answers = await Promise.all(
+    state.slots.map((s) => api('albedo', { material: s.material, theta_o: ALBEDO_ANGLES, phi_o: state.view.phi_i, samples: ALBEDO_SAMPLES })),
+  );
+  state.albedo = answers;
+  drawAlbedo();
+}
+
+function drawAlbedo() {
+  const c = $('albedo');
+  const g = c.getContext('2d');
+  g.clearRect(0, 0, c.width, c.height);
+  const L = 48, B = 36, W = c.width - L - 12, H = c.height - B - 12;
+  const l3 = (v) => LUM[0] * v[0] + LUM[1] * v[1] + LUM[2] * v[2];
+  let top = 1;
+  for (const a of state.albedo) for (const m of a.mean) top = Math.max(top, l3(m));
+  const x = (t) => L + (t / 90) * W, y = (e) => 12 + H - (e / top) * H;
+  g.strokeStyle = '#d4d9de';
+  g.fillStyle = '#5b6570';
+  g.font = '12px system-ui, sans-serif';
+  for (let t = 0; t <= 90; t += 15) {
+    g.beginPath();
+    g.moveTo(x(t), y(0));
+    g.lineTo(x(t), y(top));
+    g.stroke();
+    g.fillText(String(t), x(t) - 6, y(0) + 14);
+  }
+  for (let e = 0; e <= top + 1e-9; e += top > 1.5 ? 0.5 : 0.25) {
+    g.beginPath();
+    g.moveTo(x(0), y(e));
+    g.lineTo(x(90), y(e));
+    g.stroke();
+    g.fillText(e.toFixed(2), 8, y(e) + 4);
+  }
+  g.fillText('theta_o (degrees)', L + W / 2 - 40, c.height - 4);
+  state.albedo.forEach((a, i) => {
+    // The band: luminance of the mean plus and minus two luminance-weighted standard errors, a
+    // bound on two standard errors of the luminance itself.
+    g.fillStyle = SLOT_COLOURS[i] + '33';
+    g.beginPath();
+    a.theta_o.forEach((t, k) => g.lineTo(x(t), y(l3(a.mean[k]) + 2 * l3(a.stderr[k]))));
+    for (let k = a.theta_o.length - 1; k >= 0; k--) g.lineTo(x(a.theta_o[k]), y(l3(a.mean[k]) - 2 * l3(a.stderr[k])));
+    g.fill();
+    g.strokeStyle = SLOT_COLOURS[i];
+    g.beginPath();
+    a.theta_o.forEach((t, k) => g.lineTo(x(t), y(l3(a.mean[k]))));
+    g.stroke();
+  });
+}
+
+async function refreshSlice() {
+  const slot = state.slots[state.active];
+  const a = await api('eval', { material: slot.material, half_diff: { size: [SLICE_SIZE, SLICE_SIZE], phi_h: state.view.phi_i, phi_d: 90 } });
+  state.slice = a;
+  const c = $('slice');
+  const g = c.getContext('2d');
+  const img = g.createImageData(SLICE_SIZE, SLICE_SIZE);
+  const n = SLICE_SIZE * SLICE_SIZE;
+  const l = Float64Array.from({ length: n }, (_, k) => lum(a.f, k));
+  const sorted = Array.from(l).filter((x) => x > 0).sort((p, q) => p - q);
+  // The 99.5th percentile tops the scale, as in `lobes plot`: grazing 1/cos growth would
+  // otherwise leave the slice in one colour.
+  const top = sorted.length ? sorted[Math.min(sorted.length - 1, Math.floor(sorted.length * 0.995))] : 1;
+  for (let j = 0; j < SLICE_SIZE; j++) {
+    for (let k = 0; k < SLICE_SIZE; k++) {
+      const v = l[j * SLICE_SIZE + k];
+      const s = v > 0 ? Math.min(1, Math.max(0, 1 + Math.log10(v / top) / DECADES)) : 0;
+      // theta_d grows upward: image row 0 is the largest theta_d.
+      const p = 4 * ((SLICE_SIZE - 1 - j) * SLICE_SIZE + k);
+      const [r, gg, b] = ramp(s);
+      img.data[p] = r;
+      img.data[p + 1] = gg;
+      img.data[p + 2] = b;
+      img.data[p + 3] = 255;
+    }
+  }
+  const tmp = new OffscreenCanvas(SLICE_SIZE, SLICE_SIZE);
+  tmp.getContext('2d').putImageData(img, 0, 0);
+  g.imageSmoothingEnabled = false;
+  g.drawImage(tmp, 0, 0, c.width, c.height);
+}
+
+// A dark-to-bright colour ramp (black, purple, orange, pale yellow).
+function ramp(s) {
+  const stops = [[0, 0, 4], [120, 28, 109], [237, 105, 37], [252, 255, 164]];
+  const x = s * (stops.length - 1);
+  const i = Math.min(stops.length - 2, Math.floor(x));
+  const t = x - i;
+  return stops[i].map((a, c) => a + (stops[i + 1][c] - a) * t);
+}
+
+// ---- WebGL 2 helpers ----
+
+function compile(gl, type, source) {
+  const s = gl.createShader(type);
+  gl.shaderSource(s, source);
+  gl.compileShader(s);
+  if (!gl.getShaderParameter(s, gl.COMPILE_STATUS)) {
+    const log = gl.getShaderInfoLog(s);
+    gl.deleteShader(s);
+    throw new Error(log || 'the shader did not compile');
+  }
+  return s;
+}
+
+function program(gl, vs, fs) {
+  const p = gl.createProgram();
+  gl.attachShader(p, compile(gl, gl.VERTEX_SHADER, vs));
+  gl.attachShader(p, compile(gl, gl.FRAGMENT_SHADER, fs));
+  gl.linkProgram(p);
+  if (!gl.getProgramParameter(p, gl.LINK_STATUS)) throw new Error(gl.getProgramInfoLog(p) || 'the program did not link');
+  return p;
+}
+
+const sub = (a, b) => a.map((x, i) => x - b[i]);
+const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+const normalise = (a) => {
+  const l = Math.hypot(...a);
+  return a.map((x) => x / l);
+};
+
+// Column-major 4x4 matrices.
+function perspective(fovDeg, aspect, near, far) {
+  const f = 1 / Math.tan((fovDeg * deg) / 2);
+  return [f / aspect, 0, 0, 0, 0, f, 0, 0, 0, 0, (far + near) / (near - far), -1, 0, 0, (2 * far * near) / (near - far), 0];
+}
+
+function lookAt(eye, at, up) {
+  const z = normalise(sub(eye, at));
+  const x = normalise(cross(up, z));
+  const y = cross(z, x);
+  return [x[0], y[0], z[0], 0, x[1], y[1], z[1], 0, x[2], y[2], z[2], 0, -dot(x, eye), -dot(y, eye), -dot(z, eye), 1];
+}
+
+function multiply(a, b) {
+  const o = new Array(16).fill(0);
+  for (let c = 0; c < 4; c++) for (let r = 0; r < 4; r++) for (let k = 0; k < 4; k++) o[c * 4 + r] += a[k * 4 + r] * b[c * 4 + k];
+  return o;
+}
+
+function rotationX(a) {
+  const c = Math.cos(a), s = Math.sin(a);
+  return [1, 0, 0, 0, 0, c, s, 0, 0, -s, c, 0, 0, 0, 0, 1];
+}
+
+// ---- The lit view ----
+
+// World-space position, normal and tangent for the exported fragment shader; the tangent turned
+// about the normal by the rotation slider.
+const LIT_VS = `#version 300 es
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec3 a_tangent;
+uniform mat4 u_view_proj;
+uniform mat4 u_model;
+uniform float u_rotation;
+out vec3 v_position;
+out vec3 v_normal;
+out vec3 v_tangent;
+void main() {
+  vec4 p = u_model * vec4(a_position, 1.0);
+  vec3 n = normalize(mat3(u_model) * a_normal);
+  vec3 t = mat3(u_model) * a_tangent;
+  vec3 b = cross(n, t);
+  v_position = p.xyz;
+  v_normal = n;
+  v_tangent = cos(u_rotation) * t + sin(u_rotation) * b;
+  gl_Position = u_view_proj * p;
+}`;
+
+// Linear radiance times 2^exposure, encoded as sRGB for the screen.
+const SHOW_VS = `#version 300 es
+void main() {
+  vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));
+  gl_Position = vec4(2.0 * p - 1.0, 0.0, 1.0);
+}`;
+const SHOW_FS = `#version 300 es
+precision highp float;
+uniform sampler2D u_image;
+uniform float u_scale;
+out vec4 colour;
+vec3 srgb(vec3 c) {
+  c = clamp(c, 0.0, 1.0);
+  return mix(12.92 * c, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, c));
+}
+void main() {
+  vec3 c = texelFetch(u_image, ivec2(gl_FragCoord.xy), 0).rgb * u_scale;
+  colour = vec4(srgb(c), 1.0);
+}`;
+
+const lit = { gl: null, programs: new Map(), meshes: {}, target: null, show: null, frames: 0 };
+
+function sphereMesh(nt, np) {
+  const pos = [], nor = [], tan = [], idx = [];
+  for (let j = 0; j <= nt; j++) {
+    const t = (j / nt) * Math.PI;
+    for (let k = 0; k <= np; k++) {
+      const p = (k / np) * 2 * Math.PI;
+      const d = spherical(t, p);
+      pos.push(...d);
+      nor.push(...d);
+      // dp/du: azimuthal about +z, the axis toward the camera (the race scene's sphere).
+      tan.push(-Math.sin(p), Math.cos(p), 0);
+    }
+  }
+  for (let j = 0; j < nt; j++) {
+    for (let k = 0; k < np; k++) {
+      const a = j * (np + 1) + k, b = a + np + 1;
+      idx.push(a, b, a + 1, a + 1, b, b + 1);
+    }
+  }
+  return { pos, nor, tan, idx };
+}
+
+function discMesh(nr, np) {
+  const pos = [0, 0, 0], nor = [0, 0, 1], tan = [1, 0, 0], idx = [];
+  for (let j = 1; j <= nr; j++) {
+    for (let k = 0; k < np; k++) {
+      const p = (k / np) * 2 * Math.PI, r = j / nr;
+      pos.push(r * Math.cos(p), r * Math.sin(p), 0);
+      nor.push(0, 0, 1);
+      // Concentric tangents: along the circles about the centre.
+      tan.push(-Math.sin(p), Math.cos(p), 0);
+    }
+  }
+  for (let k = 0; k < np; k++) idx.push(0, 1 + k, 1 + ((k + 1) % np));
+  for (let j = 1; j < nr; j++) {
+    for (let k = 0; k < np; k++) {
+      const a = 1 + (j - 1) * np + k, b = 1 + (j - 1) * np + ((k + 1) % np);
+      idx.push(a, a + np, b, b, a + np, b + np);
+    }
+  }
+  return { pos, nor, tan, idx };
+}
+
+function upload(gl, mesh) {
+  const vao = gl.createVertexArray();
+  gl.bindVertexArray(vao);
+  [mesh.pos, mesh.nor, mesh.tan].forEach((data, loc) => {
+    const b = gl.createBuffer();
+    gl.bindBuffer(gl.ARRAY_BUFFER, b);
+    gl.bufferData(gl.ARRAY_BUFFER, new Float32Array(data), gl.STATIC_DRAW);
+    gl.enableVertexAttribArray(loc);
+    gl.vertexAttribPointer(loc, 3, gl.FLOAT, false, 0, 0);
+  });
+  const ib = gl.createBuffer();
+  gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, ib);
+  gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, new Uint32Array(mesh.idx), gl.STATIC_DRAW);
+  gl.bindVertexArray(null);
+  return { vao, count: mesh.idx.length };
+}
+
+function initLit() {
+  const c = $('lit');
+  const gl = c.getContext('webgl2', { antialias: false, preserveDrawingBuffer: true });
+  if (!gl) throw new Error('this browser has no WebGL 2');
+  if (!gl.getExtension('EXT_color_buffer_float')) throw new Error('this browser cannot render to float textures (EXT_color_buffer_float)');
+  lit.gl = gl;
+  lit.meshes.sphere = upload(gl, sphereMesh(128, 256));
+  lit.meshes.disc = upload(gl, discMesh(64, 256));
+  // Linear radiance in a float target; the show pass exposes and encodes it.
+  const tex = gl.createTexture();
+  gl.bindTexture(gl.TEXTURE_2D, tex);
+  gl.texStorage2D(gl.TEXTURE_2D, 1, gl.RGBA32F, c.width, c.height);
+  // Float textures are not filterable in WebGL 2; with a filtering sampler the texture would be
+  // incomplete and read as black.
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+  const depth = gl.createRenderbuffer();
+  gl.bindRenderbuffer(gl.RENDERBUFFER, depth);
+  gl.renderbufferStorage(gl.RENDERBUFFER, gl.DEPTH_COMPONENT24, c.width, c.height);
+  const fb = gl.createFramebuffer();
+  gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
+  gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex, 0);
+  gl.framebufferRenderbuffer(gl.FRAMEBUFFER, gl.DEPTH_ATTACHMENT, gl.RENDERBUFFER, depth);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+  lit.target = { tex, fb };
+  lit.show = program(gl, SHOW_VS, SHOW_FS);
+  let dragging = false;
+  const move = (e) => {
+    const r = c.getBoundingClientRect();
+    const x = (2 * (e.clientX - r.left)) / r.width - 1, y = 1 - (2 * (e.clientY - r.top)) / r.height;
+    const s = x * x + y * y;
+    state.view.light = s < 1 ? [x, y, Math.sqrt(1 - s)] : [x / Math.sqrt(s), y / Math.sqrt(s), 0];
+    drawLit();
+    saveUrl();
+  };
+  c.onpointerdown = (e) => {
+    dragging = true;
+    c.setPointerCapture(e.pointerId);
+    move(e);
+  };
+  c.onpointermove = (e) => dragging && move(e);
+  c.onpointerup = () => (dragging = false);
+}
+
+// The program for a fragment shader source, compiled once.
+function litProgram(source) {
+  let p = lit.programs.get(source);
+  if (!p) {
+    p = program(lit.gl, LIT_VS, source);
+    lit.programs.set(source, p);
+  }
+  return p;
+}
+
+async function refreshLit() {
+  await Promise.all(
+    state.slots.map(async (s) => {
+      if (s.glslError) {
+        s.glsl = null;
+        return;
+      }
+      const key = JSON.stringify(s.material);
+      if (s.glslKey !== key) {
+        const g = await api('glsl', { material: s.material, target: 'gles300' });
+        s.glsl = g;
+        s.glslKey = key;
+      }
+    }),
+  );
+  drawLit();
+}
+
+// The viewports of the compared materials, side by side (two) or in a 2 x 2 grid.
+function viewports(n, w, h) {
+  if (n === 1) return [[0, 0, w, h]];
+  if (n === 2) return [[0, 0, w / 2, h], [w / 2, 0, w / 2, h]];
+  return [[0, h / 2, w / 2, h / 2], [w / 2, h / 2, w / 2, h / 2], [0, 0, w / 2, h / 2], [w / 2, 0, w / 2, h / 2]].slice(0, n);
+}
+
+function drawLit() {
+  const gl = lit.gl;
+  const c = $('lit');
+  const v = state.view;
+  gl.bindFramebuffer(gl.FRAMEBUFFER, lit.target.fb);
+  gl.viewport(0, 0, c.width, c.height);
+  gl.clearColor(0, 0, 0, 1);
+  gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
+  gl.enable(gl.DEPTH_TEST);
+  const light = v.light.map((x) => x * LIGHT_DISTANCE);
+  const model = v.object === 'disc' ? rotationX(-60 * deg) : [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1];
+  const mesh = lit.meshes[v.object] || lit.meshes.sphere;
+  const errors = [];
+  viewports(state.slots.length, c.width, c.height).forEach(([x, y, w, h], i) => {
+    const s = state.slots[i];
+    if (!s.glsl) return;
+    let p;
+    try {
+      p = litProgram(s.glsl.source);
+    } catch (e) {
+      errors.push(`material ${i + 1}: ${e.message}`);
+      return;
+    }
+    gl.viewport(x, y, w, h);
+    gl.useProgram(p);
+    // 30 degrees across the width of the viewport.
+    const aspect = w / h;
+    const fovY = (2 * Math.atan(Math.tan((FOV_DEG * deg) / 2) / aspect)) / deg;
+    const vp = multiply(perspective(fovY, aspect, 0.1, 100), lookAt(CAMERA, [0, 0, 0], [0, 1, 0]));
+    gl.uniformMatrix4fv(gl.getUniformLocation(p, 'u_view_proj'), false, vp);
+    gl.uniformMatrix4fv(gl.getUniformLocation(p, 'u_model'), false, model);
+    gl.uniform1f(gl.getUniformLocation(p, 'u_rotation'), v.rotation * deg);
+    gl.uniform3fv(gl.getUniformLocation(p, 'light_position'), light);
+    gl.uniform3fv(gl.getUniformLocation(p, 'light_intensity'), [LIGHT_INTENSITY, LIGHT_INTENSITY, LIGHT_INTENSITY]);
+    gl.uniform3fv(gl.getUniformLocation(p, 'camera_position'), CAMERA);
+    for (const u of s.glsl.uniforms) {
+      const loc = gl.getUniformLocation(p, u.name);
+      if (u.type === 'int') gl.uniform1i(loc, Math.round(u.value[0]));
+      else if (u.type === 'float') gl.uniform1f(loc, u.value[0]);
+      else gl.uniform3fv(loc, u.value);
+    }
+    gl.bindVertexArray(mesh.vao);
+    gl.drawElements(gl.TRIANGLES, mesh.count, gl.UNSIGNED_INT, 0);
+  });
+  gl.bindVertexArray(null);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+  gl.viewport(0, 0, c.width, c.height);
+  gl.disable(gl.DEPTH_TEST);
+  gl.useProgram(lit.show);
+  gl.activeTexture(gl.TEXTURE0);
+  gl.bindTexture(gl.TEXTURE_2D, lit.target.tex);
+  gl.uniform1i(gl.getUniformLocation(lit.show, 'u_image'), 0);
+  gl.uniform1f(gl.getUniformLocation(lit.show, 'u_scale'), Math.pow(2, v.exposure));
+  gl.drawArrays(gl.TRIANGLES, 0, 3);
+  lit.frames++;
+  lit.errors = errors;
+  if (errors.length) status(errors.join('; '));
+}
+
+// The lit view's linear radiance (before exposure), rows bottom to top, RGBA.
+function readLinear() {
+  const gl = lit.gl;
+  const c = $('lit');
+  const out = new Float32Array(c.width * c.height * 4);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, lit.target.fb);
+  gl.readPixels(0, 0, c.width, c.height, gl.RGBA, gl.FLOAT, out);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+  return out;
+}
+
+// ---- The 3D lobe ----
+
+const LOBE_VS = `#version 300 es
+layout(location = 0) in vec3 a_position;
+uniform mat4 u_view_proj;
+out vec3 v_position;
+void main() {
+  v_position = a_position;
+  gl_Position = u_view_proj * vec4(a_position, 1.0);
+}`;
+const LOBE_FS = `#version 300 es
+precision highp float;
+in vec3 v_position;
+uniform vec3 u_colour;
+uniform float u_shade;
+out vec4 colour;
+void main() {
+  // Flat shading from the screen-space derivatives of the position.
+  vec3 n = normalize(cross(dFdx(v_position), dFdy(v_position)));
+  float l = mix(1.0, 0.35 + 0.65 * abs(dot(n, normalize(vec3(0.4, -0.5, 0.8)))), u_shade);
+  colour = vec4(u_colour * l, 1.0);
+}`;
+
+const lobe = { gl: null, prog: null, surface: null, lines: null };
+
+function initLobe() {
+  const c = $('lobe');
+  const gl = c.getContext('webgl2', { antialias: true, preserveDrawingBuffer: true });
+  lobe.gl = gl;
+  lobe.prog = program(gl, LOBE_VS, LOBE_FS);
+  lobe.surface = { vao: gl.createVertexArray(), buf: gl.createBuffer(), ib: gl.createBuffer(), count: 0 };
+  lobe.lines = { vao: gl.createVertexArray(), buf: gl.createBuffer(), count: 0 };
+  for (const o of [lobe.surface, lobe.lines]) {
+    gl.bindVertexArray(o.vao);
+    gl.bindBuffer(gl.ARRAY_BUFFER, o.buf);
+    gl.enableVertexAttribArray(0);
+    gl.vertexAttribPointer(0, 3, gl.FLOAT, false, 0, 0);
+    if (o.ib) gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, o.ib);
+  }
+  gl.bindVertexArray(null);
+  let last = null;
+  c.onpointerdown = (e) => {
+    last = [e.clientX, e.clientY];
+    c.setPointerCapture(e.pointerId);
+  };
+  c.onpointermove = (e) => {
+    if (!last) return;
+    const v = state.view;
+    v.phi_i = (((v.phi_i - (e.clientX - last[0]) * 0.5) % 360) + 360) % 360;
+    v.theta_i = Math.min(89, Math.max(0, v.theta_i + (e.clientY - last[1]) * 0.3));
+    last = [e.clientX, e.clientY];
+    saveUrl();
+    refresh();
+  };
+  c.onpointerup = () => (last = null);
+}
+
+async function refreshLobe() {
+  const slot = state.slots[state.active];
+  const v = state.view;
+  const wi = spherical(v.theta_i * deg, v.phi_i * deg);
+  const [nt, np] = LOBE_GRID;
+  const a = await api('eval', { material: slot.material, wi, wo: { hemisphere: [nt, np] } });
+  state.lobe = { wi, f: a.f };
+  let max = 0;
+  for (let k = 0; k < nt * np; k++) max = Math.max(max, lum(a.f, k));
+  const pos = [];
+  for (let j = 0; j < nt; j++) {
+    const t = ((j + 0.5) / nt) * (Math.PI / 2);
+    for (let k = 0; k < np; k++) {
+      const d = spherical(t, (k / np) * 2 * Math.PI);
+      const r = max > 0 ? lum(a.f, j * np + k) / max : 0;
+      pos.push(d[0] * r, d[1] * r, d[2] * r);
+    }
+  }
+  // The pole closes the surface at the mean of the first ring.
+  let pole = 0;
+  for (let k = 0; k < np; k++) pole += pos[3 * k + 2] / Math.cos((0.5 / nt) * (Math.PI / 2));
+  pos.push(0, 0, pole / np);
+  const idx = [];
+  for (let k = 0; k < np; k++) idx.push(nt * np, k, (k + 1) % np);
+  for (let j = 0; j + 1 < nt; j++) {
+    for (let k = 0; k < np; k++) {
+      const a0 = j * np + k, a1 = j * np + ((k + 1) % np);
+      idx.push(a0, a0 + np, a1, a1, a0 + np, a1 + np);
+    }
+  }
+  const gl = lobe.gl;
+  gl.bindBuffer(gl.ARRAY_BUFFER, lobe.surface.buf);
+  gl.bufferData(gl.ARRAY_BUFFER, new Float32Array(pos), gl.DYNAMIC_DRAW);
+  gl.bindVertexArray(lobe.surface.vao);
+  gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, lobe.surface.ib);
+  gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, new Uint32Array(idx), gl.DYNAMIC_DRAW);
+  gl.bindVertexArray(null);
+  lobe.surface.count = idx.length;
+  // Axes: the tangent (x), bitangent (y), normal (z) and the incident direction.
+  const lines = [0, 0, 0, 1.2, 0, 0, 0, 0, 0, 0, 1.2, 0, 0, 0, 0, 0, 0, 1.2, 0, 0, 0, ...wi.map((x) => 1.3 * x)];
+  gl.bindBuffer(gl.ARRAY_BUFFER, lobe.lines.buf);
+  gl.bufferData(gl.ARRAY_BUFFER, new Float32Array(lines), gl.DYNAMIC_DRAW);
+  lobe.lines.count = lines.length / 3;
+  drawLobe();
+}
+
+function drawLobe() {
+  const gl = lobe.gl;
+  const c = $('lobe');
+  gl.viewport(0, 0, c.width, c.height);
+  gl.clearColor(1, 1, 1, 1);
+  gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
+  gl.enable(gl.DEPTH_TEST);
+  gl.useProgram(lobe.prog);
+  const vp = multiply(perspective(35, c.width / c.height, 0.1, 50), lookAt([2.2, -3.0, 2.4], [0, 0, 0.3], [0, 0, 1]));
+  gl.uniformMatrix4fv(gl.getUniformLocation(lobe.prog, 'u_view_proj'), false, vp);
+  const hexRgb = (h) => [1, 3, 5].map((k) => parseInt(h.slice(k, k + 2), 16) / 255);
+  gl.uniform3fv(gl.getUniformLocation(lobe.prog, 'u_colour'), hexRgb(SLOT_COLOURS[state.active]));
+  gl.uniform1f(gl.getUniformLocation(lobe.prog, 'u_shade'), 1);
+  gl.bindVertexArray(lobe.surface.vao);
+  gl.drawElements(gl.TRIANGLES, lobe.surface.count, gl.UNSIGNED_INT, 0);
+  gl.uniform1f(gl.getUniformLocation(lobe.prog, 'u_shade'), 0);
+  gl.bindVertexArray(lobe.lines.vao);
+  gl.uniform3fv(gl.getUniformLocation(lobe.prog, 'u_colour'), [0.35, 0.4, 0.45]);
+  gl.drawArrays(gl.LINES, 0, 6);
+  gl.uniform3fv(gl.getUniformLocation(lobe.prog, 'u_colour'), [0.7, 0.15, 0.12]);
+  gl.drawArrays(gl.LINES, 6, 2);
+  gl.bindVertexArray(null);
+}
+
+// ---- Start ----
+
+function download(name, text, type) {
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(new Blob([text], { type }));
+  a.download = name;
+  a.click();
+  URL.revokeObjectURL(a.href);
+}
+
+function wire() {
+  $('preset').onchange = () => $('preset').value && applyActive($('preset').value, { rebuild: true });
+  $('model').onchange = () => {
+    const m = { model: $('model').value };
+    if (m.model === 'measured') m.file = state.files[0];
+    applyActive(m, { rebuild: true });
+  };
+  $('text').oninput = () => {
+    clearTimeout(textTimer);
+    textTimer = setTimeout(() => {
+      textTimer = null;
+      applyActive($('text').value, { rebuild: true, keepText: true });
+    }, 250);
+  };
+  document.querySelectorAll('input[name=textkind]').forEach((r) => (r.onchange = showText));
+  $('download').onclick = () => download('material.toml', state.slots[state.active].toml, 'application/toml');
+  $('export').onclick = async () => {
+    try {
+      const g = await api('glsl', { material: state.slots[state.active].material, target: $('target').value });
+      download(`material.${g.target}.frag`, g.source, 'text/plain');
+      showError(null);
+    } catch (e) {
+      showError(e);
+    }
+  };
+  const bind = (id, key, parse, redraw) => {
+    const el = $(id);
+    el.value = String(state.view[key]);
+    el.oninput = () => {
+      state.view[key] = parse(el.value);
+      saveUrl();
+      redraw();
+    };
+  };
+  bind('rotation', 'rotation', Number, drawLit);
+  bind('exposure', 'exposure', Number, drawLit);
+  bind('object', 'object', String, drawLit);
+  $('log').checked = state.view.log;
+  $('log').onchange = () => {
+    state.view.log = $('log').checked;
+    saveUrl();
+    drawPolar();
+  };
+}
+
+async function start() {
+  const [models, presets, session] = await Promise.all([api('models'), api('presets'), api('session')]);
+  Object.assign(state, { models, presets, session });
+  const files = new Set();
+  const collect = (v) => {
+    if (v && typeof v === 'object') for (const [k, x] of Object.entries(v)) (k === 'file' && typeof x === 'string' ? files.add(x) : collect(x));
+  };
+  session.materials.forEach((m) => collect(m.material));
+  state.files = [...files];
+  $('preset').add(new Option('(none)', ''));
+  for (const name of Object.keys(presets)) $('preset').add(new Option(`${name} (${presets[name].model})`, name));
+  for (const name of Object.keys(models)) if (name !== 'measured' || state.files.length) $('model').add(new Option(name, name));
+  for (const t of session.glsl_targets) $('target').add(new Option(t, t));
+  $('target').value = 'gles300';
+  const saved = loadUrl();
+  if (saved) Object.assign(state.view, saved.view || {});
+  const initial = saved ? saved.slots : session.materials.length ? session.materials.map((m) => m.material) : ['brushed_aluminium'];
+  for (const [i, m] of initial.slice(0, MAX_SLOTS).entries()) {
+    try {
+      await setMaterial(i, m);
+    } catch (e) {
+      status(`material ${i + 1} of the link was refused: ${e.message}`);
+      await setMaterial(i, 'brushed_aluminium');
+    }
+  }
+  state.active = Math.min(saved?.active ?? 0, state.slots.length - 1);
+  state.draft = structuredClone(state.slots[state.active].material);
+  wire();
+  initLit();
+  initLobe();
+  buildPanel();
+  showText();
+  saveUrl();
+  await refreshNow();
+}
+
+// What the browser tests read and drive (crates/lobes-explore/tests/browser.rs).
+window.lobesExplore = {
+  state,
+  ready: start().catch((e) => {
+    status(`the explorer failed to start: ${e.message}`);
+    throw e;
+  }),
+  // Resolves once no request or timer is under way twice in a row, 30 ms apart.
+  settled: async () => {
+    let quiet = 0;
+    while (quiet < 2) {
+      await new Promise((r) => setTimeout(r, 30));
+      quiet = inflight === 0 && !commitTimer && !refreshTimer && !textTimer ? quiet + 1 : 0;
+    }
+  },
+  readLinear,
+  drawLit,
+  compile: (source) => {
+    try {
+      litProgram(source);
+      return null;
+    } catch (e) {
+      return e.message;
+    }
+  },
+  polarDirs,
+};
