@@ -10,7 +10,7 @@
 //! | `POST /api/material` | `{"material"}` | the completed table, its TOML and JSON text, `lobes info` lines, whether GLSL can draw it |
 //! | `POST /api/eval` | `{"material", "wi", "wo" or "half_diff", "cosine"}` | `{"n", "f": [r, g, b, ...]}` (the batch evaluator of `lobes eval --dirs`) |
 //! | `POST /api/albedo` | `{"material", "theta_o", "phi_o", "samples", "seed"}` | mean and standard error per angle (`lobes albedo`) |
-//! | `POST /api/glsl` | `{"material", "target"}` | the fragment shader of `lobes export-glsl` and its uniforms |
+//! | `POST /api/glsl` | `{"material", "target"}` | the fragment shader of `lobes export-glsl`, its library part (`glsl::fragment_library`) and its uniforms |
 //!
 //! A material in a body is a table (`{"model": ..., ...}`), or a string: a preset name, a model
 //! name, inline JSON or inline TOML, or one of the command line's material arguments. Files are
@@ -500,5 +500,10 @@ pub async fn glsl(Shared(state): Shared<Arc<State>>, Body(bytes): Body) -> ApiRe
         .into_iter()
         .map(|u| json!({ "name": u.name, "type": u.glsl_type, "value": u.value }))
         .collect();
-    ok(json!({ "target": target.name(), "source": lobes::glsl::fragment_shader(&m, target), "uniforms": uniforms }))
+    ok(json!({
+        "target": target.name(),
+        "source": lobes::glsl::fragment_shader(&m, target),
+        "library": lobes::glsl::fragment_library(&m, target),
+        "uniforms": uniforms,
+    }))
 }

@@ -2,62 +2,14 @@
 //! errors worded as the CLI words them, the safety limits, and a server that keeps answering
 //! after a thousand malformed requests.
 
+mod support;
+
 use lobes::Material;
 use lobes::batch::{Rows, eval_rows};
 use lobes::rng::Rng;
 use serde_json::{Value, json};
-use std::io::{Read, Write};
-use std::net::{SocketAddr, TcpStream};
-use std::sync::Arc;
-use std::time::Duration;
-
-/// A server on a free port, serving from a thread of its own for the rest of the test process.
-fn server(materials: &[&str]) -> SocketAddr {
-    let sources: Vec<String> = materials.iter().map(|s| s.to_string()).collect();
-    let state = Arc::new(lobes_explore::State::new(&sources).unwrap_or_else(|e| panic!("{e}")));
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
-        rt.block_on(async move {
-            let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-            tx.send(listener.local_addr().unwrap()).unwrap();
-            lobes_explore::serve(listener, state, std::future::pending()).await.unwrap();
-        });
-    });
-    rx.recv().unwrap()
-}
-
-/// Sends raw bytes and returns (status, body); `hang_up` closes the sending side after them (the
-/// server then drops a request it has not read whole). A hand-written HTTP/1.1 exchange rather
-/// than a client library: the malformed-request test needs to send bytes no client would.
-fn raw(addr: SocketAddr, request: &[u8], hang_up: bool) -> (u16, Vec<u8>) {
-    let mut s = TcpStream::connect(addr).unwrap();
-    s.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
-    // The server may answer and close before it has read everything (a refused large body).
-    let _ = s.write_all(request);
-    if hang_up {
-        let _ = s.shutdown(std::net::Shutdown::Write);
-    }
-    let mut out = Vec::new();
-    let _ = s.read_to_end(&mut out);
-    let text = String::from_utf8_lossy(&out);
-    let status = text.split(' ').nth(1).and_then(|c| c.parse().ok()).unwrap_or(0);
-    let body = match out.windows(4).position(|w| w == b"\r\n\r\n") {
-        Some(i) => out[i + 4..].to_vec(),
-        None => Vec::new(),
-    };
-    (status, body)
-}
-
-fn request(addr: SocketAddr, method: &str, path: &str, body: &[u8]) -> (u16, Vec<u8>) {
-    let mut r = format!(
-        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n",
-        body.len()
-    )
-    .into_bytes();
-    r.extend_from_slice(body);
-    raw(addr, &r, false)
-}
+use std::net::SocketAddr;
+use support::{raw, request, server};
 
 fn get(addr: SocketAddr, path: &str) -> (u16, Value) {
     let (status, body) = request(addr, "GET", path, b"");
@@ -225,6 +177,7 @@ fn glsl_is_lobes_export_glsl_for_every_target() {
         let (status, v) = post(addr, "/api/glsl", &json!({ "material": "brushed_aluminium", "target": t.name() }));
         assert_eq!(status, 200, "{v}");
         assert_eq!(v["source"].as_str(), Some(lobes::glsl::fragment_shader(&m, t).as_str()));
+        assert_eq!(v["library"].as_str(), Some(lobes::glsl::fragment_library(&m, t).as_str()));
         let names: Vec<String> = lobes::glsl::uniforms(&m).into_iter().map(|u| u.name).collect();
         let got: Vec<&str> = v["uniforms"].as_array().unwrap().iter().map(|u| u["name"].as_str().unwrap()).collect();
         assert_eq!(got, names);
@@ -408,8 +361,11 @@ fn a_thousand_malformed_requests_leave_the_server_answering() {
 #[test]
 fn half_diff_pairs_are_the_plots_slice() {
     let addr = server(&[]);
-    let (status, v) =
-        post(addr, "/api/eval", &json!({ "material": "satin", "half_diff": { "size": [6, 4], "phi_h": 30, "phi_d": 90 } }));
+    let (status, v) = post(
+        addr,
+        "/api/eval",
+        &json!({ "material": "satin", "half_diff": { "size": [6, 4], "phi_h": 30, "phi_d": 90 } }),
+    );
     assert_eq!(status, 200, "{v}");
     let (mut wi, mut wo) = (Vec::new(), Vec::new());
     for j in 0..4 {

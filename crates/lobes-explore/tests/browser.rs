@@ -7,154 +7,227 @@
 //! Set `LOBES_BROWSER=/path/to/chromium` to use another browser; without one (no `chromium` on
 //! the PATH) the tests fail and say so: scripts/setup.sh installs it.
 
-use headless_chrome::protocol::cdp::Page::CaptureScreenshotFormatOption;
-use headless_chrome::protocol::cdp::Runtime;
-use headless_chrome::{Browser, LaunchOptions, Tab};
+mod support;
+
+use lobes::Material;
+use lobes::batch::{Rows, eval_rows};
 use serde_json::{Value, json};
-use std::ffi::OsStr;
-use std::net::SocketAddr;
-use std::sync::{Arc, Mutex};
-use std::time::Duration;
+use support::{Page, open, server};
 
-fn server(materials: &[&str]) -> SocketAddr {
-    let sources: Vec<String> = materials.iter().map(|s| s.to_string()).collect();
-    let state = Arc::new(lobes_explore::State::new(&sources).unwrap_or_else(|e| panic!("{e}")));
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
-        rt.block_on(async move {
-            let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-            tx.send(listener.local_addr().unwrap()).unwrap();
-            lobes_explore::serve(listener, state, std::future::pending()).await.unwrap();
-        });
-    });
-    rx.recv().unwrap()
+/// The batch evaluator on the page's direction lists (what `lobes eval --dirs` computes).
+fn library_eval(m: &Material, wi: &[f64], wo: &[f64]) -> Vec<f32> {
+    let n = wi.len().max(wo.len()) / 3;
+    let rows = |d, len: usize| Rows { data: d, stride: if len == 3 { 0 } else { 3 }, offset: 0 };
+    let mut f = vec![0f32; 3 * n];
+    eval_rows(m, rows(wi, wi.len()), rows(wo, wo.len()), false, &mut f).unwrap();
+    f
 }
 
-fn chromium() -> std::path::PathBuf {
-    if let Some(p) = std::env::var_os("LOBES_BROWSER") {
-        return p.into();
-    }
-    for p in ["/usr/bin/chromium", "/usr/bin/chromium-browser"] {
-        if std::path::Path::new(p).exists() {
-            return p.into();
-        }
-    }
-    panic!("no chromium found: scripts/setup.sh installs Debian's chromium (or set LOBES_BROWSER)");
+fn numbers(v: &Value) -> Vec<f64> {
+    v.as_array().unwrap_or_else(|| panic!("not a list: {v}")).iter().map(|x| x.as_f64().unwrap()).collect()
 }
 
-/// A page of the explorer at `addr` (with `hash` as its URL state), its console errors and
-/// uncaught exceptions collected.
-struct Page {
-    _browser: Browser,
-    tab: Arc<Tab>,
-    errors: Arc<Mutex<Vec<String>>>,
+fn floats(v: &Value) -> Vec<f32> {
+    numbers(v).into_iter().map(|x| x as f32).collect()
 }
 
-fn open(addr: SocketAddr, hash: &str) -> Page {
-    let args: Vec<&OsStr> = [
-        "--use-angle=swiftshader",
-        "--enable-unsafe-swiftshader",
-        "--ignore-gpu-blocklist",
-        "--no-first-run",
-        "--disable-extensions",
-    ]
-    .iter()
-    .map(OsStr::new)
-    .collect();
-    let opts = LaunchOptions::default_builder()
-        .path(Some(chromium()))
-        .sandbox(false)
-        .window_size(Some((1400, 1200)))
-        .idle_browser_timeout(Duration::from_secs(900))
-        .args(args)
-        .build()
-        .unwrap();
-    let browser = Browser::new(opts).unwrap_or_else(|e| panic!("chromium did not start: {e}"));
-    let tab = browser.new_tab().unwrap();
-    tab.set_default_timeout(Duration::from_secs(300));
-    let errors = Arc::new(Mutex::new(Vec::new()));
-    let sink = errors.clone();
-    tab.enable_runtime().unwrap();
-    tab.add_event_listener(Arc::new(move |e: &headless_chrome::protocol::cdp::types::Event| {
-        use headless_chrome::protocol::cdp::types::Event;
-        match e {
-            Event::RuntimeConsoleAPICalled(c) if c.params.Type == Runtime::ConsoleAPICalledEventTypeOption::Error => {
-                let text: Vec<String> = c.params.args.iter().map(|a| format!("{:?}", a.value)).collect();
-                sink.lock().unwrap().push(format!("console.error: {}", text.join(" ")));
-            }
-            Event::RuntimeExceptionThrown(x) => {
-                let d = &x.params.exception_details;
-                let what = d.exception.as_ref().and_then(|o| o.description.clone()).unwrap_or_else(|| d.text.clone());
-                sink.lock().unwrap().push(format!("exception: {what}"));
-            }
-            _ => {}
-        }
-    }))
-    .unwrap();
-    tab.navigate_to(&format!("http://{addr}/{hash}")).unwrap();
-    tab.wait_until_navigated().unwrap();
-    let page = Page { _browser: browser, tab, errors };
-    page.eval("await window.lobesExplore.ready; await window.lobesExplore.settled(); return null;");
-    page
+/// The active material as the page holds it (the server's completed table), read by the library.
+fn page_material(page: &Page) -> Material {
+    let m = page.eval("return window.lobesExplore.state.slots[window.lobesExplore.state.active].material;");
+    Material::from_value(&m, "the page's material").unwrap()
 }
 
-impl Page {
-    /// Runs `body` (the statements of an async function) in the page and returns its value,
-    /// passed through JSON.
-    fn eval(&self, body: &str) -> Value {
-        let expr = format!("(async () => JSON.stringify(await (async () => {{ {body} }})()))()");
-        let r = self
-            .tab
-            .call_method(Runtime::Evaluate {
-                expression: expr,
-                return_by_value: Some(true),
-                await_promise: Some(true),
-                generate_preview: None,
-                silent: None,
-                include_command_line_api: None,
-                user_gesture: None,
-                object_group: None,
-                context_id: None,
-                throw_on_side_effect: None,
-                timeout: None,
-                disable_breaks: None,
-                repl_mode: None,
-                allow_unsafe_eval_blocked_by_csp: None,
-                unique_context_id: None,
-                serialization_options: None,
-            })
-            .unwrap_or_else(|e| panic!("evaluating {body:?}: {e}"));
-        if let Some(d) = r.exception_details {
-            let what = d.exception.and_then(|o| o.description).unwrap_or(d.text);
-            panic!("evaluating {body:?} threw: {what}; page errors {:?}", self.errors());
-        }
-        match r.result.value {
-            Some(Value::String(s)) => serde_json::from_str(&s).unwrap(),
-            other => panic!("evaluating {body:?}: no value ({other:?}); page errors {:?}", self.errors()),
-        }
-    }
-
-    fn errors(&self) -> Vec<String> {
-        self.errors.lock().unwrap().clone()
-    }
-
-    fn screenshot(&self, name: &str) {
-        let Some(dir) = std::env::var_os("LOBES_EXPLORE_SHOTS") else { return };
-        let png = self.tab.capture_screenshot(CaptureScreenshotFormatOption::Png, None, None, true).unwrap();
-        let path = std::path::Path::new(&dir).join(name);
-        lobes::io::write_bytes_atomic(&path, &png).unwrap();
+/// Every plot's numbers are the library's for the page's own directions: the polar plots, the 3D
+/// lobe (the server's hemisphere grid), the theta_h / theta_d slice and the albedo curve.
+fn assert_plots_are_the_librarys(page: &Page) {
+    let m = page_material(page);
+    let v = page.eval(
+        "const s = window.lobesExplore.state; return { polar: s.polar[s.active], lobe: s.lobe, albedo: s.albedo[s.active], view: s.view };",
+    );
+    let (wi, wo) = (numbers(&v["polar"]["wi"]), numbers(&v["polar"]["wo"]));
+    assert_eq!(wo.len(), 2 * 181 * 3);
+    assert_eq!(floats(&v["polar"]["f"]), library_eval(&m, &wi, &wo), "polar plots");
+    let grid = lobes_explore::api::hemisphere_grid(32, 64);
+    assert_eq!(floats(&v["lobe"]["f"]), library_eval(&m, &numbers(&v["lobe"]["wi"]), &grid), "3D lobe");
+    let a = &v["albedo"];
+    let phi = v["view"]["phi_i"].as_f64().unwrap();
+    for (k, t) in numbers(&a["theta_o"]).into_iter().enumerate() {
+        let e = lobes::albedo::albedo_at(&m, t, phi, a["samples"].as_u64().unwrap() as usize, 0);
+        assert_eq!(floats(&a["mean"][k]), e.mean.to_array(), "albedo at {t}");
+        assert_eq!(floats(&a["stderr"][k]), e.stderr.to_array(), "albedo error at {t}");
     }
 }
 
 #[test]
-fn debug_lit() {
+fn the_page_loads_cleanly_and_every_presets_shader_compiles() {
+    let addr = server(&[]);
+    let page = open(addr, "");
+    assert_eq!(page.errors(), Vec::<String>::new());
+    let status = page.eval("return document.getElementById('status').textContent;");
+    assert!(status.as_str().unwrap().starts_with("views updated"), "{status}");
+    page.screenshot("explore-page.png");
+    let failures = page.eval(
+        "const out = {}; for (const name of Object.keys(window.lobesExplore.state.presets)) { \
+           const r = await fetch('/api/glsl', { method: 'POST', body: JSON.stringify({ material: name, target: 'gles300' }) }); \
+           const g = await r.json(); const t = performance.now(); \
+           out[name] = { error: r.ok ? window.lobesExplore.compile(g.library) : g.error.text, ms: performance.now() - t }; } \
+         return out;",
+    );
+    let presets = lobes::presets::all();
+    assert_eq!(failures.as_object().unwrap().len(), presets.len());
+    for p in presets {
+        let r = &failures[&p.name];
+        println!("{}: compiled and linked in {:.0} ms", p.name, r["ms"].as_f64().unwrap());
+        assert_eq!(r["error"], Value::Null, "{}: {}", p.name, r["error"]);
+    }
+    assert_eq!(page.errors(), Vec::<String>::new());
+}
+
+#[test]
+fn after_a_slider_change_the_plots_show_the_librarys_numbers() {
+    let addr = server(&[]);
+    let page = open(addr, "");
+    assert_plots_are_the_librarys(&page);
+    let before = page.eval("return window.lobesExplore.state.slots[0].material.alpha_x;");
+    // Move the alpha_x slider as a user would: a new value and an input event.
+    page.eval(
+        "const r = document.querySelector('input[type=range][aria-label=alpha_x]'); r.value = '300'; \
+         r.dispatchEvent(new Event('input')); await window.lobesExplore.settled(); return null;",
+    );
+    let after = page.eval("return window.lobesExplore.state.slots[0].material.alpha_x;");
+    assert_ne!(before, after);
+    let shown =
+        page.eval("return Number(document.querySelector('input[type=number][aria-label=\"alpha_x value\"]').value);");
+    assert_eq!(shown, after);
+    assert_plots_are_the_librarys(&page);
+    // The text box and the URL follow.
+    let text = page.eval("return document.getElementById('text').value;");
+    let m: Value = serde_json::from_str(text.as_str().unwrap()).unwrap();
+    assert_eq!(m["alpha_x"], after);
+    let hash = page.eval("return decodeURIComponent(location.hash.slice(1));");
+    let state: Value = serde_json::from_str(hash.as_str().unwrap()).unwrap();
+    assert_eq!(state["slots"][0]["alpha_x"], after);
+    assert_eq!(page.errors(), Vec::<String>::new());
+}
+
+#[test]
+fn a_bad_material_shows_its_error_and_the_page_keeps_working() {
+    let addr = server(&[]);
+    let page = open(addr, "");
+    let bad = r#"{"model": "ward", "alpha_x": -1}"#;
+    let shown = page.eval(&format!(
+        "const t = document.getElementById('text'); t.value = {}; t.dispatchEvent(new Event('input')); \
+         await window.lobesExplore.settled(); const e = document.getElementById('error'); \
+         return {{ hidden: e.hidden, text: e.textContent }};",
+        serde_json::to_string(bad).unwrap()
+    ));
+    let cli = Material::from_source(bad).unwrap_err().to_string();
+    assert_eq!(shown, json!({ "hidden": false, "text": cli }));
+    // The views keep the last good material; a preset picked next clears the error.
+    page.eval(
+        "const p = document.getElementById('preset'); p.value = 'satin'; p.dispatchEvent(new Event('change')); \
+         await window.lobesExplore.settled(); return null;",
+    );
+    let shown = page.eval("const e = document.getElementById('error'); return { hidden: e.hidden, model: window.lobesExplore.state.slots[0].material.model };");
+    assert_eq!(shown, json!({ "hidden": true, "model": "ashikhmin_shirley" }));
+    assert_plots_are_the_librarys(&page);
+    assert_eq!(page.errors(), Vec::<String>::new());
+}
+
+#[test]
+fn compared_materials_come_back_from_the_link() {
+    let addr = server(&[]);
+    let state = json!({ "slots": ["satin", { "model": "ward", "alpha_x": 0.1, "alpha_y": 0.4 }], "active": 1, "view": { "theta_i": 30, "phi_i": 40 } });
+    let hash = format!("#{}", urlencode(&state.to_string()));
+    let page = open(addr, &hash);
+    let v = page.eval(
+        "const s = window.lobesExplore.state; return { n: s.slots.length, active: s.active, polar: s.polar.length, albedo: s.albedo.length, theta: s.view.theta_i };",
+    );
+    assert_eq!(v, json!({ "n": 2, "active": 1, "polar": 2, "albedo": 2, "theta": 30 }));
+    assert_plots_are_the_librarys(&page);
+    page.screenshot("explore-compare.png");
+    assert_eq!(page.errors(), Vec::<String>::new());
+}
+
+fn urlencode(s: &str) -> String {
+    s.bytes()
+        .map(|b| match b {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'_' | b'.' | b'~' => (b as char).to_string(),
+            _ => format!("%{b:02X}"),
+        })
+        .collect()
+}
+
+/// `lobes render` of the lit view's scene: the page's sphere, camera and point light, the page's
+/// material, direct lighting, 512 x 512, box filter.
+fn cpu_render(material: &Value, light: [f64; 3], spp: u32) -> lobes_render::film::Image {
+    let mut scene: toml::Table = toml::from_str(&format!(
+        "[film]\nwidth = 512\nheight = 512\nfilter = \"box\"\n[render]\nspp = {spp}\nintegrator = \"direct\"\n\
+         [camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nup = [0, 1, 0]\nfov = 30\n\
+         [[lights]]\ntype = \"point\"\nposition = [{}, {}, {}]\nintensity = 25\n\
+         [[shapes]]\ntype = \"sphere\"\nradius = 1\n",
+        light[0] * 5.0,
+        light[1] * 5.0,
+        light[2] * 5.0
+    ))
+    .unwrap();
+    let m = toml::Value::try_from(material).unwrap();
+    scene["shapes"].as_array_mut().unwrap()[0].as_table_mut().unwrap().insert("material".into(), m);
+    let text = toml::to_string(&scene).unwrap();
+    let s = lobes_render::scene_file::from_str(&text, "lit-view.toml", std::path::Path::new("."))
+        .unwrap_or_else(|e| panic!("{e}\n{text}"));
+    lobes_render::render::render(&s, &|_, _| {}, &std::sync::atomic::AtomicBool::new(false)).image
+}
+
+#[test]
+fn after_a_slider_change_the_lit_sphere_matches_lobes_render() {
     let addr = server(&[]);
     let page = open(addr, "");
     let v = page.eval(
-        "const s = window.lobesExplore.state; const px = window.lobesExplore.readLinear(); let m = 0; for (const x of px) m = Math.max(m, x); return { max: m, errors: document.getElementById('status').textContent, glsl: !!s.slots[0].glsl };",
+        "const r = document.querySelector('input[type=range][aria-label=alpha_y]'); r.value = '520'; \
+         r.dispatchEvent(new Event('input')); await window.lobesExplore.settled(); \
+         const s = window.lobesExplore.state; s.view.light = [0.3, 0.5, Math.sqrt(1 - 0.34)]; window.lobesExplore.drawLit(); \
+         return { material: s.slots[0].material, light: s.view.light, pixels: Array.from(window.lobesExplore.readLinear()) };",
     );
-    println!("{v}");
-    println!("{:?}", page.errors());
-    let _ = json!(null);
+    let light: Vec<f64> = numbers(&v["light"]);
+    let gpu = numbers(&v["pixels"]);
+    let cpu = cpu_render(&v["material"], [light[0], light[1], light[2]], 16);
+    let lum = |r: f64, g: f64, b: f64| 0.2126 * r + 0.7152 * g + 0.0722 * b;
+    // Page rows run bottom to top, the film's top to bottom.
+    let at_gpu = |x: usize, y: usize| {
+        let k = 4 * ((511 - y) * 512 + x);
+        lum(gpu[k], gpu[k + 1], gpu[k + 2])
+    };
+    let at_cpu = |x: usize, y: usize| {
+        let p = cpu.pixels[y * 512 + x];
+        lum(p.x as f64, p.y as f64, p.z as f64)
+    };
+    let max = (0..512 * 512).map(|k| at_cpu(k % 512, k / 512)).fold(0.0, f64::max);
+    let mut diffs = Vec::new();
+    for y in 2..510 {
+        for x in 2..510 {
+            // Pixels the sphere covers whole, 2 pixels from its outline (a pixel-centre sample
+            // against a box-filtered one differ there by coverage, not shading).
+            let inside = (y - 2..=y + 2).all(|j| (x - 2..=x + 2).all(|i| at_cpu(i, j) > 0.0 && at_gpu(i, j) > 0.0));
+            if inside {
+                diffs.push((at_gpu(x, y) - at_cpu(x, y)).abs() / max);
+            }
+        }
+    }
+    diffs.sort_by(f64::total_cmp);
+    let q = |p: f64| diffs[((diffs.len() - 1) as f64 * p) as usize];
+    println!(
+        "{} pixels compared; |GPU - CPU| / max: median {:.2e}, 99% {:.2e}, max {:.2e}",
+        diffs.len(),
+        q(0.5),
+        q(0.99),
+        q(1.0)
+    );
+    assert!(diffs.len() > 40_000, "{} pixels", diffs.len());
+    // The tolerance: half the pixels within 1e-4 of the peak, 99% within 1e-3 (f32 shading
+    // against f32 shading: measured 4e-8 and 5e-7), every pixel within 10% (the box filter's
+    // 16 samples average the highlight's steepest gradients; measured 4%).
+    assert!(q(0.5) < 1e-4 && q(0.99) < 1e-3 && q(1.0) < 0.1, "{:e} {:e} {:e}", q(0.5), q(0.99), q(1.0));
+    assert_ne!(v["material"]["alpha_y"], json!(0.22), "the slider moved alpha_y");
+    page.screenshot("explore-lit.png");
 }

@@ -1,7 +1,8 @@
 // lobes explore: the page. It computes no reflectance of its own: every value it plots comes from
 // the server's API (the lobes library, as the CLI calls it), and the lit view runs the project's
-// GLSL library (the fragment shader of `lobes export-glsl --target gles300`, from /api/glsl) with
-// the material's uniforms as the API lists them. This file draws, and keeps the page's state in
+// GLSL library (`lobes::glsl::fragment_library` for the gles300 target, from /api/glsl: the
+// library, the material's uniforms as the API lists them, and `lobes_shade`, the shading of `lobes
+// export-glsl`) under a main that ray-casts the object. This file draws, and keeps the page's state in
 // the URL.
 
 const MAX_SLOTS = 4;
@@ -684,35 +685,54 @@ function multiply(a, b) {
   return o;
 }
 
-function rotationX(a) {
-  const c = Math.cos(a), s = Math.sin(a);
-  return [1, 0, 0, 0, 0, c, s, 0, 0, -s, c, 0, 0, 0, 0, 1];
-}
 
 // ---- The lit view ----
 
-// World-space position, normal and tangent for the exported fragment shader; the tangent turned
-// about the normal by the rotation slider.
-const LIT_VS = `#version 300 es
-layout(location = 0) in vec3 a_position;
-layout(location = 1) in vec3 a_normal;
-layout(location = 2) in vec3 a_tangent;
-uniform mat4 u_view_proj;
-uniform mat4 u_model;
+// The lit view's main, after the library: a camera ray per pixel centre (as `lobes render`
+// shoots them, through the same camera), intersected with the object analytically, and the
+// point's shading from `lobes_shade`. Objects: 0, the unit sphere at the origin with the uv
+// tangent (along the parallels about +z, the axis toward the camera); 1, the unit disc through
+// the origin with normal u_disc_normal and concentric tangents. Misses are black.
+const LIT_MAIN = `
+uniform vec2 u_viewport_origin;
+uniform vec2 u_viewport_size;
+uniform vec3 u_camera_right;
+uniform vec3 u_camera_up;
+uniform vec3 u_camera_forward;
+uniform int u_object;
+uniform vec3 u_disc_normal;
 uniform float u_rotation;
-out vec3 v_position;
-out vec3 v_normal;
-out vec3 v_tangent;
+out vec4 frag_color;
 void main() {
-  vec4 p = u_model * vec4(a_position, 1.0);
-  vec3 n = normalize(mat3(u_model) * a_normal);
-  vec3 t = mat3(u_model) * a_tangent;
-  vec3 b = cross(n, t);
-  v_position = p.xyz;
-  v_normal = n;
-  v_tangent = cos(u_rotation) * t + sin(u_rotation) * b;
-  gl_Position = u_view_proj * p;
-}`;
+  vec2 ndc = 2.0 * (gl_FragCoord.xy - u_viewport_origin) / u_viewport_size - 1.0;
+  vec3 o = camera_position;
+  vec3 d = normalize(u_camera_forward + ndc.x * u_camera_right + ndc.y * u_camera_up);
+  vec3 p;
+  vec3 n;
+  vec3 t;
+  if (u_object == 0) {
+    float b = dot(o, d);
+    float disc = b * b - (dot(o, o) - 1.0);
+    if (disc < 0.0) { frag_color = vec4(0.0, 0.0, 0.0, 1.0); return; }
+    float s = -b - sqrt(disc);
+    if (s <= 0.0) { frag_color = vec4(0.0, 0.0, 0.0, 1.0); return; }
+    p = o + s * d;
+    n = normalize(p);
+    t = vec3(-p.y, p.x, 0.0);
+  } else {
+    float dn = dot(d, u_disc_normal);
+    float s = -dot(o, u_disc_normal) / dn;
+    p = o + s * d;
+    if (!(s > 0.0) || dot(p, p) > 1.0) { frag_color = vec4(0.0, 0.0, 0.0, 1.0); return; }
+    // The side facing the camera.
+    n = dn < 0.0 ? u_disc_normal : -u_disc_normal;
+    t = cross(u_disc_normal, p);
+  }
+  vec3 bt = cross(n, t);
+  t = cos(u_rotation) * t + sin(u_rotation) * bt;
+  frag_color = vec4(lobes_shade(p, n, t), 1.0);
+}
+`;
 
 // Linear radiance times 2^exposure, encoded as sRGB for the screen.
 const SHOW_VS = `#version 300 es
@@ -734,67 +754,7 @@ void main() {
   colour = vec4(srgb(c), 1.0);
 }`;
 
-const lit = { gl: null, programs: new Map(), meshes: {}, target: null, show: null, frames: 0 };
-
-function sphereMesh(nt, np) {
-  const pos = [], nor = [], tan = [], idx = [];
-  for (let j = 0; j <= nt; j++) {
-    const t = (j / nt) * Math.PI;
-    for (let k = 0; k <= np; k++) {
-      const p = (k / np) * 2 * Math.PI;
-      const d = spherical(t, p);
-      pos.push(...d);
-      nor.push(...d);
-      // dp/du: azimuthal about +z, the axis toward the camera (the race scene's sphere).
-      tan.push(-Math.sin(p), Math.cos(p), 0);
-    }
-  }
-  for (let j = 0; j < nt; j++) {
-    for (let k = 0; k < np; k++) {
-      const a = j * (np + 1) + k, b = a + np + 1;
-      idx.push(a, b, a + 1, a + 1, b, b + 1);
-    }
-  }
-  return { pos, nor, tan, idx };
-}
-
-function discMesh(nr, np) {
-  const pos = [0, 0, 0], nor = [0, 0, 1], tan = [1, 0, 0], idx = [];
-  for (let j = 1; j <= nr; j++) {
-    for (let k = 0; k < np; k++) {
-      const p = (k / np) * 2 * Math.PI, r = j / nr;
-      pos.push(r * Math.cos(p), r * Math.sin(p), 0);
-      nor.push(0, 0, 1);
-      // Concentric tangents: along the circles about the centre.
-      tan.push(-Math.sin(p), Math.cos(p), 0);
-    }
-  }
-  for (let k = 0; k < np; k++) idx.push(0, 1 + k, 1 + ((k + 1) % np));
-  for (let j = 1; j < nr; j++) {
-    for (let k = 0; k < np; k++) {
-      const a = 1 + (j - 1) * np + k, b = 1 + (j - 1) * np + ((k + 1) % np);
-      idx.push(a, a + np, b, b, a + np, b + np);
-    }
-  }
-  return { pos, nor, tan, idx };
-}
-
-function upload(gl, mesh) {
-  const vao = gl.createVertexArray();
-  gl.bindVertexArray(vao);
-  [mesh.pos, mesh.nor, mesh.tan].forEach((data, loc) => {
-    const b = gl.createBuffer();
-    gl.bindBuffer(gl.ARRAY_BUFFER, b);
-    gl.bufferData(gl.ARRAY_BUFFER, new Float32Array(data), gl.STATIC_DRAW);
-    gl.enableVertexAttribArray(loc);
-    gl.vertexAttribPointer(loc, 3, gl.FLOAT, false, 0, 0);
-  });
-  const ib = gl.createBuffer();
-  gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, ib);
-  gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, new Uint32Array(mesh.idx), gl.STATIC_DRAW);
-  gl.bindVertexArray(null);
-  return { vao, count: mesh.idx.length };
-}
+const lit = { gl: null, programs: new Map(), target: null, show: null, frames: 0 };
 
 function initLit() {
   const c = $('lit');
@@ -802,8 +762,7 @@ function initLit() {
   if (!gl) throw new Error('this browser has no WebGL 2');
   if (!gl.getExtension('EXT_color_buffer_float')) throw new Error('this browser cannot render to float textures (EXT_color_buffer_float)');
   lit.gl = gl;
-  lit.meshes.sphere = upload(gl, sphereMesh(128, 256));
-  lit.meshes.disc = upload(gl, discMesh(64, 256));
+  lit.vao = gl.createVertexArray();
   // Linear radiance in a float target; the show pass exposes and encodes it.
   const tex = gl.createTexture();
   gl.bindTexture(gl.TEXTURE_2D, tex);
@@ -812,13 +771,9 @@ function initLit() {
   // incomplete and read as black.
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
-  const depth = gl.createRenderbuffer();
-  gl.bindRenderbuffer(gl.RENDERBUFFER, depth);
-  gl.renderbufferStorage(gl.RENDERBUFFER, gl.DEPTH_COMPONENT24, c.width, c.height);
   const fb = gl.createFramebuffer();
   gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
   gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex, 0);
-  gl.framebufferRenderbuffer(gl.FRAMEBUFFER, gl.DEPTH_ATTACHMENT, gl.RENDERBUFFER, depth);
   gl.bindFramebuffer(gl.FRAMEBUFFER, null);
   lit.target = { tex, fb };
   lit.show = program(gl, SHOW_VS, SHOW_FS);
@@ -840,12 +795,12 @@ function initLit() {
   c.onpointerup = () => (dragging = false);
 }
 
-// The program for a fragment shader source, compiled once.
-function litProgram(source) {
-  let p = lit.programs.get(source);
+// The program for a material's fragment library, compiled once.
+function litProgram(library) {
+  let p = lit.programs.get(library);
   if (!p) {
-    p = program(lit.gl, LIT_VS, source);
-    lit.programs.set(source, p);
+    p = program(lit.gl, SHOW_VS, library + LIT_MAIN);
+    lit.programs.set(library, p);
   }
   return p;
 }
@@ -882,18 +837,19 @@ function drawLit() {
   gl.bindFramebuffer(gl.FRAMEBUFFER, lit.target.fb);
   gl.viewport(0, 0, c.width, c.height);
   gl.clearColor(0, 0, 0, 1);
-  gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
-  gl.enable(gl.DEPTH_TEST);
+  gl.clear(gl.COLOR_BUFFER_BIT);
   const light = v.light.map((x) => x * LIGHT_DISTANCE);
-  const model = v.object === 'disc' ? rotationX(-60 * deg) : [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1];
-  const mesh = lit.meshes[v.object] || lit.meshes.sphere;
+  // The camera's basis (scenes/bench-sphere.toml's camera: +y up, looking at the origin).
+  const forward = normalise(sub([0, 0, 0], CAMERA));
+  const right = normalise(cross(forward, [0, 1, 0]));
+  const up = cross(right, forward);
   const errors = [];
   viewports(state.slots.length, c.width, c.height).forEach(([x, y, w, h], i) => {
     const s = state.slots[i];
     if (!s.glsl) return;
     let p;
     try {
-      p = litProgram(s.glsl.source);
+      p = litProgram(s.glsl.library);
     } catch (e) {
       errors.push(`material ${i + 1}: ${e.message}`);
       return;
@@ -901,11 +857,15 @@ function drawLit() {
     gl.viewport(x, y, w, h);
     gl.useProgram(p);
     // 30 degrees across the width of the viewport.
-    const aspect = w / h;
-    const fovY = (2 * Math.atan(Math.tan((FOV_DEG * deg) / 2) / aspect)) / deg;
-    const vp = multiply(perspective(fovY, aspect, 0.1, 100), lookAt(CAMERA, [0, 0, 0], [0, 1, 0]));
-    gl.uniformMatrix4fv(gl.getUniformLocation(p, 'u_view_proj'), false, vp);
-    gl.uniformMatrix4fv(gl.getUniformLocation(p, 'u_model'), false, model);
+    const tx = Math.tan((FOV_DEG * deg) / 2), ty = (tx * h) / w;
+    gl.uniform2fv(gl.getUniformLocation(p, 'u_viewport_origin'), [x, y]);
+    gl.uniform2fv(gl.getUniformLocation(p, 'u_viewport_size'), [w, h]);
+    gl.uniform3fv(gl.getUniformLocation(p, 'u_camera_right'), right.map((c) => c * tx));
+    gl.uniform3fv(gl.getUniformLocation(p, 'u_camera_up'), up.map((c) => c * ty));
+    gl.uniform3fv(gl.getUniformLocation(p, 'u_camera_forward'), forward);
+    gl.uniform1i(gl.getUniformLocation(p, 'u_object'), v.object === 'disc' ? 1 : 0);
+    // The disc turned 60 degrees about x, toward the camera's top.
+    gl.uniform3fv(gl.getUniformLocation(p, 'u_disc_normal'), [0, Math.sin(60 * deg), Math.cos(60 * deg)]);
     gl.uniform1f(gl.getUniformLocation(p, 'u_rotation'), v.rotation * deg);
     gl.uniform3fv(gl.getUniformLocation(p, 'light_position'), light);
     gl.uniform3fv(gl.getUniformLocation(p, 'light_intensity'), [LIGHT_INTENSITY, LIGHT_INTENSITY, LIGHT_INTENSITY]);
@@ -916,13 +876,11 @@ function drawLit() {
       else if (u.type === 'float') gl.uniform1f(loc, u.value[0]);
       else gl.uniform3fv(loc, u.value);
     }
-    gl.bindVertexArray(mesh.vao);
-    gl.drawElements(gl.TRIANGLES, mesh.count, gl.UNSIGNED_INT, 0);
+    gl.bindVertexArray(lit.vao);
+    gl.drawArrays(gl.TRIANGLES, 0, 3);
   });
-  gl.bindVertexArray(null);
   gl.bindFramebuffer(gl.FRAMEBUFFER, null);
   gl.viewport(0, 0, c.width, c.height);
-  gl.disable(gl.DEPTH_TEST);
   gl.useProgram(lit.show);
   gl.activeTexture(gl.TEXTURE0);
   gl.bindTexture(gl.TEXTURE_2D, lit.target.tex);
@@ -1180,13 +1138,27 @@ window.lobesExplore = {
   },
   readLinear,
   drawLit,
-  compile: (source) => {
+  // Compiles and links a material's fragment library under the lit view's main.
+  compile: (library) => {
     try {
-      litProgram(source);
+      litProgram(library);
       return null;
     } catch (e) {
       return e.message;
     }
   },
   polarDirs,
+  // Frames per second of the lit view: `frames` redraws, each waited for by reading a pixel back.
+  frameRate: (frames) => {
+    const gl = lit.gl;
+    const px = new Uint8Array(4);
+    drawLit();
+    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
+    const t = performance.now();
+    for (let i = 0; i < frames; i++) {
+      drawLit();
+      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
+    }
+    return (frames * 1000) / (performance.now() - t);
+  },
 };

@@ -270,14 +270,13 @@ pub fn pdf_call(material: &Material) -> String {
     format!("{}_pdf(M, wo, wi)", material.info().name)
 }
 
-/// A self-contained fragment shader for `material` on `target`: the library, the material's
-/// [`uniforms`], a point light (`light_position`, `light_intensity`) and `camera_position`
-/// (world space), the world-space inputs `v_position`, `v_normal` and `v_tangent` from the vertex
-/// shader, and `frag_color` = f Li cos_i with Li = light_intensity / distance^2 (linear radiance,
-/// alpha 1). A comment block lists every uniform with its value; desktop targets also set the
-/// values as initialisers. On Vulkan the uniforms are the members of one std140 block,
-/// `LobesUniforms` at set 0, binding 0, in the listed order; inputs and output have locations.
-pub fn fragment_shader(material: &Material, target: Target) -> String {
+/// The first part of [`fragment_shader`]: the preamble, the comment block, the library, the
+/// uniforms, `<Struct> lobes_material()` (the material built from its uniforms) and
+/// `vec3 lobes_shade(vec3 position, vec3 normal, vec3 tangent)`: f Li max(0, cos_i) at a
+/// world-space point lit by the point light and seen from `camera_position`, the frame from the
+/// normal and tangent as `lobes render` builds it. A front end that places its own geometry (the
+/// explorer ray-casts its sphere) appends a `main` that calls `lobes_shade`.
+pub fn fragment_library(material: &Material, target: Target) -> String {
     let mut b = Builder::new(Mode::Uniforms);
     let expr = material_expr(&mut b, material);
     let info = material.info();
@@ -325,6 +324,39 @@ pub fn fragment_shader(material: &Material, target: Target) -> String {
             }
         }
     }
+    let _ = write!(
+        s,
+        "\n// The material from its uniforms.\n{name} lobes_material() {{\n    return {expr};\n}}\n\n\
+         // f Li max(0, cos_i) at a world-space point with its normal and tangent, lit by the point\n\
+         // light and seen from the camera.\n\
+         vec3 lobes_shade(vec3 position, vec3 normal, vec3 tangent) {{\n\
+         \x20   LobesFrame frame = lobes_frame_from_normal_tangent_or_fallback(normal, tangent);\n\
+         \x20   vec3 to_light = light_position - position;\n\
+         \x20   float dist2 = dot(to_light, to_light);\n\
+         \x20   vec3 wi = lobes_to_local(frame, to_light * (1.0 / sqrt(dist2)));\n\
+         \x20   vec3 wo = lobes_to_local(frame, lobes_normalize(camera_position - position));\n\
+         \x20   {name} M = lobes_material();\n\
+         \x20   vec3 f = {call};\n\
+         \x20   return f * (light_intensity / dist2) * max(wi.z, 0.0);\n\
+         }}\n",
+        name = struct_name(material),
+        call = eval_call(material)
+    );
+    s
+}
+
+/// A self-contained fragment shader for `material` on `target`: the library, the material's
+/// [`uniforms`], a point light (`light_position`, `light_intensity`) and `camera_position`
+/// (world space), the world-space inputs `v_position`, `v_normal` and `v_tangent` from the vertex
+/// shader, and `frag_color` = f Li cos_i with Li = light_intensity / distance^2 (linear radiance,
+/// alpha 1). A comment block lists every uniform with its value; desktop targets also set the
+/// values as initialisers. On Vulkan the uniforms are the members of one std140 block,
+/// `LobesUniforms` at set 0, binding 0, in the listed order; inputs and output have locations.
+///
+/// It is [`fragment_library`] followed by the inputs, the output and a `main` that calls
+/// `lobes_shade(v_position, v_normal, v_tangent)`.
+pub fn fragment_shader(material: &Material, target: Target) -> String {
+    let mut s = fragment_library(material, target);
     // GLSL 3.30 and ES 3.00 take no locations on fragment inputs; the program links them by name.
     let (loc_in, loc_out) = match target {
         Target::Gl330 | Target::Gles300 => (["", "", ""], "layout(location = 0) "),
@@ -337,21 +369,7 @@ pub fn fragment_shader(material: &Material, target: Target) -> String {
         "\n{}in vec3 v_position;\n{}in vec3 v_normal;\n{}in vec3 v_tangent;\n{loc_out}out vec4 frag_color;\n\n",
         loc_in[0], loc_in[1], loc_in[2]
     );
-    let _ = write!(
-        s,
-        "void main() {{\n\
-         \x20   LobesFrame frame = lobes_frame_from_normal_tangent_or_fallback(v_normal, v_tangent);\n\
-         \x20   vec3 to_light = light_position - v_position;\n\
-         \x20   float dist2 = dot(to_light, to_light);\n\
-         \x20   vec3 wi = lobes_to_local(frame, to_light * (1.0 / sqrt(dist2)));\n\
-         \x20   vec3 wo = lobes_to_local(frame, lobes_normalize(camera_position - v_position));\n\
-         \x20   {} M = {expr};\n\
-         \x20   vec3 f = {};\n\
-         \x20   frag_color = vec4(f * (light_intensity / dist2) * max(wi.z, 0.0), 1.0);\n\
-         }}\n",
-        struct_name(material),
-        eval_call(material)
-    );
+    s.push_str("void main() {\n    frag_color = vec4(lobes_shade(v_position, v_normal, v_tangent), 1.0);\n}\n");
     s
 }
 

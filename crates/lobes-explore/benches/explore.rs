@@ -1,0 +1,51 @@
+//! The explorer's speed: frames per second of the lit sphere (512 x 512, point light) for every
+//! analytic preset in headless Chromium on SwiftShader, and the time an API eval of 65,536 pairs
+//! (the 3D lobe's largest grid) takes to answer, request sent to response read, over loopback.
+//! Medians of repeated runs; `cargo bench -p lobes-explore` (docs/explore.md quotes it).
+
+#[path = "../tests/support/mod.rs"]
+mod support;
+
+use std::time::Instant;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let addr = support::server(&[]);
+    let body = serde_json::json!({ "material": "brushed_aluminium", "wi": [0.3, 0.2, 0.93], "wo": { "hemisphere": [256, 256] } })
+        .to_string();
+    let times: Vec<f64> = (0..41)
+        .map(|_| {
+            let t = Instant::now();
+            let (status, answer) = support::request(addr, "POST", "/api/eval", body.as_bytes());
+            assert!(status == 200 && answer.len() > 1 << 20, "status {status}");
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .skip(1)
+        .collect();
+    println!(
+        "API eval of 65536 pairs (brushed_aluminium): median {:.2} ms over {} requests",
+        median(times.clone()),
+        times.len()
+    );
+
+    let page = support::open(addr, "");
+    println!("lit sphere, 512 x 512, point light, SwiftShader: frames per second (median of 5 runs of 20 frames)");
+    let mut worst = f64::INFINITY;
+    for p in lobes::presets::all() {
+        let v = page.eval(&format!(
+            "const p = document.getElementById('preset'); p.value = {:?}; p.dispatchEvent(new Event('change')); \
+             await window.lobesExplore.settled(); const out = []; \
+             for (let i = 0; i < 5; i++) out.push(window.lobesExplore.frameRate(20)); return out;",
+            p.name
+        ));
+        let fps = median(v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect());
+        worst = worst.min(fps);
+        println!("  {:28} {:16} {fps:6.1} fps", p.name, p.value["model"].as_str().unwrap_or(""));
+    }
+    println!("slowest preset: {worst:.1} fps");
+    assert!(page.errors().is_empty(), "{:?}", page.errors());
+}
