@@ -494,7 +494,7 @@ function drawPolar() {
   const g = c.getContext('2d');
   g.clearRect(0, 0, c.width, c.height);
   const R = 140;
-  const centres = [[165, 170], [475, 170]];
+  const centres = [[165, 175], [475, 175]];
   let max = 0;
   for (const d of state.polar) for (let k = 0; k < 2 * POLAR_STEPS; k++) max = Math.max(max, lum(d.f, k));
   const radius = (x) => {
