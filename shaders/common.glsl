@@ -93,14 +93,10 @@ float lobes_log2(float x) {
     float series = 1.0 + s2 * (0.333333343 + s2 * (0.200000003 + s2 * (0.142857149 + s2 * 0.111111112)));
     float ln_m = 2.0 * s * series;
     float r = ln_m * LOBES_LOG2_E + float(e) - (sub ? 23.0 : 0.0);
-    if (x == 0.0) {
-        return -lobes_infinity();
-    } else if (lobes_is_nan(x) || x < 0.0) {
-        return lobes_nan();
-    } else if (lobes_is_inf(x)) {
-        return lobes_infinity();
-    }
-    return r;
+    // The special cases as selects, in reverse order of precedence (see lobes_pow).
+    r = lobes_is_inf(x) ? lobes_infinity() : r;
+    r = lobes_is_nan(x) || x < 0.0 ? lobes_nan() : r;
+    return x == 0.0 ? -lobes_infinity() : r;
 }
 
 // 2^x; results below the smallest normal float flush to 0 (math.rs exp2).
@@ -122,14 +118,10 @@ float lobes_exp2(float x) {
     float s1 = intBitsToFloat((half_ii + 127) << 23);
     float s2 = intBitsToFloat(max(ii - half_ii + 127, 0) << 23);
     float r = p * s1 * s2;
-    if (lobes_is_nan(x)) {
-        return lobes_nan();
-    } else if (x < -126.0) {
-        return 0.0;
-    } else if (x >= 128.0) {
-        return lobes_infinity();
-    }
-    return r;
+    // The special cases as selects, in reverse order of precedence (see lobes_pow).
+    r = x >= 128.0 ? lobes_infinity() : r;
+    r = x < -126.0 ? 0.0 : r;
+    return lobes_is_nan(x) ? lobes_nan() : r;
 }
 
 // e^x (math.rs exp).
@@ -139,12 +131,11 @@ float lobes_exp(float x) {
 
 // x^y for x >= 0 and y >= 0, with 0^0 = 1 and 0^y = 0 for y > 0 (math.rs pow).
 float lobes_pow(float x, float y) {
-    if (y == 0.0) {
-        return 1.0;
-    } else if (x <= 0.0) {
-        return 0.0;
-    }
-    return lobes_exp2(y * lobes_log2(x));
+    // Both branches' values are computed and one selected: divergent branches cost more than
+    // the arithmetic on software rasterisers (SwiftShader: 19 against 34 frames/s for Phong).
+    float r = lobes_exp2(y * lobes_log2(x));
+    r = x <= 0.0 ? 0.0 : r;
+    return y == 0.0 ? 1.0 : r;
 }
 
 // x^5, the Schlick Fresnel power (math.rs pow5).

@@ -846,6 +846,7 @@ function drawLit() {
   const errors = [];
   viewports(state.slots.length, c.width, c.height).forEach(([x, y, w, h], i) => {
     const s = state.slots[i];
+    if (s.glslError) errors.push(`material ${i + 1} is not drawn: ${s.glslError}`);
     if (!s.glsl) return;
     let p;
     try {
