@@ -231,3 +231,18 @@ fn after_a_slider_change_the_lit_sphere_matches_lobes_render() {
     assert_ne!(v["material"]["alpha_y"], json!(0.22), "the slider moved alpha_y");
     page.screenshot("explore-lit.png");
 }
+
+/// A measured material named on the command line opens in the page; its plots are the
+/// library's, and the lit view says why it draws nothing (measured data has no GLSL form).
+#[test]
+fn a_measured_file_from_the_command_line_is_explored() {
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/measured/paper_white_rgb.bsdf");
+    let file = file.canonicalize().unwrap_or_else(|e| panic!("{}: {e} (the shared RGL files)", file.display()));
+    let addr = server(&[file.to_str().unwrap()]);
+    let page = open(addr, "");
+    let v = page.eval("const s = window.lobesExplore.state; return { model: s.slots[0].material.model, status: document.getElementById('status').textContent };");
+    assert_eq!(v["model"], "measured");
+    assert!(v["status"].as_str().unwrap().contains("is not drawn"), "{v}");
+    assert_plots_are_the_librarys(&page);
+    assert_eq!(page.errors(), Vec::<String>::new());
+}

@@ -463,7 +463,8 @@ async function refreshViews() {
   const v = state.view;
   $('incidence').textContent = `theta_i ${v.theta_i.toFixed(1)}, phi_i ${v.phi_i.toFixed(1)} degrees`;
   await Promise.all([refreshPolar(), refreshAlbedo(), refreshLobe(), refreshSlice(), refreshLit()]);
-  if (n === refreshCount) status(`views updated in ${(performance.now() - t0).toFixed(0)} ms`);
+  const notes = lit.errors && lit.errors.length ? `; ${lit.errors.join('; ')}` : '';
+  if (n === refreshCount) status(`views updated in ${(performance.now() - t0).toFixed(0)} ms${notes}`);
 }
 
 // wi in the plane phi_i; wo from -90 to 90 degrees in that plane (positive angles on the mirror
