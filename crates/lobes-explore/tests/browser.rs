@@ -236,7 +236,8 @@ fn after_a_slider_change_the_lit_sphere_matches_lobes_render() {
 /// library's, and the lit view says why it draws nothing (measured data has no GLSL form).
 #[test]
 fn a_measured_file_from_the_command_line_is_explored() {
-    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/measured/paper_white_rgb.bsdf");
+    let file =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/measured/paper_white_rgb.bsdf");
     let file = file.canonicalize().unwrap_or_else(|e| panic!("{}: {e} (the shared RGL files)", file.display()));
     let addr = server(&[file.to_str().unwrap()]);
     let page = open(addr, "");

@@ -526,3 +526,19 @@ fn documented_vertex_shader_links_with_exported_fragment_shaders() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn lafortune_eval_adds_every_lobe_slot() {
+    // lafortune_eval is written out slot by slot: it must name each of the MAX_LOBES slots once,
+    // and the array size must be the Rust limit.
+    use lobes::models::lafortune::MAX_LOBES;
+    let source = file("lafortune.glsl");
+    assert!(source.contains(&format!("const int LAFORTUNE_MAX_LOBES = {MAX_LOBES};")));
+    let body = &source[source.find("vec3 lafortune_eval(").unwrap()..];
+    let body = &body[..body.find("\n}\n").unwrap()];
+    for k in 0..MAX_LOBES {
+        let line = format!("if (m.lobe_count > {k}) {{ f += lafortune_lobe_eval(m.lobes[{k}], wi, wo); }}");
+        assert_eq!(body.matches(&line).count(), 1, "slot {k}");
+    }
+    assert_eq!(body.matches("lafortune_lobe_eval(").count(), MAX_LOBES);
+}
