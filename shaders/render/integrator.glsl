@@ -1,9 +1,11 @@
 // lobes GPU renderer: path tracing with next-event estimation and MIS (direct lighting at
 // MAX_DEPTH 2), one invocation per pixel, `sample_count` samples each per dispatch, the mirror of
-// crates/lobes-render/src/integrator.rs and render.rs. crates/lobes-gpu/src/render.rs puts in front of this file: the model library, the
-// scene's constants (sizes, offsets into `words`, camera, film, seed; see there), and
-// `material_eval(id, coverage, wi, wo)`, `material_sample(id, coverage, wo, u)` and
-// `material_pdf(id, coverage, wo, wi)`, each model's <model>_eval, <model>_sample and <model>_pdf.
+// crates/lobes-render/src/integrator.rs and render.rs. crates/lobes-gpu/src/render.rs puts in front
+// of this file: the model library, the scene's constants (sizes, offsets into `words`, camera,
+// film, seed; see there), `material_eval(id, coverage, wi, wo)`, `material_sample(id, coverage,
+// wo, u)` and `material_pdf(id, coverage, wo, wi)` (each model's <model>_eval, <model>_sample and
+// <model>_pdf), shaders/render/words.glsl (the scene words and their readers) and
+// shaders/environment.glsl (the environment's lookup and sampler, and the power heuristic).
 //
 // With LOBES_TORUS defined, shaders/render/torus.glsl comes before this file and the torus
 // (instance kind 5) is intersected in double precision.
@@ -21,7 +23,6 @@
 
 layout(local_size_x = 8, local_size_y = 8) in;
 
-layout(std430, set = 0, binding = 0) readonly buffer SceneWords { uint words[]; };
 // Per pixel: RGB sum of the good samples, and their count.
 layout(std430, set = 0, binding = 1) buffer Accum { vec4 accum[]; };
 // Per pixel: samples dropped as NaN or infinite, shading points without a tangent (per pixel
@@ -45,18 +46,6 @@ const float SHADOW_SHORTEN = 0.9999;
 const float AXIS_EPS = 1e-5;
 // Tangent-map texels closer than this to neutral encode no direction (tangent.rs MAP_DEAD_ZONE).
 const float MAP_DEAD_ZONE = 0.00784313772;
-
-float wf(uint i) {
-    return uintBitsToFloat(words[i]);
-}
-
-vec3 wv3(uint i) {
-    return vec3(wf(i), wf(i + 1u), wf(i + 2u));
-}
-
-vec4 wv4(uint i) {
-    return vec4(wf(i), wf(i + 1u), wf(i + 2u), wf(i + 3u));
-}
 
 bool finite3(vec3 v) {
     return !(lobes_is_nan(v.x) || lobes_is_nan(v.y) || lobes_is_nan(v.z) || lobes_is_inf(v.x) ||
@@ -662,121 +651,6 @@ vec4 field_tangent(uint fb, Hit h, vec3 n) {
     }
     vec3 r = t.xyz * cos(angle) + cross(n, t.xyz) * sin(angle);
     return finite3(r) ? vec4(r, 1.0) : vec4(0.0);
-}
-
-// ---- Environment (lobes/src/envmap.rs) ----
-// Texel records are (r, g, b, q): q is the node value of the sampling density in (u, v), which is
-// the bilinear blend of the q's with the lookup's own grid and weights.
-
-// Record c (0..3) of the four corners of patch (x, y), blended at (fx, fy).
-vec4 env_blend(uint x, uint y, float fx, float fy) {
-    uint x1 = x + 1u == ENV_W ? 0u : x + 1u;
-    uint r0 = y * ENV_W;
-    uint r1 = (y + 1u) * ENV_W;
-    vec4 t00 = vec4(wv3(OFF_ENV_TEX + 4u * (r0 + x)), wf(OFF_ENV_TEX + 4u * (r0 + x) + 3u));
-    vec4 t10 = vec4(wv3(OFF_ENV_TEX + 4u * (r0 + x1)), wf(OFF_ENV_TEX + 4u * (r0 + x1) + 3u));
-    vec4 t01 = vec4(wv3(OFF_ENV_TEX + 4u * (r1 + x)), wf(OFF_ENV_TEX + 4u * (r1 + x) + 3u));
-    vec4 t11 = vec4(wv3(OFF_ENV_TEX + 4u * (r1 + x1)), wf(OFF_ENV_TEX + 4u * (r1 + x1) + 3u));
-    vec4 top = t00 * (1.0 - fx) + t10 * fx;
-    vec4 bottom = t01 * (1.0 - fx) + t11 * fx;
-    return top * (1.0 - fy) + bottom * fy;
-}
-
-// Radiance (xyz) and solid-angle density (w) toward world direction d (EnvMap::eval_pdf): theta
-// as atan(sin, cos), as the CPU computes it.
-vec4 env_eval_pdf(vec3 d) {
-    vec3 m = vec3(ENV_COS * d.x - ENV_SIN * d.z, d.y, ENV_SIN * d.x + ENV_COS * d.z);
-    float len = lobes_length(m);
-    if (!(len > 0.0) || lobes_is_inf(len)) {
-        return vec4(0.0);
-    }
-    float rho = sqrt(m.x * m.x + m.z * m.z);
-    // On the poles the azimuth is taken as 0, as in Mitsuba.
-    float u = 0.0;
-    if (rho > 0.0) {
-        u = atan(m.x, -m.z) / (2.0 * LOBES_PI);
-        u = u < 0.0 ? u + 1.0 : u;
-    }
-    float v = atan(rho, m.y) / LOBES_PI;
-    float gx = u * float(ENV_W) - 0.5;
-    float fl = floor(gx);
-    uint x = fl < 0.0 ? ENV_W - 1u : min(uint(fl), ENV_W - 1u);
-    uint rows = ENV_H - 1u;
-    float gy = v * float(rows);
-    uint y = min(uint(gy), rows - 1u);
-    vec4 b = env_blend(x, y, clamp(gx - fl, 0.0, 1.0), clamp(gy - float(y), 0.0, 1.0));
-    float sin_theta = rho / len;
-    float pdf = b.w / (2.0 * LOBES_PI * LOBES_PI * sin_theta);
-    if (!(sin_theta > 0.0) || !(pdf > 0.0) || lobes_is_inf(pdf)) {
-        pdf = 0.0;
-    }
-    return vec4(b.xyz * ENV_SCALE, pdf);
-}
-
-// An alias-table pick (envmap.rs alias_pick) from the table of n (threshold, alias) pairs at
-// `base` with s = u n: the entry (x) and the leftover fraction, uniform again (y).
-vec2 env_alias_pick(uint base, uint n, float s) {
-    // The largest float below 1 keeps the leftover inside [0, 1).
-    const float ONE_BELOW = 1.0 - 5.9604645e-8;
-    uint column = min(uint(s), n - 1u);
-    float frac = clamp(s - float(column), 0.0, ONE_BELOW);
-    float threshold = wf(base + 2u * column);
-    if (frac < threshold) {
-        return vec2(float(column), frac / threshold);
-    }
-    return vec2(float(words[base + 2u * column + 1u]), min((frac - threshold) / (1.0 - threshold), ONE_BELOW));
-}
-
-// Inverse of the cumulative distribution of the density (1 - t) a + t b on [0, 1] at u
-// (envmap.rs sample_linear).
-float env_sample_linear(float u, float a, float b) {
-    float den = a + sqrt((1.0 - u) * a * a + u * b * b);
-    return clamp(den > 0.0 ? u * (a + b) / den : u, 0.0, 1.0);
-}
-
-// A direction drawn as EnvMap::sample draws it: xyz of `dir`, and radiance (xyz) with density (w);
-// w = 0 for no sample.
-vec4 env_sample(vec2 u, out vec3 dir) {
-    dir = vec3(0.0, 1.0, 0.0);
-    uint rows = ENV_H - 1u;
-    vec2 row = env_alias_pick(OFF_ENV_ROWS, rows, clamp(u.x, 0.0, 1.0) * float(rows));
-    uint y = uint(row.x);
-    vec2 col = env_alias_pick(OFF_ENV_ALIAS + 2u * y * ENV_W, ENV_W, clamp(u.y, 0.0, 1.0) * float(ENV_W));
-    uint x = uint(col.x);
-    // The corners' node values: the marginal in fy is linear between the row sums, the
-    // conditional in fx linear between the columns blended at fy.
-    uint x1 = x + 1u == ENV_W ? 0u : x + 1u;
-    float q00 = wf(OFF_ENV_TEX + 4u * (y * ENV_W + x) + 3u);
-    float q10 = wf(OFF_ENV_TEX + 4u * (y * ENV_W + x1) + 3u);
-    float q01 = wf(OFF_ENV_TEX + 4u * ((y + 1u) * ENV_W + x) + 3u);
-    float q11 = wf(OFF_ENV_TEX + 4u * ((y + 1u) * ENV_W + x1) + 3u);
-    float fy = env_sample_linear(row.y, q00 + q10, q01 + q11);
-    float fx = env_sample_linear(col.y, q00 * (1.0 - fy) + q01 * fy, q10 * (1.0 - fy) + q11 * fy);
-    vec4 b = env_blend(x, y, fx, fy);
-    float uu = (float(x) + 0.5 + fx) / float(ENV_W);
-    float vv = (float(y) + fy) / float(rows);
-    float sin_theta = sin(LOBES_PI * vv);
-    float cos_theta = cos(LOBES_PI * vv);
-    float pdf = b.w / (2.0 * LOBES_PI * LOBES_PI * sin_theta);
-    if (!(sin_theta > 0.0) || !(pdf > 0.0) || lobes_is_inf(pdf)) {
-        return vec4(0.0);
-    }
-    vec3 m = vec3(sin_theta * sin(2.0 * LOBES_PI * uu), cos_theta, -sin_theta * cos(2.0 * LOBES_PI * uu));
-    dir = lobes_normalize(vec3(ENV_COS * m.x + ENV_SIN * m.z, m.y, -ENV_SIN * m.x + ENV_COS * m.z));
-    return vec4(b.xyz * ENV_SCALE, pdf);
-}
-
-// Veach's power heuristic for density a against b (lighting.rs power_heuristic), as a ratio so
-// that large densities do not overflow.
-float power_heuristic(float a, float b) {
-    if (!(a > 0.0)) {
-        return 0.0;
-    }
-    if (!(b > 0.0)) {
-        return 1.0;
-    }
-    float r = b / a;
-    return 1.0 / (1.0 + r * r);
 }
 
 // ---- The integrator ----

@@ -37,6 +37,13 @@ pub const COMMON: &str = include_str!("../../../shaders/common.glsl");
 /// hemisphere, cos^n lobes, the fibre band, the microfacet half-vector samplers).
 pub const SAMPLING: &str = include_str!("../../../shaders/sampling.glsl");
 
+/// `shaders/environment.glsl`: an environment map's lookup and importance sampler
+/// ([`crate::envmap::EnvMap::eval_pdf`] and [`crate::envmap::EnvMap::sample`] to float32
+/// rounding) and the power heuristic, for shaders that light with a map. Not part of
+/// [`FILES`]: it reads the map through accessors its includer defines (the file's head lists
+/// them), after [`COMMON`].
+pub const ENVIRONMENT: &str = include_str!("../../../shaders/environment.glsl");
+
 /// The library files every model needs before its own: [`COMMON`], then [`SAMPLING`].
 pub const SHARED: [&str; 2] = ["common.glsl", "sampling.glsl"];
 
@@ -274,8 +281,11 @@ pub fn pdf_call(material: &Material) -> String {
 /// uniforms, `<Struct> lobes_material()` (the material built from its uniforms) and
 /// `vec3 lobes_shade(vec3 position, vec3 normal, vec3 tangent)`: f Li max(0, cos_i) at a
 /// world-space point lit by the point light and seen from `camera_position`, the frame from the
-/// normal and tangent as `lobes render` builds it. A front end that places its own geometry (the
-/// explorer ray-casts its sphere) appends a `main` that calls `lobes_shade`.
+/// normal and tangent as `lobes render` builds it. For other lighting it also defines the
+/// material's functions in the local frame: `vec3 lobes_material_eval(vec3 wi, vec3 wo)` (f),
+/// `LobesSample lobes_material_sample(vec3 wo, vec3 u)` and `float lobes_material_pdf(vec3 wo,
+/// vec3 wi)`. A front end that places its own geometry (the explorer ray-casts its sphere)
+/// appends a `main` that calls them.
 pub fn fragment_library(material: &Material, target: Target) -> String {
     let mut b = Builder::new(Mode::Uniforms);
     let expr = material_expr(&mut b, material);
@@ -327,6 +337,11 @@ pub fn fragment_library(material: &Material, target: Target) -> String {
     let _ = write!(
         s,
         "\n// The material from its uniforms.\n{name} lobes_material() {{\n    return {expr};\n}}\n\n\
+         // The material in the local frame (x tangent, y bitangent, z normal): f, a sample of wi\n\
+         // for wo from u in [0, 1)^3, and the density of that sampler.\n\
+         vec3 lobes_material_eval(vec3 wi, vec3 wo) {{\n    {name} M = lobes_material();\n    return {call};\n}}\n\n\
+         LobesSample lobes_material_sample(vec3 wo, vec3 u) {{\n    {name} M = lobes_material();\n    return {sample};\n}}\n\n\
+         float lobes_material_pdf(vec3 wo, vec3 wi) {{\n    {name} M = lobes_material();\n    return {pdf};\n}}\n\n\
          // f Li max(0, cos_i) at a world-space point with its normal and tangent, lit by the point\n\
          // light and seen from the camera.\n\
          vec3 lobes_shade(vec3 position, vec3 normal, vec3 tangent) {{\n\
@@ -335,12 +350,13 @@ pub fn fragment_library(material: &Material, target: Target) -> String {
          \x20   float dist2 = dot(to_light, to_light);\n\
          \x20   vec3 wi = lobes_to_local(frame, to_light * (1.0 / sqrt(dist2)));\n\
          \x20   vec3 wo = lobes_to_local(frame, lobes_normalize(camera_position - position));\n\
-         \x20   {name} M = lobes_material();\n\
-         \x20   vec3 f = {call};\n\
+         \x20   vec3 f = lobes_material_eval(wi, wo);\n\
          \x20   return f * (light_intensity / dist2) * max(wi.z, 0.0);\n\
          }}\n",
         name = struct_name(material),
-        call = eval_call(material)
+        call = eval_call(material),
+        sample = sample_call(material),
+        pdf = pdf_call(material)
     );
     s
 }

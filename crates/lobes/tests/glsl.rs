@@ -542,3 +542,24 @@ fn lafortune_eval_adds_every_lobe_slot() {
     }
     assert_eq!(body.matches("lafortune_lobe_eval(").count(), MAX_LOBES);
 }
+
+#[test]
+fn the_environment_file_compiles_with_its_accessors_for_every_target() {
+    // The accessors and constants the file's head asks its includer for, over a constant map.
+    let accessors = "const uint ENV_W = 4u;\nconst uint ENV_H = 2u;\nconst float ENV_COS = 1.0;\n\
+                     const float ENV_SIN = 0.0;\nconst float ENV_SCALE = 1.0;\n\
+                     vec4 env_texel(uint x, uint y) { return vec4(1.0, float(x), float(y), 1.0); }\n\
+                     vec2 env_row_alias(uint y) { return vec2(1.0, float(y)); }\n\
+                     vec2 env_patch_alias(uint x, uint y) { return vec2(1.0, float(x + y)); }\n";
+    for target in Target::ALL {
+        let shader = format!(
+            "{}{}\n{accessors}{}\nlayout(location = 0) out vec4 color;\nvoid main() {{\n    vec3 d;\n    \
+             vec4 s = env_sample(vec2(0.3, 0.6), d);\n    vec4 e = env_eval_pdf(d);\n    \
+             color = vec4(s.xyz + e.xyz, power_heuristic(s.w, e.w));\n}}\n",
+            target.preamble(),
+            lobes::glsl::COMMON,
+            lobes::glsl::ENVIRONMENT
+        );
+        compile(&shader, target, "environment");
+    }
+}
