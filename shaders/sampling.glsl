@@ -33,6 +33,22 @@ struct LobesSample {
 
 const LobesSample LOBES_SAMPLE_LOST = LobesSample(vec3(0.0), vec3(0.0), 0.0, false);
 
+// The PCG hash (Jarzynski and Olano 2020, "Hash functions for GPU rendering", JCGT 9(3)): the
+// random numbers of the GPU renderer and of the explorer's lit view.
+uint lobes_pcg_hash(uint x) {
+    uint s = x * 747796405u + 2891336453u;
+    uint w = ((s >> ((s >> 28u) + 4u)) ^ s) * 277803737u;
+    return (w >> 22u) ^ w;
+}
+
+// A uniform float in [0, 1) from a PCG stream: the top 24 bits of the hash of the state (as
+// lobes::rng::Rng::uniform keeps 24 bits), then the state's LCG step.
+float lobes_uniform(inout uint state) {
+    float u = float(lobes_pcg_hash(state) >> 8u) * (1.0 / 16777216.0);
+    state = state * 747796405u + 2891336453u;
+    return u;
+}
+
 // Rec. 709 luminance (sampling.rs LUMINANCE, lum): RGB reflectances to strategy weights.
 const vec3 LOBES_LUMINANCE = vec3(0.2126, 0.7152, 0.0722);
 

@@ -61,20 +61,9 @@ float max3(vec3 v) {
 uint rng_state;
 uint tangent_fallbacks;
 
-// The PCG hash (Jarzynski and Olano 2020, "Hash functions for GPU rendering", JCGT 9(3)).
-uint pcg_hash(uint x) {
-    uint s = x * 747796405u + 2891336453u;
-    uint w = ((s >> ((s >> 28u) + 4u)) ^ s) * 277803737u;
-    return (w >> 22u) ^ w;
-}
-
-// A uniform float in [0, 1): the top 24 bits of a draw, as lobes::rng::Rng::uniform.
+// A uniform float in [0, 1) from the pixel's stream (sampling.glsl lobes_uniform).
 float uniform1() {
-    rng_state = rng_state * 747796405u + 2891336453u;
-    uint s = rng_state;
-    uint w = ((s >> ((s >> 28u) + 4u)) ^ s) * 277803737u;
-    w = (w >> 22u) ^ w;
-    return float(w >> 8u) * (1.0 / 16777216.0);
+    return lobes_uniform(rng_state);
 }
 
 // ---- Textures (texture.rs Texture::eval) ----
@@ -851,13 +840,13 @@ void main() {
         return;
     }
     uint pixel = y * FILM_W + x;
-    uint pixel_seed = pcg_hash(pcg_hash(SEED_LO ^ pcg_hash(SEED_HI)) + pixel);
+    uint pixel_seed = lobes_pcg_hash(lobes_pcg_hash(SEED_LO ^ lobes_pcg_hash(SEED_HI)) + pixel);
     tangent_fallbacks = 0u;
     vec3 sum = vec3(0.0);
     uint good = 0u;
     uint bad = 0u;
     for (uint k = 0u; k < sample_count; ++k) {
-        rng_state = pcg_hash(pixel_seed ^ pcg_hash(sample_start + k));
+        rng_state = lobes_pcg_hash(pixel_seed ^ lobes_pcg_hash(sample_start + k));
         vec2 off = filter_offset(vec2(uniform1(), uniform1()));
         float fx = (float(x) + 0.5 + off.x) / float(FILM_W);
         float fy = (float(y) + 0.5 + off.y) / float(FILM_H);

@@ -11,6 +11,8 @@
 //! | `POST /api/eval` | `{"material", "wi", "wo" or "half_diff", "cosine"}` | `{"n", "f": [r, g, b, ...]}` (the batch evaluator of `lobes eval --dirs`) |
 //! | `POST /api/albedo` | `{"material", "theta_o", "phi_o", "samples", "seed"}` | mean and standard error per angle (`lobes albedo`) |
 //! | `POST /api/glsl` | `{"material", "target"}` | the fragment shader of `lobes export-glsl`, its library part (`glsl::fragment_library`) and its uniforms |
+//! | `GET /api/environment` | | the studio environment's name, size, rotation and scale, and `glsl::ENVIRONMENT` (its lookup and sampler in GLSL) |
+//! | `GET /api/environment/tables` | | its sampling tables as little-endian `f32` (`application/octet-stream`): see [`environment_tables`] |
 //!
 //! A material in a body is a table (`{"model": ..., ...}`), or a string: a preset name, a model
 //! name, inline JSON or inline TOML, or one of the command line's material arguments. Files are
@@ -506,4 +508,33 @@ pub async fn glsl(Shared(state): Shared<Arc<State>>, Body(bytes): Body) -> ApiRe
         "library": lobes::glsl::fragment_library(&m, target),
         "uniforms": uniforms,
     }))
+}
+
+pub async fn environment(Shared(state): Shared<Arc<State>>) -> ApiResult {
+    let e = &state.environment;
+    ok(json!({
+        "name": e.origin(),
+        "width": e.width(),
+        "height": e.height(),
+        "rotation_deg": e.rotation_deg(),
+        "scale": e.scale(),
+        "glsl": lobes::glsl::ENVIRONMENT,
+    }))
+}
+
+/// The studio environment's sampling tables ([`lobes::envmap::EnvMap::sampling_tables`]) as one
+/// array of little-endian `f32`: the `width x height` texel records (r, g, b, q), then the
+/// `height - 1` row alias entries, then the `width x (height - 1)` patch alias entries, each entry
+/// (keep threshold, alias index), the index as a float (exact: it is below 2^24).
+pub async fn environment_tables(Shared(state): Shared<Arc<State>>) -> Response {
+    let (texels, rows, patches) = state.environment.sampling_tables();
+    let mut out = Vec::with_capacity(4 * (texels.len() * 4 + 2 * (rows.len() + patches.len())));
+    for x in texels.iter().flatten() {
+        out.extend_from_slice(&x.to_le_bytes());
+    }
+    for (threshold, alias) in rows.iter().chain(&patches) {
+        out.extend_from_slice(&threshold.to_le_bytes());
+        out.extend_from_slice(&(*alias as f32).to_le_bytes());
+    }
+    ([(axum::http::header::CONTENT_TYPE, "application/octet-stream")], out).into_response()
 }

@@ -40,8 +40,15 @@ pub struct Named {
 pub struct State {
     pub materials: Vec<Named>,
     pub files: Vec<String>,
+    /// The lit view's studio environment, [`lobes::envmap::studio`] at [`ENVIRONMENT_SIZE`]
+    /// (the map of `scenes/env/studio.exr`).
+    pub environment: lobes::envmap::EnvMap,
     cache: Mutex<HashMap<String, Arc<Material>>>,
 }
+
+/// The studio environment's size (width, height): the size of `scenes/env/studio.exr`, so that
+/// `lobes render` of a scene with that file lights as the page does.
+pub const ENVIRONMENT_SIZE: (usize, usize) = (512, 256);
 
 impl State {
     /// The state for the command line's material arguments (each as `lobes eval` takes it).
@@ -57,7 +64,10 @@ impl State {
         }
         files.sort();
         files.dedup();
-        Ok(State { materials, files, cache: Mutex::new(HashMap::new()) })
+        let (w, h) = ENVIRONMENT_SIZE;
+        let environment = lobes::envmap::EnvMap::from_rgb_named("studio", w, h, lobes::envmap::studio(w, h), 0.0)
+            .expect("the generated studio map is valid: its size is a valid one and it is not black");
+        Ok(State { materials, files, environment, cache: Mutex::new(HashMap::new()) })
     }
 
     /// `value` read as a material, from the cache when it holds the same table.
@@ -105,6 +115,8 @@ pub fn router(state: Arc<State>) -> Router {
         .route("/api/eval", post(api::eval))
         .route("/api/albedo", post(api::albedo))
         .route("/api/glsl", post(api::glsl))
+        .route("/api/environment", get(api::environment))
+        .route("/api/environment/tables", get(api::environment_tables))
         .fallback(assets::not_found)
         .layer(DefaultBodyLimit::max(MAX_BODY))
         .with_state(state)

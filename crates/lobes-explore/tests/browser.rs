@@ -232,6 +232,94 @@ fn after_a_slider_change_the_lit_sphere_matches_lobes_render() {
     page.screenshot("explore-lit.png");
 }
 
+/// `lobes render` of the studio view's scene: the page's sphere and camera under
+/// `scenes/env/studio.exr` (the map the server generates), direct lighting with MIS, 512 x 512,
+/// box filter.
+fn cpu_render_studio(material: &Value, spp: u32) -> lobes_render::film::Image {
+    let env = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/env/studio.exr");
+    let mut scene: toml::Table = toml::from_str(&format!(
+        "[film]\nwidth = 512\nheight = 512\nfilter = \"box\"\n[render]\nspp = {spp}\nintegrator = \"direct\"\n\
+         [camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nup = [0, 1, 0]\nfov = 30\n\
+         [environment]\nfile = {:?}\n[[shapes]]\ntype = \"sphere\"\nradius = 1\n",
+        env.canonicalize().unwrap().to_str().unwrap()
+    ))
+    .unwrap();
+    let m = toml::Value::try_from(material).unwrap();
+    scene["shapes"].as_array_mut().unwrap()[0].as_table_mut().unwrap().insert("material".into(), m);
+    let text = toml::to_string(&scene).unwrap();
+    let s = lobes_render::scene_file::from_str(&text, "studio-view.toml", std::path::Path::new("."))
+        .unwrap_or_else(|e| panic!("{e}\n{text}"));
+    lobes_render::render::render(&s, &|_, _| {}, &std::sync::atomic::AtomicBool::new(false)).image
+}
+
+/// Side of the blocks over which the studio comparison averages (pixels).
+const BLOCK: usize = 8;
+
+/// The studio view's sphere converges to `lobes render` of the same scene: after 16 and 128 passes
+/// the page's 8 x 8 block means of luminance are compared with the CPU's at 256 samples per pixel,
+/// over the blocks the sphere covers whole. The error must be small and must fall as the samples
+/// grow (a biased estimator would stall at its bias). Measured: mean -6.9e-4 and rms 3.9e-2 of the
+/// CPU's mean after 128 passes (the CPU's own 256 samples carry part of it), rms 9.6e-2 after 16.
+#[test]
+fn the_studio_view_converges_to_lobes_render() {
+    let addr = server(&[]);
+    let page = open(addr, "");
+    let v = page.eval(&format!(
+        "const x = window.lobesExplore; const sel = document.getElementById('lighting'); sel.value = 'studio'; \
+         sel.dispatchEvent(new Event('input')); await x.settled(); \
+         const blocks = () => {{ const p = x.readLinear(); const out = []; \
+           for (let by = 0; by < 512 / {BLOCK}; by++) for (let bx = 0; bx < 512 / {BLOCK}; bx++) {{ let sum = 0; \
+             for (let j = 0; j < {BLOCK}; j++) for (let i = 0; i < {BLOCK}; i++) {{ const k = 4 * ((by * {BLOCK} + j) * 512 + bx * {BLOCK} + i); \
+               sum += 0.2126 * p[k] + 0.7152 * p[k + 1] + 0.0722 * p[k + 2]; }} \
+             out.push(sum / {BLOCK2}); }} \
+           return out; }}; \
+         x.drawLit(); x.accumulate(15); const early = blocks(); const n_early = x.accumulate(0); \
+         x.accumulate(112); const late = blocks(); const n_late = x.accumulate(0); \
+         return {{ material: x.state.slots[0].material, early, late, n_early, n_late, \
+           label: document.getElementById('samples').textContent }};",
+        BLOCK2 = BLOCK * BLOCK
+    ));
+    assert_eq!((v["n_early"].as_u64(), v["n_late"].as_u64()), (Some(16), Some(128)), "{}", v["label"]);
+    assert_eq!(v["label"], "128 samples per pixel");
+    let cpu = cpu_render_studio(&v["material"], 256);
+    let side = 512 / BLOCK;
+    // The CPU's blocks, rows flipped to the page's bottom-to-top order, and which of them the
+    // sphere covers whole (every pixel's centre within 0.97 of the outline's radius).
+    let mut reference = vec![0.0; side * side];
+    let mut inside = vec![true; side * side];
+    let radius = 512.0 / 2.0 * (1.0 / 15f64.sqrt()) / (15f64.to_radians().tan());
+    for y in 0..512 {
+        for x in 0..512 {
+            let p = cpu.pixels[(511 - y) * 512 + x];
+            let b = (y / BLOCK) * side + x / BLOCK;
+            reference[b] += (0.2126 * p.x + 0.7152 * p.y + 0.0722 * p.z) as f64 / (BLOCK * BLOCK) as f64;
+            let (dx, dy) = (x as f64 + 0.5 - 256.0, y as f64 + 0.5 - 256.0);
+            inside[b] &= (dx * dx + dy * dy).sqrt() < 0.97 * radius;
+        }
+    }
+    let mean = |xs: &[f64]| xs.iter().sum::<f64>() / xs.len() as f64;
+    let picked: Vec<usize> = (0..side * side).filter(|&b| inside[b]).collect();
+    let cpu_mean = mean(&picked.iter().map(|&b| reference[b]).collect::<Vec<_>>());
+    let error = |page: &Value| {
+        let page = numbers(page);
+        let diffs: Vec<f64> = picked.iter().map(|&b| (page[b] - reference[b]) / cpu_mean).collect();
+        let rms = (diffs.iter().map(|d| d * d).sum::<f64>() / diffs.len() as f64).sqrt();
+        (mean(&diffs), rms)
+    };
+    let (early_bias, early_rms) = error(&v["early"]);
+    let (late_bias, late_rms) = error(&v["late"]);
+    println!(
+        "{} blocks; (page - CPU) / CPU mean: 16 passes mean {early_bias:.2e} rms {early_rms:.2e}; \
+         128 passes mean {late_bias:.2e} rms {late_rms:.2e}",
+        picked.len()
+    );
+    assert!(picked.len() > 600, "{} blocks", picked.len());
+    assert!(late_bias.abs() < 0.01 && late_rms < 0.06, "{late_bias:e} {late_rms:e}");
+    assert!(early_rms > 1.5 * late_rms, "{early_rms:e} against {late_rms:e}: the error does not fall with the samples");
+    assert_eq!(page.errors(), Vec::<String>::new());
+    page.screenshot("explore-studio.png");
+}
+
 /// A measured material named on the command line opens in the page; its plots are the
 /// library's, and the lit view says why it draws nothing (measured data has no GLSL form).
 #[test]

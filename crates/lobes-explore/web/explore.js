@@ -55,7 +55,7 @@ const state = {
   // Each slot: { material (completed table), json, toml, glslError }.
   slots: [],
   active: 0,
-  view: { theta_i: 45, phi_i: 0, light: [-0.45, 0.55, 0.7], rotation: 0, exposure: 0, object: 'sphere', log: false },
+  view: { theta_i: 45, phi_i: 0, light: [-0.45, 0.55, 0.7], rotation: 0, exposure: 0, object: 'sphere', lighting: 'point', log: false },
   draft: null,
   // Data of the last plots, kept for the tests and for redraws: per slot.
   polar: [],
@@ -689,12 +689,12 @@ function multiply(a, b) {
 
 // ---- The lit view ----
 
-// The lit view's main, after the library: a camera ray per pixel centre (as `lobes render`
-// shoots them, through the same camera), intersected with the object analytically, and the
-// point's shading from `lobes_shade`. Objects: 0, the unit sphere at the origin with the uv
-// tangent (along the parallels about +z, the axis toward the camera); 1, the unit disc through
-// the origin with normal u_disc_normal and concentric tangents. Misses are black.
-const LIT_MAIN = `
+// The lit view's geometry, after the library: the camera ray through a point of the viewport (as
+// `lobes render` shoots them, through the same camera), intersected with the object analytically.
+// Objects: 0, the unit sphere at the origin with the uv tangent (along the parallels about +z, the
+// axis toward the camera); 1, the unit disc through the origin with normal u_disc_normal and
+// concentric tangents. The tangent is turned by u_rotation about the normal.
+const LIT_GEOMETRY = `
 uniform vec2 u_viewport_origin;
 uniform vec2 u_viewport_size;
 uniform vec3 u_camera_right;
@@ -704,19 +704,21 @@ uniform int u_object;
 uniform vec3 u_disc_normal;
 uniform float u_rotation;
 out vec4 frag_color;
-void main() {
-  vec2 ndc = 2.0 * (gl_FragCoord.xy - u_viewport_origin) / u_viewport_size - 1.0;
+// The camera ray through film point xy (pixels): its direction, and whether it hits the object
+// (then p, the normal n and the tangent t).
+bool lit_hit(vec2 xy, out vec3 d, out vec3 p, out vec3 n, out vec3 t) {
+  vec2 ndc = 2.0 * (xy - u_viewport_origin) / u_viewport_size - 1.0;
   vec3 o = camera_position;
-  vec3 d = normalize(u_camera_forward + ndc.x * u_camera_right + ndc.y * u_camera_up);
-  vec3 p;
-  vec3 n;
-  vec3 t;
+  d = normalize(u_camera_forward + ndc.x * u_camera_right + ndc.y * u_camera_up);
+  p = vec3(0.0);
+  n = vec3(0.0, 0.0, 1.0);
+  t = vec3(1.0, 0.0, 0.0);
   if (u_object == 0) {
     float b = dot(o, d);
     float disc = b * b - (dot(o, o) - 1.0);
-    if (disc < 0.0) { frag_color = vec4(0.0, 0.0, 0.0, 1.0); return; }
+    if (disc < 0.0) return false;
     float s = -b - sqrt(disc);
-    if (s <= 0.0) { frag_color = vec4(0.0, 0.0, 0.0, 1.0); return; }
+    if (s <= 0.0) return false;
     p = o + s * d;
     n = normalize(p);
     t = vec3(-p.y, p.x, 0.0);
@@ -724,18 +726,87 @@ void main() {
     float dn = dot(d, u_disc_normal);
     float s = -dot(o, u_disc_normal) / dn;
     p = o + s * d;
-    if (!(s > 0.0) || dot(p, p) > 1.0) { frag_color = vec4(0.0, 0.0, 0.0, 1.0); return; }
+    if (!(s > 0.0) || dot(p, p) > 1.0) return false;
     // The side facing the camera.
     n = dn < 0.0 ? u_disc_normal : -u_disc_normal;
     t = cross(u_disc_normal, p);
   }
   vec3 bt = cross(n, t);
   t = cos(u_rotation) * t + sin(u_rotation) * bt;
-  frag_color = vec4(lobes_shade(p, n, t), 1.0);
+  return true;
 }
 `;
 
-// Linear radiance times 2^exposure, encoded as sRGB for the screen.
+// Point light: one ray per pixel centre shaded by `lobes_shade`; misses are black. Alpha 1: one
+// sample.
+const LIT_MAIN = `${LIT_GEOMETRY}
+void main() {
+  vec3 d, p, n, t;
+  frag_color = lit_hit(gl_FragCoord.xy, d, p, n, t) ? vec4(lobes_shade(p, n, t), 1.0) : vec4(0.0, 0.0, 0.0, 1.0);
+}
+`;
+
+// The studio environment's accessors for shaders/environment.glsl (glsl::ENVIRONMENT, from
+// /api/environment), over the textures of /api/environment/tables.
+const envAccessors = (e) => `
+const uint ENV_W = ${e.width}u;
+const uint ENV_H = ${e.height}u;
+const float ENV_COS = ${Math.cos(e.rotation_deg * deg).toPrecision(9)};
+const float ENV_SIN = ${Math.sin(e.rotation_deg * deg).toPrecision(9)};
+const float ENV_SCALE = ${e.scale.toPrecision(9)};
+uniform highp sampler2D u_env_texels;
+uniform highp sampler2D u_env_rows;
+uniform highp sampler2D u_env_patches;
+vec4 env_texel(uint x, uint y) { return texelFetch(u_env_texels, ivec2(x, y), 0); }
+vec2 env_row_alias(uint y) { return texelFetch(u_env_rows, ivec2(y, 0), 0).xy; }
+vec2 env_patch_alias(uint x, uint y) { return texelFetch(u_env_patches, ivec2(x, y), 0).xy; }
+`;
+
+// Studio environment, one sample per pixel per pass added to the previous passes' sum (u_accum;
+// alpha counts the samples): a camera ray through a uniform point of the pixel (the box filter of
+// `lobes render`), and at its hit the direct light of the environment by both strategies, one
+// environment sample and one material sample, weighted by the power heuristic: the estimator of
+// `lobes render` with integrator = "direct". Misses see the environment. The object is convex:
+// it never shadows itself.
+const IBL_MAIN = `${LIT_GEOMETRY}
+uniform highp sampler2D u_accum;
+uniform uint u_pass;
+void main() {
+  ivec2 px = ivec2(gl_FragCoord.xy);
+  uint state = lobes_pcg_hash(lobes_pcg_hash(u_pass) ^ uint(px.y * 8192 + px.x));
+  vec2 jitter = vec2(lobes_uniform(state), lobes_uniform(state));
+  vec3 d, p, n, t;
+  vec3 l = vec3(0.0);
+  if (!lit_hit(vec2(px) + jitter, d, p, n, t)) {
+    l = env_eval_pdf(d).xyz;
+  } else {
+    LobesFrame frame = lobes_frame_from_normal_tangent_or_fallback(n, t);
+    vec3 wo = lobes_to_local(frame, -d);
+    vec3 wi_w;
+    vec4 e = env_sample(vec2(lobes_uniform(state), lobes_uniform(state)), wi_w);
+    if (e.w > 0.0) {
+      vec3 wi = lobes_to_local(frame, wi_w);
+      if (wi.z > LOBES_MIN_COS) {
+        vec3 f = lobes_material_eval(wi, wo);
+        if (f != vec3(0.0)) {
+          l += f * e.xyz * (wi.z * power_heuristic(e.w, lobes_material_pdf(wo, wi)) / e.w);
+        }
+      }
+    }
+    LobesSample b = lobes_material_sample(wo, vec3(lobes_uniform(state), lobes_uniform(state), lobes_uniform(state)));
+    if (b.valid) {
+      vec4 h = env_eval_pdf(lobes_to_world(frame, b.wi));
+      l += b.weight * h.xyz * power_heuristic(b.pdf, h.w);
+    }
+  }
+  // A sample that is not a finite number is dropped (counted as no sample), as lobes render
+  // drops and counts them.
+  bool bad = any(isnan(l)) || any(isinf(l));
+  frag_color = texelFetch(u_accum, px, 0) + (bad ? vec4(0.0) : vec4(l, 1.0));
+}
+`;
+
+// Linear radiance (the mean of the samples) times 2^exposure, encoded as sRGB for the screen.
 const SHOW_VS = `#version 300 es
 void main() {
   vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));
@@ -751,11 +822,28 @@ vec3 srgb(vec3 c) {
   return mix(12.92 * c, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, c));
 }
 void main() {
-  vec3 c = texelFetch(u_image, ivec2(gl_FragCoord.xy), 0).rgb * u_scale;
-  colour = vec4(srgb(c), 1.0);
+  // The sum of the samples over their count (alpha).
+  vec4 sum = texelFetch(u_image, ivec2(gl_FragCoord.xy), 0);
+  colour = vec4(srgb(sum.rgb / max(sum.a, 1.0) * u_scale), 1.0);
 }`;
 
-const lit = { gl: null, programs: new Map(), target: null, show: null, frames: 0 };
+// Most samples per pixel the studio view accumulates before it stops (its noise is then below
+// what 8-bit sRGB shows for all but the brightest highlights).
+const IBL_MAX_SAMPLES = 1024;
+
+const lit = { gl: null, programs: new Map(), targets: [], current: 0, show: null, frames: 0, env: null, samples: 0, timer: 0 };
+
+// A float texture for the float data of the view or the environment's tables (float textures
+// are not filterable in WebGL 2: with a filtering sampler it would be incomplete and read black).
+function floatTexture(gl, format, width, height, data) {
+  const tex = gl.createTexture();
+  gl.bindTexture(gl.TEXTURE_2D, tex);
+  gl.texStorage2D(gl.TEXTURE_2D, 1, format, width, height);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+  if (data) gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, width, height, format === gl.RGBA32F ? gl.RGBA : gl.RG, gl.FLOAT, data);
+  return tex;
+}
 
 function initLit() {
   const c = $('lit');
@@ -764,19 +852,16 @@ function initLit() {
   if (!gl.getExtension('EXT_color_buffer_float')) throw new Error('this browser cannot render to float textures (EXT_color_buffer_float)');
   lit.gl = gl;
   lit.vao = gl.createVertexArray();
-  // Linear radiance in a float target; the show pass exposes and encodes it.
-  const tex = gl.createTexture();
-  gl.bindTexture(gl.TEXTURE_2D, tex);
-  gl.texStorage2D(gl.TEXTURE_2D, 1, gl.RGBA32F, c.width, c.height);
-  // Float textures are not filterable in WebGL 2; with a filtering sampler the texture would be
-  // incomplete and read as black.
-  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
-  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
-  const fb = gl.createFramebuffer();
-  gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
-  gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex, 0);
+  // Two float targets, sums of linear radiance (alpha: the sample count): the studio view adds
+  // a pass to the previous one's target in the other; the show pass exposes and encodes.
+  lit.targets = [0, 1].map(() => {
+    const tex = floatTexture(gl, gl.RGBA32F, c.width, c.height);
+    const fb = gl.createFramebuffer();
+    gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
+    gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex, 0);
+    return { tex, fb };
+  });
   gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-  lit.target = { tex, fb };
   lit.show = program(gl, SHOW_VS, SHOW_FS);
   let dragging = false;
   const move = (e) => {
@@ -788,6 +873,7 @@ function initLit() {
     saveUrl();
   };
   c.onpointerdown = (e) => {
+    if (state.view.lighting !== 'point') return;
     dragging = true;
     c.setPointerCapture(e.pointerId);
     move(e);
@@ -796,12 +882,35 @@ function initLit() {
   c.onpointerup = () => (dragging = false);
 }
 
-// The program for a material's fragment library, compiled once.
-function litProgram(library) {
-  let p = lit.programs.get(library);
+// The studio environment: its description and GLSL from /api/environment, its tables from
+// /api/environment/tables as three textures (texel records; row alias entries; patch alias
+// entries).
+async function loadEnvironment() {
+  const e = await api('environment');
+  const r = await fetch('/api/environment/tables');
+  if (!r.ok) throw new Error(`the environment's tables did not load (HTTP ${r.status})`);
+  const data = new Float32Array(await r.arrayBuffer());
+  const { width: w, height: h } = e;
+  const texels = w * h * 4, rows = (h - 1) * 2;
+  if (data.length !== texels + rows + w * (h - 1) * 2) throw new Error(`the environment's tables hold ${data.length} numbers`);
+  const gl = lit.gl;
+  lit.env = {
+    info: e,
+    source: envAccessors(e) + e.glsl,
+    texels: floatTexture(gl, gl.RGBA32F, w, h, data.subarray(0, texels)),
+    rows: floatTexture(gl, gl.RG32F, h - 1, 1, data.subarray(texels, texels + rows)),
+    patches: floatTexture(gl, gl.RG32F, w, h - 1, data.subarray(texels + rows)),
+  };
+}
+
+// The program for a material's fragment library under the lighting's main, compiled once.
+function litProgram(library, lighting = state.view.lighting) {
+  const key = `${lighting}\n${library}`;
+  let p = lit.programs.get(key);
   if (!p) {
-    p = program(lit.gl, SHOW_VS, library + LIT_MAIN);
-    lit.programs.set(library, p);
+    const main = lighting === 'studio' ? lit.env.source + IBL_MAIN : LIT_MAIN;
+    p = program(lit.gl, SHOW_VS, library + main);
+    lit.programs.set(key, p);
   }
   return p;
 }
@@ -831,13 +940,47 @@ function viewports(n, w, h) {
   return [[0, h / 2, w / 2, h / 2], [w / 2, h / 2, w / 2, h / 2], [0, 0, w / 2, h / 2], [w / 2, 0, w / 2, h / 2]].slice(0, n);
 }
 
+// Draws the view anew: the point light's image, or the studio's first pass (later passes follow
+// on animation frames, `accumulate`).
 function drawLit() {
+  lit.samples = 0;
+  const gl = lit.gl;
+  gl.bindFramebuffer(gl.FRAMEBUFFER, lit.targets[lit.current].fb);
+  gl.clearColor(0, 0, 0, 0);
+  gl.clear(gl.COLOR_BUFFER_BIT);
+  pass();
+  if (state.view.lighting === 'studio' && !lit.timer) lit.timer = requestAnimationFrame(progress);
+}
+
+// One more studio pass per animation frame until IBL_MAX_SAMPLES.
+function progress() {
+  lit.timer = 0;
+  if (state.view.lighting !== 'studio' || lit.samples >= IBL_MAX_SAMPLES) return;
+  pass();
+  lit.timer = requestAnimationFrame(progress);
+}
+
+// `n` studio passes now (the tests' and the benchmark's way to converge without waiting on
+// animation frames).
+function accumulate(n) {
+  for (let i = 0; i < n && lit.samples < IBL_MAX_SAMPLES; i++) pass();
+  return lit.samples;
+}
+
+// One pass: every viewport's material drawn into the target (point light) or added to the last
+// pass's sums into the other target (studio), then shown.
+function pass() {
   const gl = lit.gl;
   const c = $('lit');
   const v = state.view;
-  gl.bindFramebuffer(gl.FRAMEBUFFER, lit.target.fb);
+  const studio = v.lighting === 'studio';
+  if (studio && !lit.env) return;
+  const from = lit.targets[lit.current];
+  if (studio) lit.current = 1 - lit.current;
+  const to = lit.targets[lit.current];
+  gl.bindFramebuffer(gl.FRAMEBUFFER, to.fb);
   gl.viewport(0, 0, c.width, c.height);
-  gl.clearColor(0, 0, 0, 1);
+  gl.clearColor(0, 0, 0, studio ? 0 : 1);
   gl.clear(gl.COLOR_BUFFER_BIT);
   const light = v.light.map((x) => x * LIGHT_DISTANCE);
   // The camera's basis (scenes/bench-sphere.toml's camera: +y up, looking at the origin).
@@ -860,48 +1003,64 @@ function drawLit() {
     gl.useProgram(p);
     // 30 degrees across the width of the viewport.
     const tx = Math.tan((FOV_DEG * deg) / 2), ty = (tx * h) / w;
-    gl.uniform2fv(gl.getUniformLocation(p, 'u_viewport_origin'), [x, y]);
-    gl.uniform2fv(gl.getUniformLocation(p, 'u_viewport_size'), [w, h]);
-    gl.uniform3fv(gl.getUniformLocation(p, 'u_camera_right'), right.map((c) => c * tx));
-    gl.uniform3fv(gl.getUniformLocation(p, 'u_camera_up'), up.map((c) => c * ty));
-    gl.uniform3fv(gl.getUniformLocation(p, 'u_camera_forward'), forward);
-    gl.uniform1i(gl.getUniformLocation(p, 'u_object'), v.object === 'disc' ? 1 : 0);
+    const set = (name, f, value) => gl[f](gl.getUniformLocation(p, name), value);
+    set('u_viewport_origin', 'uniform2fv', [x, y]);
+    set('u_viewport_size', 'uniform2fv', [w, h]);
+    set('u_camera_right', 'uniform3fv', right.map((c) => c * tx));
+    set('u_camera_up', 'uniform3fv', up.map((c) => c * ty));
+    set('u_camera_forward', 'uniform3fv', forward);
+    set('u_object', 'uniform1i', v.object === 'disc' ? 1 : 0);
     // The disc turned 60 degrees about x, toward the camera's top.
-    gl.uniform3fv(gl.getUniformLocation(p, 'u_disc_normal'), [0, Math.sin(60 * deg), Math.cos(60 * deg)]);
-    gl.uniform1f(gl.getUniformLocation(p, 'u_rotation'), v.rotation * deg);
-    gl.uniform3fv(gl.getUniformLocation(p, 'light_position'), light);
-    gl.uniform3fv(gl.getUniformLocation(p, 'light_intensity'), [LIGHT_INTENSITY, LIGHT_INTENSITY, LIGHT_INTENSITY]);
-    gl.uniform3fv(gl.getUniformLocation(p, 'camera_position'), CAMERA);
+    set('u_disc_normal', 'uniform3fv', [0, Math.sin(60 * deg), Math.cos(60 * deg)]);
+    set('u_rotation', 'uniform1f', v.rotation * deg);
+    set('light_position', 'uniform3fv', light);
+    set('light_intensity', 'uniform3fv', [LIGHT_INTENSITY, LIGHT_INTENSITY, LIGHT_INTENSITY]);
+    set('camera_position', 'uniform3fv', CAMERA);
     for (const u of s.glsl.uniforms) {
       const loc = gl.getUniformLocation(p, u.name);
       if (u.type === 'int') gl.uniform1i(loc, Math.round(u.value[0]));
       else if (u.type === 'float') gl.uniform1f(loc, u.value[0]);
       else gl.uniform3fv(loc, u.value);
     }
+    if (studio) {
+      [from.tex, lit.env.texels, lit.env.rows, lit.env.patches].forEach((tex, unit) => {
+        gl.activeTexture(gl.TEXTURE0 + unit);
+        gl.bindTexture(gl.TEXTURE_2D, tex);
+      });
+      ['u_accum', 'u_env_texels', 'u_env_rows', 'u_env_patches'].forEach((name, unit) => set(name, 'uniform1i', unit));
+      set('u_pass', 'uniform1ui', lit.samples);
+    }
     gl.bindVertexArray(lit.vao);
     gl.drawArrays(gl.TRIANGLES, 0, 3);
   });
+  lit.samples = studio ? lit.samples + 1 : 1;
   gl.bindFramebuffer(gl.FRAMEBUFFER, null);
   gl.viewport(0, 0, c.width, c.height);
   gl.useProgram(lit.show);
   gl.activeTexture(gl.TEXTURE0);
-  gl.bindTexture(gl.TEXTURE_2D, lit.target.tex);
+  gl.bindTexture(gl.TEXTURE_2D, to.tex);
   gl.uniform1i(gl.getUniformLocation(lit.show, 'u_image'), 0);
   gl.uniform1f(gl.getUniformLocation(lit.show, 'u_scale'), Math.pow(2, v.exposure));
   gl.drawArrays(gl.TRIANGLES, 0, 3);
   lit.frames++;
-  lit.errors = errors;
+  $('samples').textContent = studio ? `${lit.samples} sample${lit.samples === 1 ? '' : 's'} per pixel` : '';
   if (errors.length) status(errors.join('; '));
+  lit.errors = errors;
 }
 
-// The lit view's linear radiance (before exposure), rows bottom to top, RGBA.
+// The lit view's linear radiance (before exposure: the mean of its samples), rows bottom to top,
+// RGBA with alpha the sample count.
 function readLinear() {
   const gl = lit.gl;
   const c = $('lit');
   const out = new Float32Array(c.width * c.height * 4);
-  gl.bindFramebuffer(gl.FRAMEBUFFER, lit.target.fb);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, lit.targets[lit.current].fb);
   gl.readPixels(0, 0, c.width, c.height, gl.RGBA, gl.FLOAT, out);
   gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+  for (let k = 0; k < out.length; k += 4) {
+    const n = Math.max(out[k + 3], 1);
+    for (let j = 0; j < 3; j++) out[k + j] /= n;
+  }
   return out;
 }
 
@@ -1079,6 +1238,7 @@ function wire() {
   bind('rotation', 'rotation', Number, drawLit);
   bind('exposure', 'exposure', Number, drawLit);
   bind('object', 'object', String, drawLit);
+  bind('lighting', 'lighting', String, drawLit);
   $('log').checked = state.view.log;
   $('log').onchange = () => {
     state.view.log = $('log').checked;
@@ -1116,6 +1276,7 @@ async function start() {
   state.draft = structuredClone(state.slots[state.active].material);
   wire();
   initLit();
+  await loadEnvironment();
   initLobe();
   buildPanel();
   showText();
@@ -1140,6 +1301,7 @@ window.lobesExplore = {
   },
   readLinear,
   drawLit,
+  accumulate,
   // Compiles and links a material's fragment library under the lit view's main.
   compile: (library) => {
     try {
