@@ -1,5 +1,6 @@
-//! The explorer's speed: frames per second of the lit sphere (512 x 512, point light) for every
-//! analytic preset in headless Chromium on SwiftShader, and the time an API eval of 65,536 pairs
+//! The explorer's speed: frames per second of the lit sphere (512 x 512, point light) and passes
+//! per second of its studio view (one sample per pixel each) for every analytic preset in headless
+//! Chromium on SwiftShader, and the time an API eval of 65,536 pairs
 //! (the 3D lobe's largest grid) takes to answer, request sent to response read, over loopback.
 //! Medians of repeated runs; `cargo bench -p lobes-explore` (docs/explore.md quotes it).
 
@@ -33,19 +34,30 @@ fn main() {
     );
 
     let page = support::open(addr, "");
-    println!("lit sphere, 512 x 512, point light, SwiftShader: frames per second (median of 5 runs of 20 frames)");
-    let mut worst = f64::INFINITY;
+    println!(
+        "lit sphere, 512 x 512, SwiftShader (medians of 5 runs of 20): point light frames per second, studio passes per second"
+    );
+    let (mut worst, mut worst_studio) = (f64::INFINITY, f64::INFINITY);
     for p in lobes::presets::all() {
         let v = page.eval(&format!(
-            "const p = document.getElementById('preset'); p.value = {:?}; p.dispatchEvent(new Event('change')); \
-             await window.lobesExplore.settled(); const out = []; \
-             for (let i = 0; i < 5; i++) out.push(window.lobesExplore.frameRate(20)); return out;",
+            "const x = window.lobesExplore; const l = document.getElementById('lighting'); \
+             const p = document.getElementById('preset'); p.value = {:?}; p.dispatchEvent(new Event('change')); \
+             l.value = 'point'; l.dispatchEvent(new Event('input')); await x.settled(); const point = []; \
+             for (let i = 0; i < 5; i++) point.push(x.frameRate(20)); \
+             l.value = 'studio'; l.dispatchEvent(new Event('input')); await x.settled(); const studio = []; \
+             for (let i = 0; i < 5; i++) studio.push(x.passRate(20)); return {{ point, studio }};",
             p.name
         ));
-        let fps = median(v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect());
+        let rate = |k: &str| median(v[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect());
+        let (fps, studio) = (rate("point"), rate("studio"));
         worst = worst.min(fps);
-        println!("  {:28} {:16} {fps:6.1} fps", p.name, p.value["model"].as_str().unwrap_or(""));
+        worst_studio = worst_studio.min(studio);
+        println!(
+            "  {:28} {:16} {fps:6.1} fps {studio:6.1} passes/s",
+            p.name,
+            p.value["model"].as_str().unwrap_or("")
+        );
     }
-    println!("slowest preset: {worst:.1} fps");
+    println!("slowest preset: {worst:.1} fps, {worst_studio:.1} studio passes/s");
     assert!(page.errors().is_empty(), "{:?}", page.errors());
 }

@@ -1325,4 +1325,17 @@ window.lobesExplore = {
     }
     return (frames * 1000) / (performance.now() - t);
   },
+  // Studio passes per second: `passes` passes after a fresh start, waited for as above.
+  passRate: (passes) => {
+    const gl = lit.gl;
+    const px = new Uint8Array(4);
+    drawLit();
+    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
+    const t = performance.now();
+    for (let i = 0; i < passes; i++) {
+      pass();
+      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
+    }
+    return (passes * 1000) / (performance.now() - t);
+  },
 };
