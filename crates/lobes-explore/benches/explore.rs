@@ -52,11 +52,7 @@ fn main() {
         let (fps, studio) = (rate("point"), rate("studio"));
         worst = worst.min(fps);
         worst_studio = worst_studio.min(studio);
-        println!(
-            "  {:28} {:16} {fps:6.1} fps {studio:6.1} passes/s",
-            p.name,
-            p.value["model"].as_str().unwrap_or("")
-        );
+        println!("  {:28} {:16} {fps:6.1} fps {studio:6.1} passes/s", p.name, p.value["model"].as_str().unwrap_or(""));
     }
     println!("slowest preset: {worst:.1} fps, {worst_studio:.1} studio passes/s");
     assert!(page.errors().is_empty(), "{:?}", page.errors());

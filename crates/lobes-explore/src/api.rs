@@ -12,6 +12,8 @@
 //! | `POST /api/albedo` | `{"material", "theta_o", "phi_o", "samples", "seed"}` | mean and standard error per angle (`lobes albedo`) |
 //! | `POST /api/glsl` | `{"material", "target"}` | the fragment shader of `lobes export-glsl`, its library part (`glsl::fragment_library`) and its uniforms |
 //! | `GET /api/environment` | | the studio environment's name, size, rotation and scale, and `glsl::ENVIRONMENT` (its lookup and sampler in GLSL) |
+//! | `GET /api/meshes` | | the shipped meshes: name, file, triangles, placement (centre, radius) and tangent source |
+//! | `GET /api/meshes/{name}` | | one mesh's triangles as little-endian `f32`: see [`mesh`] |
 //! | `GET /api/environment/tables` | | its sampling tables as little-endian `f32` (`application/octet-stream`): see [`environment_tables`] |
 //!
 //! A material in a body is a table (`{"model": ..., ...}`), or a string: a preset name, a model
@@ -537,4 +539,45 @@ pub async fn environment_tables(Shared(state): Shared<Arc<State>>) -> Response {
         out.extend_from_slice(&(*alias as f32).to_le_bytes());
     }
     ([(axum::http::header::CONTENT_TYPE, "application/octet-stream")], out).into_response()
+}
+
+pub async fn meshes(Shared(state): Shared<Arc<State>>) -> ApiResult {
+    let list: Vec<Value> = state
+        .meshes
+        .iter()
+        .map(|m| {
+            json!({
+                "name": m.name,
+                "file": m.file,
+                "triangles": m.triangles(),
+                "centre": m.centre.to_array(),
+                "radius": m.radius,
+                "tangent": match m.tangent {
+                    crate::meshes::Tangent::Mikktspace => "mikktspace",
+                    crate::meshes::Tangent::AxisX => "axis +x",
+                },
+            })
+        })
+        .collect();
+    ok(Value::Array(list))
+}
+
+/// A shipped mesh's triangles, placed in the unit ball, as one array of little-endian `f32`:
+/// per triangle three corners, per corner position, normal and tangent (world space), nine
+/// floats ([`crate::meshes::LitMesh`]).
+pub async fn mesh(
+    Shared(state): Shared<Arc<State>>,
+    axum::extract::Path(name): axum::extract::Path<String>,
+) -> ApiResult {
+    let Some(m) = state.meshes.iter().find(|m| m.name == name) else {
+        let names: Vec<&str> = state.meshes.iter().map(|m| m.name).collect();
+        return Err(ApiError {
+            status: StatusCode::NOT_FOUND,
+            message: format!("no shipped mesh {name:?}; the meshes are {}", names.join(", ")),
+            origin: "request".into(),
+            field: "name".into(),
+        });
+    };
+    let bytes: Vec<u8> = m.corners.iter().flat_map(|x| x.to_le_bytes()).collect();
+    Ok(([(axum::http::header::CONTENT_TYPE, "application/octet-stream")], bytes).into_response())
 }

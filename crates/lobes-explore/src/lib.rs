@@ -9,6 +9,7 @@
 
 pub mod api;
 mod assets;
+pub mod meshes;
 
 use axum::Router;
 use axum::extract::DefaultBodyLimit;
@@ -43,6 +44,8 @@ pub struct State {
     /// The lit view's studio environment, [`lobes::envmap::studio`] at [`ENVIRONMENT_SIZE`]
     /// (the map of `scenes/env/studio.exr`).
     pub environment: lobes::envmap::EnvMap,
+    /// The shipped meshes as lit-view objects.
+    pub meshes: Vec<meshes::LitMesh>,
     cache: Mutex<HashMap<String, Arc<Material>>>,
 }
 
@@ -67,7 +70,7 @@ impl State {
         let (w, h) = ENVIRONMENT_SIZE;
         let environment = lobes::envmap::EnvMap::from_rgb_named("studio", w, h, lobes::envmap::studio(w, h), 0.0)
             .expect("the generated studio map is valid: its size is a valid one and it is not black");
-        Ok(State { materials, files, environment, cache: Mutex::new(HashMap::new()) })
+        Ok(State { materials, files, environment, meshes: meshes::all(), cache: Mutex::new(HashMap::new()) })
     }
 
     /// `value` read as a material, from the cache when it holds the same table.
@@ -117,6 +120,8 @@ pub fn router(state: Arc<State>) -> Router {
         .route("/api/glsl", post(api::glsl))
         .route("/api/environment", get(api::environment))
         .route("/api/environment/tables", get(api::environment_tables))
+        .route("/api/meshes", get(api::meshes))
+        .route("/api/meshes/{name}", get(api::mesh))
         .fallback(assets::not_found)
         .layer(DefaultBodyLimit::max(MAX_BODY))
         .with_state(state)

@@ -161,11 +161,16 @@ fn urlencode(s: &str) -> String {
 /// `lobes render` of the lit view's scene: the page's sphere, camera and point light, the page's
 /// material, direct lighting, 512 x 512, box filter.
 fn cpu_render(material: &Value, light: [f64; 3], spp: u32) -> lobes_render::film::Image {
+    cpu_render_shape(material, light, spp, "type = \"sphere\"\nradius = 1\n")
+}
+
+/// [`cpu_render`] with another shape table.
+fn cpu_render_shape(material: &Value, light: [f64; 3], spp: u32, shape: &str) -> lobes_render::film::Image {
     let mut scene: toml::Table = toml::from_str(&format!(
         "[film]\nwidth = 512\nheight = 512\nfilter = \"box\"\n[render]\nspp = {spp}\nintegrator = \"direct\"\n\
          [camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nup = [0, 1, 0]\nfov = 30\n\
          [[lights]]\ntype = \"point\"\nposition = [{}, {}, {}]\nintensity = 25\n\
-         [[shapes]]\ntype = \"sphere\"\nradius = 1\n",
+         [[shapes]]\n{shape}",
         light[0] * 5.0,
         light[1] * 5.0,
         light[2] * 5.0
@@ -177,6 +182,36 @@ fn cpu_render(material: &Value, light: [f64; 3], spp: u32) -> lobes_render::film
     let s = lobes_render::scene_file::from_str(&text, "lit-view.toml", std::path::Path::new("."))
         .unwrap_or_else(|e| panic!("{e}\n{text}"));
     lobes_render::render::render(&s, &|_, _| {}, &std::sync::atomic::AtomicBool::new(false)).image
+}
+
+/// |page - CPU| luminance over the CPU image's peak, sorted, on the pixels that both images cover
+/// with a 2-pixel margin (a pixel-centre sample against a box-filtered one differ at an outline
+/// by coverage, not shading). The page's rows run bottom to top, the film's top to bottom.
+fn lit_differences(gpu: &[f64], cpu: &lobes_render::film::Image) -> Vec<f64> {
+    let lum = |r: f64, g: f64, b: f64| 0.2126 * r + 0.7152 * g + 0.0722 * b;
+    // Page rows run bottom to top, the film's top to bottom.
+    let at_gpu = |x: usize, y: usize| {
+        let k = 4 * ((511 - y) * 512 + x);
+        lum(gpu[k], gpu[k + 1], gpu[k + 2])
+    };
+    let at_cpu = |x: usize, y: usize| {
+        let p = cpu.pixels[y * 512 + x];
+        lum(p.x as f64, p.y as f64, p.z as f64)
+    };
+    let max = (0..512 * 512).map(|k| at_cpu(k % 512, k / 512)).fold(0.0, f64::max);
+    let mut diffs = Vec::new();
+    for y in 2..510 {
+        for x in 2..510 {
+            // Pixels lit in both images with their neighbours (shadowed pixels, black in the CPU
+            // image, drop out).
+            let inside = (y - 2..=y + 2).all(|j| (x - 2..=x + 2).all(|i| at_cpu(i, j) > 0.0 && at_gpu(i, j) > 0.0));
+            if inside {
+                diffs.push((at_gpu(x, y) - at_cpu(x, y)).abs() / max);
+            }
+        }
+    }
+    diffs.sort_by(f64::total_cmp);
+    diffs
 }
 
 #[test]
@@ -192,29 +227,7 @@ fn after_a_slider_change_the_lit_sphere_matches_lobes_render() {
     let light: Vec<f64> = numbers(&v["light"]);
     let gpu = numbers(&v["pixels"]);
     let cpu = cpu_render(&v["material"], [light[0], light[1], light[2]], 16);
-    let lum = |r: f64, g: f64, b: f64| 0.2126 * r + 0.7152 * g + 0.0722 * b;
-    // Page rows run bottom to top, the film's top to bottom.
-    let at_gpu = |x: usize, y: usize| {
-        let k = 4 * ((511 - y) * 512 + x);
-        lum(gpu[k], gpu[k + 1], gpu[k + 2])
-    };
-    let at_cpu = |x: usize, y: usize| {
-        let p = cpu.pixels[y * 512 + x];
-        lum(p.x as f64, p.y as f64, p.z as f64)
-    };
-    let max = (0..512 * 512).map(|k| at_cpu(k % 512, k / 512)).fold(0.0, f64::max);
-    let mut diffs = Vec::new();
-    for y in 2..510 {
-        for x in 2..510 {
-            // Pixels the sphere covers whole, 2 pixels from its outline (a pixel-centre sample
-            // against a box-filtered one differ there by coverage, not shading).
-            let inside = (y - 2..=y + 2).all(|j| (x - 2..=x + 2).all(|i| at_cpu(i, j) > 0.0 && at_gpu(i, j) > 0.0));
-            if inside {
-                diffs.push((at_gpu(x, y) - at_cpu(x, y)).abs() / max);
-            }
-        }
-    }
-    diffs.sort_by(f64::total_cmp);
+    let diffs = lit_differences(&gpu, &cpu);
     let q = |p: f64| diffs[((diffs.len() - 1) as f64 * p) as usize];
     println!(
         "{} pixels compared; |GPU - CPU| / max: median {:.2e}, 99% {:.2e}, max {:.2e}",
@@ -318,6 +331,72 @@ fn the_studio_view_converges_to_lobes_render() {
     assert!(early_rms > 1.5 * late_rms, "{early_rms:e} against {late_rms:e}: the error does not fall with the samples");
     assert_eq!(page.errors(), Vec::<String>::new());
     page.screenshot("explore-studio.png");
+}
+
+/// The shape table of a shipped mesh as the page places it (`/api/meshes`): the file, the
+/// placement into the unit ball and the tangent source.
+fn mesh_shape(m: &lobes_explore::meshes::LitMesh) -> String {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/meshes");
+    let t = -m.centre / m.radius;
+    let tangent = match m.tangent {
+        lobes_explore::meshes::Tangent::Mikktspace => "\"mikktspace\"".to_string(),
+        lobes_explore::meshes::Tangent::AxisX => "{ type = \"axis\", direction = [1, 0, 0] }".to_string(),
+    };
+    format!(
+        "type = \"mesh\"\nfile = {:?}\nscale = {:e}\ntranslate = [{:e}, {:e}, {:e}]\ntangent = {tangent}\n",
+        dir.join(m.file).canonicalize().unwrap().to_str().unwrap(),
+        1.0 / m.radius,
+        t.x,
+        t.y,
+        t.z
+    )
+}
+
+/// On every shipped mesh, the lit view under the point light matches `lobes render` of the same
+/// scene (the page's camera, light and material; the mesh placed as the page places it, with its
+/// tangent source), on the pixels lit in both with a 2-pixel margin (the view casts no shadow
+/// rays: pixels the CPU finds in shadow drop out). Tolerance, as a fraction of the peak: median
+/// below 1e-4, 95th percentile below 1e-3, 99th below 1e-2 (the box filter's 16 samples straddle
+/// the pillow's flat faces and the blob's and knot's shadow edges, where the page samples the
+/// pixel centre). Measured: median 5.7e-7, 1.9e-7, 1.6e-6; 95% 1.5e-5, 1.1e-4, 8.9e-5; 99%
+/// 3.5e-3, 9.2e-4, 3.1e-3 (blob, pillow, knot).
+#[test]
+fn the_lit_meshes_match_lobes_render() {
+    let addr = server(&[]);
+    let page = open(addr, "");
+    let light = [0.3, 0.5, (1.0f64 - 0.34).sqrt()];
+    let meshes = lobes_explore::meshes::all();
+    for m in &meshes {
+        let v = page.eval(&format!(
+            "const x = window.lobesExplore; const o = document.getElementById('object'); o.value = {:?}; \
+             o.dispatchEvent(new Event('input')); await x.settled(); x.state.view.light = [{}, {}, {}]; x.drawLit(); \
+             return {{ material: x.state.slots[0].material, pixels: Array.from(x.readLinear()) }};",
+            m.name, light[0], light[1], light[2]
+        ));
+        let gpu = numbers(&v["pixels"]);
+        let cpu = cpu_render_shape(&v["material"], light, 16, &mesh_shape(m));
+        let diffs = lit_differences(&gpu, &cpu);
+        let q = |p: f64| diffs[((diffs.len() - 1) as f64 * p) as usize];
+        println!(
+            "{}: {} pixels compared; |GPU - CPU| / max: median {:.2e}, 95% {:.2e}, 99% {:.2e}",
+            m.name,
+            diffs.len(),
+            q(0.5),
+            q(0.95),
+            q(0.99)
+        );
+        assert!(diffs.len() > 15_000, "{}: {} pixels", m.name, diffs.len());
+        assert!(
+            q(0.5) < 1e-4 && q(0.95) < 1e-3 && q(0.99) < 1e-2,
+            "{}: {:e} {:e} {:e}",
+            m.name,
+            q(0.5),
+            q(0.95),
+            q(0.99)
+        );
+        page.screenshot(&format!("explore-mesh-{}.png", m.name));
+    }
+    assert_eq!(page.errors(), Vec::<String>::new());
 }
 
 /// A measured material named on the command line opens in the page; its plots are the

@@ -693,8 +693,10 @@ function multiply(a, b) {
 // `lobes render` shoots them, through the same camera), intersected with the object analytically.
 // Objects: 0, the unit sphere at the origin with the uv tangent (along the parallels about +z, the
 // axis toward the camera); 1, the unit disc through the origin with normal u_disc_normal and
-// concentric tangents. The tangent is turned by u_rotation about the normal.
+// concentric tangents; 2, nothing (the background behind a mesh). The tangent is turned by
+// u_rotation about the normal.
 const LIT_GEOMETRY = `
+out vec4 frag_color;
 uniform vec2 u_viewport_origin;
 uniform vec2 u_viewport_size;
 uniform vec3 u_camera_right;
@@ -703,7 +705,6 @@ uniform vec3 u_camera_forward;
 uniform int u_object;
 uniform vec3 u_disc_normal;
 uniform float u_rotation;
-out vec4 frag_color;
 // The camera ray through film point xy (pixels): its direction, and whether it hits the object
 // (then p, the normal n and the tangent t).
 bool lit_hit(vec2 xy, out vec3 d, out vec3 p, out vec3 n, out vec3 t) {
@@ -722,7 +723,7 @@ bool lit_hit(vec2 xy, out vec3 d, out vec3 p, out vec3 n, out vec3 t) {
     p = o + s * d;
     n = normalize(p);
     t = vec3(-p.y, p.x, 0.0);
-  } else {
+  } else if (u_object == 1) {
     float dn = dot(d, u_disc_normal);
     float s = -dot(o, u_disc_normal) / dn;
     p = o + s * d;
@@ -730,7 +731,46 @@ bool lit_hit(vec2 xy, out vec3 d, out vec3 p, out vec3 n, out vec3 t) {
     // The side facing the camera.
     n = dn < 0.0 ? u_disc_normal : -u_disc_normal;
     t = cross(u_disc_normal, p);
+  } else {
+    return false;
   }
+  vec3 bt = cross(n, t);
+  t = cos(u_rotation) * t + sin(u_rotation) * bt;
+  return true;
+}
+`;
+
+// A shipped mesh, rasterised: the vertex shader places its corners (already in the unit ball,
+// world space) through the lit view's camera, shifted by u_jitter (pixels) for the studio view's
+// box filter; the fragment's hit is the interpolated corner data, as a ray hit's barycentric
+// blend in `lobes render`.
+const MESH_VS = `#version 300 es
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec3 a_tangent;
+uniform mat4 u_view_proj;
+uniform vec2 u_jitter_ndc;
+out vec3 v_position;
+out vec3 v_normal;
+out vec3 v_tangent;
+void main() {
+  v_position = a_position;
+  v_normal = a_normal;
+  v_tangent = a_tangent;
+  vec4 c = u_view_proj * vec4(a_position, 1.0);
+  gl_Position = vec4(c.xy + u_jitter_ndc * c.w, c.zw);
+}`;
+const MESH_GEOMETRY = `
+out vec4 frag_color;
+in vec3 v_position;
+in vec3 v_normal;
+in vec3 v_tangent;
+uniform float u_rotation;
+bool lit_hit(vec2 xy, out vec3 d, out vec3 p, out vec3 n, out vec3 t) {
+  p = v_position;
+  d = normalize(p - camera_position);
+  n = normalize(v_normal);
+  t = v_tangent;
   vec3 bt = cross(n, t);
   t = cos(u_rotation) * t + sin(u_rotation) * bt;
   return true;
@@ -739,7 +779,7 @@ bool lit_hit(vec2 xy, out vec3 d, out vec3 p, out vec3 n, out vec3 t) {
 
 // Point light: one ray per pixel centre shaded by `lobes_shade`; misses are black. Alpha 1: one
 // sample.
-const LIT_MAIN = `${LIT_GEOMETRY}
+const LIT_MAIN = `
 void main() {
   vec3 d, p, n, t;
   frag_color = lit_hit(gl_FragCoord.xy, d, p, n, t) ? vec4(lobes_shade(p, n, t), 1.0) : vec4(0.0, 0.0, 0.0, 1.0);
@@ -766,9 +806,10 @@ vec2 env_patch_alias(uint x, uint y) { return texelFetch(u_env_patches, ivec2(x,
 // alpha counts the samples): a camera ray through a uniform point of the pixel (the box filter of
 // `lobes render`), and at its hit the direct light of the environment by both strategies, one
 // environment sample and one material sample, weighted by the power heuristic: the estimator of
-// `lobes render` with integrator = "direct". Misses see the environment. The object is convex:
-// it never shadows itself.
-const IBL_MAIN = `${LIT_GEOMETRY}
+// `lobes render` with integrator = "direct". Misses see the environment. There are no shadow
+// rays: the sphere, the disc and the pillow are convex; the blob and the knot are not, and the
+// view leaves out their shadows on themselves (the point light's view too).
+const IBL_MAIN = `
 uniform highp sampler2D u_accum;
 uniform uint u_pass;
 void main() {
@@ -831,7 +872,7 @@ void main() {
 // what 8-bit sRGB shows for all but the brightest highlights).
 const IBL_MAX_SAMPLES = 1024;
 
-const lit = { gl: null, programs: new Map(), targets: [], current: 0, show: null, frames: 0, env: null, samples: 0, timer: 0 };
+const lit = { gl: null, programs: new Map(), targets: [], current: 0, show: null, frames: 0, env: null, samples: 0, timer: 0, meshes: new Map() };
 
 // A float texture for the float data of the view or the environment's tables (float textures
 // are not filterable in WebGL 2: with a filtering sampler it would be incomplete and read black).
@@ -859,6 +900,11 @@ function initLit() {
     const fb = gl.createFramebuffer();
     gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
     gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex, 0);
+    // Depth for the meshes.
+    const depth = gl.createRenderbuffer();
+    gl.bindRenderbuffer(gl.RENDERBUFFER, depth);
+    gl.renderbufferStorage(gl.RENDERBUFFER, gl.DEPTH_COMPONENT24, c.width, c.height);
+    gl.framebufferRenderbuffer(gl.FRAMEBUFFER, gl.DEPTH_ATTACHMENT, gl.RENDERBUFFER, depth);
     return { tex, fb };
   });
   gl.bindFramebuffer(gl.FRAMEBUFFER, null);
@@ -903,16 +949,51 @@ async function loadEnvironment() {
   };
 }
 
-// The program for a material's fragment library under the lighting's main, compiled once.
-function litProgram(library, lighting = state.view.lighting) {
-  const key = `${lighting}\n${library}`;
+// The program for a material's fragment library under the lighting's main, for an analytic
+// object or a mesh, compiled once.
+function litProgram(library, lighting = state.view.lighting, mesh = false) {
+  const key = `${lighting} ${mesh}\n${library}`;
   let p = lit.programs.get(key);
   if (!p) {
-    const main = lighting === 'studio' ? lit.env.source + IBL_MAIN : LIT_MAIN;
-    p = program(lit.gl, SHOW_VS, library + main);
+    const studio = lighting === 'studio';
+    const fs = library + (studio ? lit.env.source : '') + (mesh ? MESH_GEOMETRY : LIT_GEOMETRY) + (studio ? IBL_MAIN : LIT_MAIN);
+    p = program(lit.gl, mesh ? MESH_VS : SHOW_VS, fs);
     lit.programs.set(key, p);
   }
   return p;
+}
+
+// The shipped meshes (/api/meshes), each loaded on first use into a vertex array of its
+// triangles' corners (position, normal, tangent).
+const isMesh = (object) => object !== 'sphere' && object !== 'disc';
+
+async function loadMesh(name) {
+  if (lit.meshes.has(name)) return;
+  const r = await fetch(`/api/meshes/${encodeURIComponent(name)}`);
+  if (!r.ok) throw new ApiError((await r.json()).error);
+  const data = new Float32Array(await r.arrayBuffer());
+  const gl = lit.gl;
+  const vao = gl.createVertexArray();
+  const buf = gl.createBuffer();
+  gl.bindVertexArray(vao);
+  gl.bindBuffer(gl.ARRAY_BUFFER, buf);
+  gl.bufferData(gl.ARRAY_BUFFER, data, gl.STATIC_DRAW);
+  for (let a = 0; a < 3; a++) {
+    gl.enableVertexAttribArray(a);
+    gl.vertexAttribPointer(a, 3, gl.FLOAT, false, 36, 12 * a);
+  }
+  gl.bindVertexArray(null);
+  lit.meshes.set(name, { vao, count: data.length / 9 });
+}
+
+// The radical inverse of k in base b: the Halton points that jitter a mesh's passes.
+function halton(k, b) {
+  let f = 1, r = 0;
+  for (let i = k + 1; i > 0; i = Math.floor(i / b)) {
+    f /= b;
+    r += f * (i % b);
+  }
+  return r;
 }
 
 async function refreshLit() {
@@ -938,6 +1019,17 @@ function viewports(n, w, h) {
   if (n === 1) return [[0, 0, w, h]];
   if (n === 2) return [[0, 0, w / 2, h], [w / 2, 0, w / 2, h]];
   return [[0, h / 2, w / 2, h / 2], [w / 2, h / 2, w / 2, h / 2], [0, 0, w / 2, h / 2], [w / 2, 0, w / 2, h / 2]].slice(0, n);
+}
+
+// Loads the chosen object's mesh if it is one, then draws.
+async function showObject() {
+  inflight++;
+  try {
+    if (isMesh(state.view.object)) await loadMesh(state.view.object);
+  } finally {
+    inflight--;
+  }
+  drawLit();
 }
 
 // Draws the view anew: the point light's image, or the studio's first pass (later passes follow
@@ -968,70 +1060,92 @@ function accumulate(n) {
 }
 
 // One pass: every viewport's material drawn into the target (point light) or added to the last
-// pass's sums into the other target (studio), then shown.
+// pass's sums into the other target (studio), then shown. A mesh is drawn over a background pass
+// of the analytic program with no object (black, or the environment).
 function pass() {
   const gl = lit.gl;
   const c = $('lit');
   const v = state.view;
   const studio = v.lighting === 'studio';
-  if (studio && !lit.env) return;
+  const mesh = isMesh(v.object) ? lit.meshes.get(v.object) : null;
+  if ((studio && !lit.env) || (isMesh(v.object) && !mesh)) return;
   const from = lit.targets[lit.current];
   if (studio) lit.current = 1 - lit.current;
   const to = lit.targets[lit.current];
   gl.bindFramebuffer(gl.FRAMEBUFFER, to.fb);
   gl.viewport(0, 0, c.width, c.height);
   gl.clearColor(0, 0, 0, studio ? 0 : 1);
-  gl.clear(gl.COLOR_BUFFER_BIT);
+  gl.clearDepth(1);
+  gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
   const light = v.light.map((x) => x * LIGHT_DISTANCE);
   // The camera's basis (scenes/bench-sphere.toml's camera: +y up, looking at the origin).
   const forward = normalise(sub([0, 0, 0], CAMERA));
   const right = normalise(cross(forward, [0, 1, 0]));
   const up = cross(right, forward);
+  const view = lookAt(CAMERA, [0, 0, 0], [0, 1, 0]);
+  // The pass's sub-pixel offset for a mesh: a Halton point (the pixel centre for the point light).
+  const jitter = studio ? [halton(lit.samples, 2) - 0.5, halton(lit.samples, 3) - 0.5] : [0, 0];
   const errors = [];
   viewports(state.slots.length, c.width, c.height).forEach(([x, y, w, h], i) => {
     const s = state.slots[i];
     if (s.glslError) errors.push(`material ${i + 1} is not drawn: ${s.glslError}`);
     if (!s.glsl) return;
-    let p;
+    let programs;
     try {
-      p = litProgram(s.glsl.library);
+      programs = mesh ? [litProgram(s.glsl.library), litProgram(s.glsl.library, v.lighting, true)] : [litProgram(s.glsl.library)];
     } catch (e) {
       errors.push(`material ${i + 1}: ${e.message}`);
       return;
     }
     gl.viewport(x, y, w, h);
-    gl.useProgram(p);
     // 30 degrees across the width of the viewport.
     const tx = Math.tan((FOV_DEG * deg) / 2), ty = (tx * h) / w;
-    const set = (name, f, value) => gl[f](gl.getUniformLocation(p, name), value);
-    set('u_viewport_origin', 'uniform2fv', [x, y]);
-    set('u_viewport_size', 'uniform2fv', [w, h]);
-    set('u_camera_right', 'uniform3fv', right.map((c) => c * tx));
-    set('u_camera_up', 'uniform3fv', up.map((c) => c * ty));
-    set('u_camera_forward', 'uniform3fv', forward);
-    set('u_object', 'uniform1i', v.object === 'disc' ? 1 : 0);
-    // The disc turned 60 degrees about x, toward the camera's top.
-    set('u_disc_normal', 'uniform3fv', [0, Math.sin(60 * deg), Math.cos(60 * deg)]);
-    set('u_rotation', 'uniform1f', v.rotation * deg);
-    set('light_position', 'uniform3fv', light);
-    set('light_intensity', 'uniform3fv', [LIGHT_INTENSITY, LIGHT_INTENSITY, LIGHT_INTENSITY]);
-    set('camera_position', 'uniform3fv', CAMERA);
-    for (const u of s.glsl.uniforms) {
-      const loc = gl.getUniformLocation(p, u.name);
-      if (u.type === 'int') gl.uniform1i(loc, Math.round(u.value[0]));
-      else if (u.type === 'float') gl.uniform1f(loc, u.value[0]);
-      else gl.uniform3fv(loc, u.value);
-    }
-    if (studio) {
-      [from.tex, lit.env.texels, lit.env.rows, lit.env.patches].forEach((tex, unit) => {
-        gl.activeTexture(gl.TEXTURE0 + unit);
-        gl.bindTexture(gl.TEXTURE_2D, tex);
-      });
-      ['u_accum', 'u_env_texels', 'u_env_rows', 'u_env_patches'].forEach((name, unit) => set(name, 'uniform1i', unit));
-      set('u_pass', 'uniform1ui', lit.samples);
-    }
-    gl.bindVertexArray(lit.vao);
-    gl.drawArrays(gl.TRIANGLES, 0, 3);
+    programs.forEach((p, k) => {
+      const onMesh = k === 1;
+      gl.useProgram(p);
+      const set = (name, f, value) => gl[f](gl.getUniformLocation(p, name), value);
+      set('u_viewport_origin', 'uniform2fv', [x, y]);
+      set('u_viewport_size', 'uniform2fv', [w, h]);
+      set('u_camera_right', 'uniform3fv', right.map((c) => c * tx));
+      set('u_camera_up', 'uniform3fv', up.map((c) => c * ty));
+      set('u_camera_forward', 'uniform3fv', forward);
+      set('u_object', 'uniform1i', mesh ? 2 : v.object === 'disc' ? 1 : 0);
+      // The disc turned 60 degrees about x, toward the camera's top.
+      set('u_disc_normal', 'uniform3fv', [0, Math.sin(60 * deg), Math.cos(60 * deg)]);
+      set('u_rotation', 'uniform1f', v.rotation * deg);
+      set('light_position', 'uniform3fv', light);
+      set('light_intensity', 'uniform3fv', [LIGHT_INTENSITY, LIGHT_INTENSITY, LIGHT_INTENSITY]);
+      set('camera_position', 'uniform3fv', CAMERA);
+      if (onMesh) {
+        gl.uniformMatrix4fv(gl.getUniformLocation(p, 'u_view_proj'), false, multiply(perspective((2 * Math.atan(ty)) / deg, w / h, 0.1, 20), view));
+        set('u_jitter_ndc', 'uniform2fv', [(2 * jitter[0]) / w, (2 * jitter[1]) / h]);
+      }
+      for (const u of s.glsl.uniforms) {
+        const loc = gl.getUniformLocation(p, u.name);
+        if (u.type === 'int') gl.uniform1i(loc, Math.round(u.value[0]));
+        else if (u.type === 'float') gl.uniform1f(loc, u.value[0]);
+        else gl.uniform3fv(loc, u.value);
+      }
+      if (studio) {
+        [from.tex, lit.env.texels, lit.env.rows, lit.env.patches].forEach((tex, unit) => {
+          gl.activeTexture(gl.TEXTURE0 + unit);
+          gl.bindTexture(gl.TEXTURE_2D, tex);
+        });
+        ['u_accum', 'u_env_texels', 'u_env_rows', 'u_env_patches'].forEach((name, unit) => set(name, 'uniform1i', unit));
+        set('u_pass', 'uniform1ui', lit.samples);
+      }
+      if (onMesh) {
+        gl.enable(gl.DEPTH_TEST);
+        gl.enable(gl.CULL_FACE);
+        gl.bindVertexArray(mesh.vao);
+        gl.drawArrays(gl.TRIANGLES, 0, mesh.count);
+        gl.disable(gl.CULL_FACE);
+        gl.disable(gl.DEPTH_TEST);
+      } else {
+        gl.bindVertexArray(lit.vao);
+        gl.drawArrays(gl.TRIANGLES, 0, 3);
+      }
+    });
   });
   lit.samples = studio ? lit.samples + 1 : 1;
   gl.bindFramebuffer(gl.FRAMEBUFFER, null);
@@ -1237,7 +1351,7 @@ function wire() {
   };
   bind('rotation', 'rotation', Number, drawLit);
   bind('exposure', 'exposure', Number, drawLit);
-  bind('object', 'object', String, drawLit);
+  bind('object', 'object', String, () => showObject().catch((e) => status(`the object did not load: ${e.message}`)));
   bind('lighting', 'lighting', String, drawLit);
   $('log').checked = state.view.log;
   $('log').onchange = () => {
@@ -1277,6 +1391,9 @@ async function start() {
   wire();
   initLit();
   await loadEnvironment();
+  for (const m of await api('meshes')) $('object').add(new Option(`${m.name} (${m.file}, ${m.triangles} triangles, ${m.tangent} tangents)`, m.name));
+  $('object').value = state.view.object;
+  if (isMesh(state.view.object)) await loadMesh(state.view.object);
   initLobe();
   buildPanel();
   showText();

@@ -842,3 +842,22 @@ fn hits_name_the_instance_they_were_given_as() {
         assert!(!g.occluded(&Ray { o: Vec3::new(x, 3.0, 5.0), d: ray.d }, 10.0));
     }
 }
+
+#[test]
+fn meshes_from_bytes_equal_meshes_from_files() {
+    let dir = meshes_dir();
+    let read = |f: &str| std::fs::read(dir.join(f)).unwrap();
+    let bin = read("knot.bin");
+    for (file, resources) in [("blob.obj", vec![]), ("pillow.obj", vec![]), ("knot.gltf", vec![("knot.bin", &bin[..])])]
+    {
+        let mut from_file = Mesh::load(&dir.join(file)).unwrap();
+        let from_bytes = Mesh::from_bytes(file, &read(file), &resources).unwrap();
+        from_file.name = file.to_string();
+        assert_eq!(from_file, from_bytes, "{file}");
+    }
+    // A glTF buffer that is not given, or shorter than its declared length, is an error naming it.
+    let e = Mesh::from_bytes("knot.gltf", &read("knot.gltf"), &[]).unwrap_err();
+    assert!(e.to_string().contains("knot.gltf") && e.to_string().contains("buffer 0"), "{e}");
+    let e = Mesh::from_bytes("knot.gltf", &read("knot.gltf"), &[("knot.bin", &bin[..100])]).unwrap_err();
+    assert!(e.to_string().contains("less than its length"), "{e}");
+}

@@ -44,8 +44,24 @@ impl Mesh {
         let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
         let mesh = match ext.as_deref() {
             Some("obj") => super::mesh_obj::load(path, name)?,
-            Some("gltf") | Some("glb") => super::mesh_gltf::load(path, name)?,
+            Some("gltf") | Some("glb") => super::mesh_gltf::load(super::mesh_gltf::Source::File(path), name)?,
             _ => return Err(GeometryError::Format { mesh: name }),
+        };
+        mesh.validate()?;
+        Ok(mesh)
+    }
+
+    /// [`Mesh::load`] from the bytes of a file called `name` (its extension picks the reader), for
+    /// meshes a program carries inside it (the explorer embeds the shipped meshes); a `.gltf`
+    /// file's external buffers are taken from `resources` by their URI.
+    pub fn from_bytes(name: &str, bytes: &[u8], resources: &[(&str, &[u8])]) -> Result<Mesh, GeometryError> {
+        let ext = Path::new(name).extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        let mesh = match ext.as_deref() {
+            Some("obj") => super::mesh_obj::parse(bytes, name.to_string())?,
+            Some("gltf") | Some("glb") => {
+                super::mesh_gltf::load(super::mesh_gltf::Source::Bytes { file: bytes, resources }, name.to_string())?
+            }
+            _ => return Err(GeometryError::Format { mesh: name.to_string() }),
         };
         mesh.validate()?;
         Ok(mesh)

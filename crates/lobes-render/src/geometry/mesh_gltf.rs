@@ -13,13 +13,21 @@ use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
 use std::path::Path;
 
-pub(super) fn load(path: &Path, name: String) -> Result<Mesh, GeometryError> {
+/// Where a glTF file's bytes and its external buffers come from.
+pub(super) enum Source<'a> {
+    /// A file; external buffers are files beside it.
+    File(&'a Path),
+    /// Bytes in memory; external buffers are looked up by their URI.
+    Bytes { file: &'a [u8], resources: &'a [(&'a str, &'a [u8])] },
+}
+
+pub(super) fn load(source: Source<'_>, name: String) -> Result<Mesh, GeometryError> {
     // The gltf crate panics on some malformed files instead of returning an error (version 1.4
     // indexes past the accessors while validating a primitive whose POSITION names a missing one;
     // found by fuzzing): a panic in it is that file's error, and it prints nothing.
     QUIET.with(|q| q.set(true));
     install_quiet_hook();
-    let result = std::panic::catch_unwind(|| read(path, name.clone()));
+    let result = std::panic::catch_unwind(|| read(&source, name.clone()));
     QUIET.with(|q| q.set(false));
     result.unwrap_or_else(|p| {
         let what = p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()));
@@ -50,9 +58,13 @@ fn install_quiet_hook() {
     });
 }
 
-fn read(path: &Path, name: String) -> Result<Mesh, GeometryError> {
+fn read(source: &Source<'_>, name: String) -> Result<Mesh, GeometryError> {
     let parse = |message: String, line: Option<usize>| GeometryError::Parse { mesh: name.clone(), line, message };
-    let gltf = gltf::Gltf::open(path).map_err(|e| match e {
+    let opened = match source {
+        Source::File(path) => gltf::Gltf::open(path),
+        Source::Bytes { file, .. } => gltf::Gltf::from_slice(file),
+    };
+    let gltf = opened.map_err(|e| match e {
         gltf::Error::Io(io) if io.kind() == std::io::ErrorKind::NotFound => {
             GeometryError::Io { mesh: name.clone(), message: "no such file".to_string() }
         }
@@ -82,9 +94,31 @@ fn read(path: &Path, name: String) -> Result<Mesh, GeometryError> {
     if vertices > 3 * MAX_TRIANGLES {
         return Err(too_large("vertices", vertices, 3 * MAX_TRIANGLES));
     }
-    let base = path.parent().unwrap_or(Path::new("."));
-    let buffers =
-        gltf::import_buffers(&gltf.document, Some(base), gltf.blob).map_err(|e| parse(e.to_string(), None))?;
+    let buffers = match source {
+        Source::File(path) => {
+            let base = path.parent().unwrap_or(Path::new("."));
+            gltf::import_buffers(&gltf.document, Some(base), gltf.blob).map_err(|e| parse(e.to_string(), None))?
+        }
+        Source::Bytes { resources, .. } => {
+            let mut out = Vec::new();
+            for b in gltf.document.buffers() {
+                let data = match b.source() {
+                    gltf::buffer::Source::Bin => gltf.blob.clone(),
+                    gltf::buffer::Source::Uri(uri) => resources.iter().find(|r| r.0 == uri).map(|r| r.1.to_vec()),
+                };
+                let data =
+                    data.ok_or_else(|| parse(format!("buffer {} ({:?}) is not given", b.index(), b.source()), None))?;
+                if data.len() < b.length() {
+                    return Err(parse(
+                        format!("buffer {} holds {} bytes, less than its length {}", b.index(), data.len(), b.length()),
+                        None,
+                    ));
+                }
+                out.push(gltf::buffer::Data(data));
+            }
+            out
+        }
+    };
     let mut parts = Vec::with_capacity(placed.len());
     for (matrix, prim) in &placed {
         parts.push(read_primitive(prim, *matrix, &buffers, &name)?);

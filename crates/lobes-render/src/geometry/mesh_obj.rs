@@ -12,16 +12,17 @@ pub(super) fn load(path: &Path, name: String) -> Result<Mesh, GeometryError> {
         mesh: name.clone(),
         message: if e.kind() == ErrorKind::NotFound { "no such file".to_string() } else { e.to_string() },
     })?;
-    check_size(&text, &name)?;
+    parse(&text, name)
+}
+
+/// The mesh of an OBJ file's bytes.
+pub(super) fn parse(text: &[u8], name: String) -> Result<Mesh, GeometryError> {
+    check_size(text, &name)?;
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
     // Materials are not read: the scene file assigns them.
     let (models, _materials) =
-        tobj::load_obj_buf(&mut BufReader::new(&text[..]), &options, |_| Err(tobj::LoadError::OpenFileFailed))
-            .map_err(|e| GeometryError::Parse {
-                mesh: name.clone(),
-                line: locate(&text, &e),
-                message: e.to_string(),
-            })?;
+        tobj::load_obj_buf(&mut BufReader::new(text), &options, |_| Err(tobj::LoadError::OpenFileFailed))
+            .map_err(|e| GeometryError::Parse { mesh: name.clone(), line: locate(text, &e), message: e.to_string() })?;
     let all_normals = models.iter().all(|m| !m.mesh.normals.is_empty() || m.mesh.indices.is_empty());
     let all_uvs = models.iter().all(|m| !m.mesh.texcoords.is_empty() || m.mesh.indices.is_empty());
     let mut mesh = Mesh { name, ..Default::default() };
