@@ -286,9 +286,17 @@ fn only_the_page_and_the_api_are_served() {
     for path in ["/explore.js", "/style.css"] {
         assert_eq!(request(addr, "GET", path, b"").0, 200, "{path}");
     }
-    for path in
-        ["/../Cargo.toml", "/%2e%2e/Cargo.toml", "/src/lib.rs", "/api", "/api/nope", "/index.html/..", "/etc/passwd"]
-    {
+    for path in [
+        "/../Cargo.toml",
+        "/%2e%2e/Cargo.toml",
+        "/src/lib.rs",
+        "/api",
+        "/api/nope",
+        "/index.html/..",
+        "/etc/passwd",
+        "/api/meshes/..%2fCargo.toml",
+        "/api/meshes/blob.obj",
+    ] {
         let (status, body) = request(addr, "GET", path, b"");
         assert!(status == 404 || status == 400, "{path}: {status}");
         assert!(!String::from_utf8_lossy(&body).contains("[package]"), "{path}");
@@ -328,7 +336,17 @@ fn a_thousand_malformed_requests_leave_the_server_answering() {
         vec![0xff, 0xfe, 0x00, 0x7b],
         format!("{}1{}", "[".repeat(5000), "]".repeat(5000)).into_bytes(),
     ];
-    let routes = ["/api/eval", "/api/albedo", "/api/glsl", "/api/material", "/api/models", "/nope", "/api/eval/x"];
+    let routes = [
+        "/api/eval",
+        "/api/albedo",
+        "/api/glsl",
+        "/api/material",
+        "/api/models",
+        "/nope",
+        "/api/eval/x",
+        "/api/meshes/blob",
+        "/api/environment",
+    ];
     for i in 0..1000 {
         let (status, _) = match i % 5 {
             // Broken HTTP framing.
@@ -386,4 +404,69 @@ fn half_diff_pairs_are_the_plots_slice() {
     assert!(status == 400 && error_text(&v).contains("at most 65536 pairs"), "{v}");
     let (status, v) = post(addr, "/api/eval", &json!({ "material": "satin", "wi": [0, 0, 1] }));
     assert!(status == 400 && error_text(&v).contains("give wi and wo, or half_diff"), "{v}");
+}
+
+fn le_floats(bytes: &[u8]) -> Vec<f32> {
+    bytes.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()
+}
+
+#[test]
+fn the_environment_is_the_studio_map_and_its_tables() {
+    let addr = server(&[]);
+    let (status, v) = get(addr, "/api/environment");
+    assert_eq!(status, 200);
+    let (w, h) = lobes_explore::ENVIRONMENT_SIZE;
+    assert_eq!((v["width"].as_u64(), v["height"].as_u64()), (Some(w as u64), Some(h as u64)));
+    assert_eq!(v["glsl"], lobes::glsl::ENVIRONMENT);
+    let map = lobes::envmap::EnvMap::from_rgb(w, h, lobes::envmap::studio(w, h), 0.0).unwrap();
+    // The file lobes render reads for the studio is the same map.
+    let file =
+        lobes::envmap::EnvMap::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/env/studio.exr"), 0.0)
+            .unwrap();
+    let (texels, rows, patches) = map.sampling_tables();
+    assert_eq!(file.sampling_tables().0, texels);
+    let (status, body) = request(addr, "GET", "/api/environment/tables", b"");
+    assert_eq!(status, 200);
+    let mut want: Vec<f32> = texels.iter().flatten().copied().collect();
+    for (threshold, alias) in rows.iter().chain(&patches) {
+        want.extend([*threshold, *alias as f32]);
+    }
+    assert_eq!(le_floats(&body), want);
+}
+
+#[test]
+fn the_meshes_are_the_shipped_files_placed_in_the_unit_ball() {
+    let addr = server(&[]);
+    let (status, list) = get(addr, "/api/meshes");
+    assert_eq!(status, 200);
+    let names: Vec<&str> = list.as_array().unwrap().iter().map(|m| m["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["blob", "pillow", "knot"]);
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/meshes");
+    for m in list.as_array().unwrap() {
+        let file = lobes_render::geometry::Mesh::load(&dir.join(m["file"].as_str().unwrap())).unwrap();
+        assert_eq!(m["triangles"].as_u64(), Some(file.triangle_count() as u64), "{m}");
+        let (status, body) = request(addr, "GET", &format!("/api/meshes/{}", m["name"].as_str().unwrap()), b"");
+        assert_eq!(status, 200);
+        let corners = le_floats(&body);
+        assert_eq!(corners.len(), 27 * file.triangle_count(), "{m}");
+        let c: Vec<f32> = m["centre"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap() as f32).collect();
+        let r = m["radius"].as_f64().unwrap() as f32;
+        let mut far = 0f32;
+        for (k, corner) in corners.chunks_exact(9).enumerate() {
+            let p = glam::Vec3::from_slice(&corner[0..3]);
+            let (n, t) = (glam::Vec3::from_slice(&corner[3..6]), glam::Vec3::from_slice(&corner[6..9]));
+            far = far.max(p.length());
+            assert!((n.length() - 1.0).abs() < 1e-3 && (t.length() - 1.0).abs() < 1e-3, "{m} corner {k}: {n} {t}");
+            // Corner k is vertex indices[k / 3][k % 3] of the file, moved by the placement.
+            let tri = file.indices[k / 3];
+            let q = file.positions[tri[k % 3] as usize];
+            let want = (q - glam::Vec3::new(c[0], c[1], c[2])) / r;
+            assert!((p - want).length() < 1e-5, "{m} corner {k}: {p} against {want}");
+        }
+        // The farthest corner touches the unit sphere.
+        assert!((far - 1.0).abs() < 1e-5, "{m}: {far}");
+    }
+    let (status, v) = get(addr, "/api/meshes/teapot");
+    assert_eq!(status, 404);
+    assert!(v["error"]["text"].as_str().unwrap().contains("blob, pillow, knot"), "{v}");
 }
