@@ -11,6 +11,7 @@
 //! | `POST /api/eval` | `{"material", "wi", "wo" or "half_diff", "cosine"}` | `{"n", "f": [r, g, b, ...]}` (the batch evaluator of `lobes eval --dirs`) |
 //! | `POST /api/albedo` | `{"material", "theta_o", "phi_o", "samples", "seed"}` | mean and standard error per angle (`lobes albedo`) |
 //! | `POST /api/glsl` | `{"material", "target"}` | the fragment shader of `lobes export-glsl`, its library part (`glsl::fragment_library`) and its uniforms |
+//! | `POST /api/fit` | `{"data", "model", "lobes", "fix", "loss", "starts", "pairs", "seed"}` | the fitted material (completed), its FIT.toml text and comment lines, loss and per-channel RMS (`lobes fit`) |
 //! | `GET /api/environment` | | the studio environment's name, size, rotation and scale, and `glsl::ENVIRONMENT` (its lookup and sampler in GLSL) |
 //! | `GET /api/meshes` | | the shipped meshes: name, file, triangles, placement (centre, radius) and tangent source |
 //! | `GET /api/meshes/{name}` | | one mesh's triangles as little-endian `f32`: see [`mesh`] |
@@ -40,6 +41,11 @@ pub const MAX_ALBEDO_ANGLES: usize = 181;
 /// of sampling on two cores for the slowest model.
 pub const MAX_ALBEDO_SAMPLES: usize = 1 << 20;
 pub const MAX_ALBEDO_TOTAL: usize = 1 << 23;
+/// Most starts and direction pairs of one `/api/fit` request: the CLI's defaults are 8 and 16,384
+/// (about a second for a three-lobe Lafortune fit on two cores); the limits allow four times as
+/// much work each.
+pub const MAX_FIT_STARTS: usize = 32;
+pub const MAX_FIT_PAIRS: usize = 1 << 16;
 /// Largest grid side of a generated direction set.
 pub const MAX_GRID: usize = 1024;
 
@@ -580,4 +586,84 @@ pub async fn mesh(
     };
     let bytes: Vec<u8> = m.corners.iter().flat_map(|x| x.to_le_bytes()).collect();
     Ok(([(axum::http::header::CONTENT_TYPE, "application/octet-stream")], bytes).into_response())
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FitRequest {
+    data: Value,
+    model: String,
+    #[serde(default)]
+    lobes: Option<usize>,
+    /// Parameters held fixed, `{"key": value}` (a number, `[r, g, b]` or a word).
+    #[serde(default)]
+    fix: serde_json::Map<String, Value>,
+    #[serde(default = "default_loss")]
+    loss: String,
+    #[serde(default = "default_starts")]
+    starts: usize,
+    #[serde(default = "default_pairs")]
+    pairs: usize,
+    #[serde(default = "default_seed")]
+    seed: u64,
+}
+
+fn default_loss() -> String {
+    "cbrt".into()
+}
+
+fn default_starts() -> usize {
+    lobes::fit::DEFAULT_STARTS
+}
+
+fn default_pairs() -> usize {
+    lobes::fit::data::DEFAULT_PAIRS
+}
+
+fn default_seed() -> u64 {
+    lobes::fit::FitOptions::default().seed
+}
+
+/// `lobes fit DATA --model MODEL ...`: the same data pairs, space, options and result.
+pub async fn fit(Shared(state): Shared<Arc<State>>, Body(bytes): Body) -> ApiResult {
+    use lobes::fit::{FitData, FitOptions, Loss, Space, SpaceOptions, lm};
+    let req: FitRequest = body(&bytes)?;
+    let data_material = material(&state, &req.data)?;
+    if !(1..=MAX_FIT_STARTS).contains(&req.starts) {
+        return Err(ApiError::bad("starts", format!("{}; allowed 1 to {MAX_FIT_STARTS}", req.starts)));
+    }
+    if !(1..=MAX_FIT_PAIRS).contains(&req.pairs) {
+        return Err(ApiError::bad("pairs", format!("{}; allowed 1 to {MAX_FIT_PAIRS}", req.pairs)));
+    }
+    let loss = Loss::parse(&req.loss).map_err(|e| ApiError::bad("loss", e))?;
+    let fixes: Vec<(String, String)> = req
+        .fix
+        .iter()
+        .map(|(k, v)| (k.clone(), if let Value::String(w) = v { w.clone() } else { v.to_string() }))
+        .collect();
+    let opts = FitOptions { loss, starts: req.starts, seed: req.seed, settings: lm::Settings::default() };
+    let data_name = match &req.data {
+        Value::String(s) => s.clone(),
+        _ => "the page's material".to_string(),
+    };
+    let out = tokio::task::spawn_blocking(move || {
+        let data = FitData::from_material(&data_material, req.pairs, req.seed).map_err(|e| ApiError::bad("data", e))?;
+        let space_opts = SpaceOptions { fixes, init: None, lobes: req.lobes, isotropic: data.isotropic };
+        let space = Space::new(&req.model, &space_opts).map_err(|e| ApiError::bad("model", e))?;
+        let result = lobes::fit::fit(&data, &space, &opts, &|_| true).map_err(|e| ApiError::bad("model", e))?;
+        let header = lobes::fit::fit_header(&data_name, &data, &space, &opts, &result);
+        Ok::<_, ApiError>((lobes::fit::fit_toml(&result, &header), header, result))
+    })
+    .await
+    .map_err(|e| ApiError { status: StatusCode::INTERNAL_SERVER_ERROR, ..ApiError::bad("", e.to_string()) })??;
+    let (toml_text, header, result) = out;
+    let completed = lobes::material::complete_value(&result.value, "the fit")?;
+    ok(json!({
+        "material": completed,
+        "toml": toml_text,
+        "header": header,
+        "loss": result.loss,
+        "rms": result.rms,
+        "seconds": result.seconds,
+    }))
 }

@@ -118,6 +118,7 @@ pub fn router(state: Arc<State>) -> Router {
         .route("/api/eval", post(api::eval))
         .route("/api/albedo", post(api::albedo))
         .route("/api/glsl", post(api::glsl))
+        .route("/api/fit", post(api::fit))
         .route("/api/environment", get(api::environment))
         .route("/api/environment/tables", get(api::environment_tables))
         .route("/api/meshes", get(api::meshes))

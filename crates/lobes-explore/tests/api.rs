@@ -470,3 +470,54 @@ fn the_meshes_are_the_shipped_files_placed_in_the_unit_ball() {
     assert_eq!(status, 404);
     assert!(v["error"]["text"].as_str().unwrap().contains("blob, pillow, knot"), "{v}");
 }
+
+/// `lobes fit`'s library call on `data` with the CLI's defaults for `model`.
+fn library_fit(data: &Material, model: &str, lobes: Option<usize>) -> lobes::fit::FitResult {
+    use lobes::fit::{FitData, FitOptions, Space, SpaceOptions};
+    let opts = FitOptions::default();
+    let fd = FitData::from_material(data, lobes::fit::data::DEFAULT_PAIRS, opts.seed).unwrap();
+    let space = Space::new(model, &SpaceOptions { fixes: vec![], init: None, lobes, isotropic: fd.isotropic }).unwrap();
+    lobes::fit::fit(&fd, &space, &opts, &|_| true).unwrap()
+}
+
+#[test]
+fn fit_is_lobes_fit_and_recovers_a_known_material() {
+    let addr = server(&[]);
+    // Ward fitted to a Ward preset: the fit is the library's, and it finds the preset again.
+    let (status, v) = post(addr, "/api/fit", &json!({ "data": "brushed_aluminium", "model": "ward" }));
+    assert_eq!(status, 200, "{v}");
+    let data = Material::from_source("brushed_aluminium").unwrap();
+    let want = library_fit(&data, "ward", None);
+    let completed = lobes::material::complete_value(&want.value, "the fit").unwrap();
+    assert_eq!(v["material"], completed);
+    assert_eq!(v["loss"].as_f64(), Some(want.loss));
+    assert!(v["toml"].as_str().unwrap().starts_with("# lobes "), "{}", v["toml"]);
+    assert!(want.loss < 1e-3, "loss {}", want.loss);
+    let preset =
+        lobes::material::complete_value(&lobes::presets::find("brushed_aluminium").unwrap().value, "p").unwrap();
+    for key in ["alpha_x", "alpha_y"] {
+        let (got, was) = (v["material"][key].as_f64().unwrap(), preset[key].as_f64().unwrap());
+        assert!((got / was - 1.0).abs() < 0.02, "{key}: {got} against {was}");
+    }
+    // Bad requests name their field.
+    for (body, field, words) in [
+        (json!({ "data": "brushed_aluminium", "model": "nope" }), "model", "nope"),
+        (json!({ "data": "brushed_aluminium", "model": "ward", "starts": 0 }), "starts", "allowed 1 to 32"),
+        (json!({ "data": "brushed_aluminium", "model": "ward", "pairs": 1 << 20 }), "pairs", "allowed 1 to 65536"),
+        (json!({ "data": "brushed_aluminium", "model": "ward", "loss": "l3" }), "loss", "l3"),
+        (
+            json!({ "data": "brushed_aluminium", "model": "ward", "fix": { "variant": "sideways" } }),
+            "model",
+            "sideways",
+        ),
+        (json!({ "data": "no_such_preset", "model": "ward" }), "", "no_such_preset"),
+    ] {
+        let (status, v) = post(addr, "/api/fit", &body);
+        assert!((400..500).contains(&status), "{body}: {status} {v}");
+        let text = error_text(&v);
+        assert!(text.contains(words), "{body}: {text}");
+        if !field.is_empty() {
+            assert_eq!(v["error"]["field"], field, "{body}: {v}");
+        }
+    }
+}

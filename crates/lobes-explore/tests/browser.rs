@@ -394,13 +394,16 @@ fn the_lit_meshes_match_lobes_render() {
             q(0.95),
             q(0.99)
         );
-        page.screenshot(&format!("explore-mesh-{}.png", m.name));
+        if m.name == "knot" {
+            page.screenshot("explore-knot.png");
+        }
     }
     assert_eq!(page.errors(), Vec::<String>::new());
 }
 
 /// A measured material named on the command line opens in the page; its plots are the
-/// library's, and the lit view says why it draws nothing (measured data has no GLSL form).
+/// library's, and the lit view says why it draws nothing (measured data has no GLSL form). A
+/// model fitted to it from the page joins it in the plots and is drawn.
 #[test]
 fn a_measured_file_from_the_command_line_is_explored() {
     let file =
@@ -412,5 +415,34 @@ fn a_measured_file_from_the_command_line_is_explored() {
     assert_eq!(v["model"], "measured");
     assert!(v["status"].as_str().unwrap().contains("is not drawn"), "{v}");
     assert_plots_are_the_librarys(&page);
+    // Fit Ward to it from the page: the fit joins as the second material, is `lobes fit`'s, is
+    // overlaid in the plots with the library's values, and the lit view draws it.
+    let v = page.eval(
+        "const x = window.lobesExplore; document.getElementById('fitbox').open = true; document.getElementById('fit-model').value = 'ward'; \
+         document.getElementById('fit').click(); await x.settled(); const s = x.state; \
+         const right = Array.from(x.readLinear()).filter((_, k) => k % 4 === 0 && (k / 4) % 512 >= 256 && (k / 4) % 512 < 512); \
+         return { n: s.slots.length, fit: s.slots[1].material, polar: s.polar[1], \
+           result: document.getElementById('fit-result').textContent, lit: right.filter((r) => r > 0).length, \
+           status: document.getElementById('status').textContent };",
+    );
+    assert_eq!(v["n"], 2, "{v}");
+    let data = Material::from_source(file.to_str().unwrap()).unwrap();
+    let want = {
+        use lobes::fit::{FitData, FitOptions, Space, SpaceOptions};
+        let opts = FitOptions::default();
+        let fd = FitData::from_material(&data, lobes::fit::data::DEFAULT_PAIRS, opts.seed).unwrap();
+        let space =
+            Space::new("ward", &SpaceOptions { fixes: vec![], init: None, lobes: None, isotropic: fd.isotropic })
+                .unwrap();
+        lobes::fit::fit(&fd, &space, &opts, &|_| true).unwrap()
+    };
+    assert_eq!(v["fit"], lobes::material::complete_value(&want.value, "the fit").unwrap());
+    assert!(v["result"].as_str().unwrap().contains("final loss"), "{v}");
+    let fit = Material::from_value(&v["fit"], "the fit").unwrap();
+    let (wi, wo) = (numbers(&v["polar"]["wi"]), numbers(&v["polar"]["wo"]));
+    assert_eq!(floats(&v["polar"]["f"]), library_eval(&fit, &wi, &wo), "the fit's polar plots");
+    assert!(v["lit"].as_u64().unwrap() > 20_000, "the fit is drawn in the right half: {v}");
+    assert!(v["status"].as_str().unwrap().contains("material 1 is not drawn"), "{v}");
     assert_eq!(page.errors(), Vec::<String>::new());
+    page.screenshot("explore-fit.png");
 }

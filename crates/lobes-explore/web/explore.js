@@ -1021,6 +1021,30 @@ function viewports(n, w, h) {
   return [[0, h / 2, w / 2, h / 2], [w / 2, h / 2, w / 2, h / 2], [0, 0, w / 2, h / 2], [w / 2, 0, w / 2, h / 2]].slice(0, n);
 }
 
+// Fits the chosen model to the active material (POST /api/fit, `lobes fit` with its defaults) and
+// adds the fit as a compared material: the plots overlay data and fit, the lit view draws the
+// fit (measured data has no GLSL form).
+async function fitActive() {
+  if (state.slots.length >= MAX_SLOTS) throw new Error(`at most ${MAX_SLOTS} materials are compared: remove one to make room for the fit`);
+  const model = $('fit-model').value;
+  const body = { data: state.slots[state.active].material, model, loss: $('fit-loss').value };
+  if (model === 'lafortune') body.lobes = Number($('fit-lobes').value);
+  status(`fitting ${model} ...`);
+  inflight++;
+  try {
+    const r = await api('fit', body);
+    const i = state.slots.length;
+    await setMaterial(i, r.material);
+    $('fit-result').textContent = r.header.join('\n');
+    showError(null);
+    buildPanel();
+    saveUrl();
+    refresh();
+  } finally {
+    inflight--;
+  }
+}
+
 // Loads the chosen object's mesh if it is one, then draws.
 async function showObject() {
   inflight++;
@@ -1340,6 +1364,9 @@ function wire() {
       showError(e);
     }
   };
+  for (const name of Object.keys(state.models)) if (name !== 'measured' && name !== 'fakefur') $('fit-model').add(new Option(name, name));
+  $('fit-model').value = 'ward';
+  $('fit').onclick = () => fitActive().catch((e) => showError(e));
   const bind = (id, key, parse, redraw) => {
     const el = $(id);
     el.value = String(state.view[key]);
