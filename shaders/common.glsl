@@ -130,12 +130,34 @@ float lobes_exp(float x) {
 }
 
 // x^y for x >= 0 and y >= 0, with 0^0 = 1 and 0^y = 0 for y > 0 (math.rs pow).
+//
+// With LOBES_NATIVE_POW defined (the explorer's lit view, lobes::glsl::fragment_library_fast) it
+// is the driver's pow instead: faster (SwiftShader: a three-lobe Lafortune fit from 19 to 31
+// frames/s), to the driver's precision rather than the CPU's (the explorer's browser tests state
+// the difference).
 float lobes_pow(float x, float y) {
     // Both branches' values are computed and one selected: divergent branches cost more than
     // the arithmetic on software rasterisers (SwiftShader: 19 against 34 frames/s for Phong).
+#ifdef LOBES_NATIVE_POW
+    float r = pow(x, y);
+#else
     float r = lobes_exp2(y * lobes_log2(x));
+#endif
     r = x <= 0.0 ? 0.0 : r;
     return y == 0.0 ? 1.0 : r;
+}
+
+// lobes_pow per channel; with LOBES_NATIVE_POW one vector pow and vector selects, which
+// software rasterisers run faster than three scalar calls.
+vec3 lobes_pow3(vec3 x, vec3 y) {
+#ifdef LOBES_NATIVE_POW
+    // GLSL leaves pow(0, 0) undefined (exp2(0 log2 0) is NaN on many drivers): x is raised to
+    // the smallest normal float first, which gives 1 for y = 0 and, for y > 0, at most
+    // 1.2e-38^y where 0 is exact (invisible in any image).
+    return pow(max(x, vec3(LOBES_MIN_POSITIVE)), y);
+#else
+    return vec3(lobes_pow(x.x, y.x), lobes_pow(x.y, y.y), lobes_pow(x.z, y.z));
+#endif
 }
 
 // x^5, the Schlick Fresnel power (math.rs pow5).

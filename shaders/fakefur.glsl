@@ -189,16 +189,22 @@ vec4 hair_layer_eval(HairLayer l, vec3 wi, vec3 wo) {
     return vec4(f_hair * (a_o * (1.0 - l.hair_shadow * a_i) / wi.z), t_o * t_i);
 }
 
+// A hair layer's (hair, weight) over f of what lies under it; under a completely hiding layer
+// (weight 0) f is not used at all, so that its NaN or infinity cannot leak through.
+vec3 fakefur_over(vec4 hw, vec3 f) {
+    return hw.w > 0.0 ? hw.xyz + f * hw.w : hw.xyz;
+}
+
 vec3 fakefur_eval(Fakefur m, vec3 wi, vec3 wo) {
     // From the innermost material outward: each layer gives hair + weight * (what lies under it),
     // skipping what lies under where the hair hides it completely (and below the horizons).
+    // Written out per layer slot, innermost first, for the reason lafortune_eval is (constant
+    // indices: SwiftShader 12 -> 23 frames/s for the fur presets).
     vec3 f = skin_eval(m.skin, wi, wo);
-    for (int j = FAKEFUR_MAX_LAYERS - 1; j >= 0; --j) {
-        if (j < m.layer_count) {
-            vec4 hw = hair_layer_eval(m.hair[j], wi, wo);
-            f = hw.w > 0.0 ? hw.xyz + f * hw.w : hw.xyz;
-        }
-    }
+    if (m.layer_count > 3) { f = fakefur_over(hair_layer_eval(m.hair[3], wi, wo), f); }
+    if (m.layer_count > 2) { f = fakefur_over(hair_layer_eval(m.hair[2], wi, wo), f); }
+    if (m.layer_count > 1) { f = fakefur_over(hair_layer_eval(m.hair[1], wi, wo), f); }
+    if (m.layer_count > 0) { f = fakefur_over(hair_layer_eval(m.hair[0], wi, wo), f); }
     return f;
 }
 

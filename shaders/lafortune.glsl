@@ -34,8 +34,7 @@ const LafortuneLobe LAFORTUNE_LOBE_NONE = LafortuneLobe(vec3(0.0), vec3(0.0), ve
 // The lobe's value per channel, no diffuse (lafortune.rs Lobe::eval).
 vec3 lafortune_lobe_eval(LafortuneLobe l, vec3 wi, vec3 wo) {
     vec3 base = l.cx * (wi.x * wo.x) + l.cy * (wi.y * wo.y) + l.cz * (wi.z * wo.z);
-    return vec3(lobes_pow(max(base.x, 0.0), l.n.x), lobes_pow(max(base.y, 0.0), l.n.y),
-        lobes_pow(max(base.z, 0.0), l.n.z));
+    return lobes_pow3(max(base, vec3(0.0)), l.n);
 }
 
 vec3 lafortune_eval(Lafortune m, vec3 wi, vec3 wo) {

@@ -10,7 +10,7 @@
 //! | `POST /api/material` | `{"material"}` | the completed table, its TOML and JSON text, `lobes info` lines, whether GLSL can draw it |
 //! | `POST /api/eval` | `{"material", "wi", "wo" or "half_diff", "cosine"}` | `{"n", "f": [r, g, b, ...]}` (the batch evaluator of `lobes eval --dirs`) |
 //! | `POST /api/albedo` | `{"material", "theta_o", "phi_o", "samples", "seed"}` | mean and standard error per angle (`lobes albedo`) |
-//! | `POST /api/glsl` | `{"material", "target"}` | the fragment shader of `lobes export-glsl`, its library part (`glsl::fragment_library`) and its uniforms |
+//! | `POST /api/glsl` | `{"material", "target"}` | the fragment shader of `lobes export-glsl`, its library part (`glsl::fragment_library`), that part with the driver's `pow` (`glsl::fragment_library_fast`, the lit view's) and its uniforms |
 //! | `POST /api/fit` | `{"data", "model", "lobes", "fix", "loss", "starts", "pairs", "seed"}` | the fitted material (completed), its FIT.toml text and comment lines, loss and per-channel RMS (`lobes fit`) |
 //! | `GET /api/environment` | | the studio environment's name, size, rotation and scale, and `glsl::ENVIRONMENT` (its lookup and sampler in GLSL) |
 //! | `GET /api/meshes` | | the shipped meshes: name, file, triangles, placement (centre, radius) and tangent source |
@@ -514,6 +514,7 @@ pub async fn glsl(Shared(state): Shared<Arc<State>>, Body(bytes): Body) -> ApiRe
         "target": target.name(),
         "source": lobes::glsl::fragment_shader(&m, target),
         "library": lobes::glsl::fragment_library(&m, target),
+        "library_fast": lobes::glsl::fragment_library_fast(&m, target),
         "uniforms": uniforms,
     }))
 }

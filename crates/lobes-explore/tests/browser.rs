@@ -70,7 +70,7 @@ fn the_page_loads_cleanly_and_every_presets_shader_compiles() {
         "const out = {}; for (const name of Object.keys(window.lobesExplore.state.presets)) { \
            const r = await fetch('/api/glsl', { method: 'POST', body: JSON.stringify({ material: name, target: 'gles300' }) }); \
            const g = await r.json(); const t = performance.now(); \
-           out[name] = { error: r.ok ? window.lobesExplore.compile(g.library) : g.error.text, ms: performance.now() - t }; } \
+           out[name] = { error: r.ok ? window.lobesExplore.compile(g.library_fast) || window.lobesExplore.compile(g.library) : g.error.text, ms: performance.now() - t }; } \
          return out;",
     );
     let presets = lobes::presets::all();
@@ -331,6 +331,47 @@ fn the_studio_view_converges_to_lobes_render() {
     assert!(early_rms > 1.5 * late_rms, "{early_rms:e} against {late_rms:e}: the error does not fall with the samples");
     assert_eq!(page.errors(), Vec::<String>::new());
     page.screenshot("explore-studio.png");
+}
+
+/// The lit view draws with the driver's `pow` (`glsl::fragment_library_fast`). On the notes'
+/// Lafortune fit, whose exponents reach 196, its sphere differs from the same page drawn with the
+/// exact powers (`glsl::fragment_library`) by less than 1e-4 of the peak anywhere (measured
+/// 8.5e-6), and matches `lobes render` as the meshes do: median below 1e-4 of the peak, 95th
+/// percentile below 1e-3, 99th below 1e-2 (measured 1.1e-7, 5.6e-4, and 1.5e-3 at the 99th percentile
+/// with either power: the 16 box-filtered samples of the CPU average the sharp highlight's
+/// gradient, where the page samples the pixel centre).
+#[test]
+fn with_the_drivers_pow_the_lafortune_sphere_matches_lobes_render() {
+    let addr = server(&[]);
+    let page = open(addr, "");
+    let v = page.eval(
+        "const x = window.lobesExplore; const p = document.getElementById('preset'); p.value = 'matte_finished_steel'; \
+         p.dispatchEvent(new Event('change')); await x.settled(); x.state.view.light = [-0.2, 0.3, Math.sqrt(1 - 0.13)]; \
+         const s = x.state.slots[0]; x.drawLit(); const fast = Array.from(x.readLinear()); \
+         const keep = s.glsl.library_fast; s.glsl.library_fast = s.glsl.library; x.drawLit(); \
+         const exact = Array.from(x.readLinear()); s.glsl.library_fast = keep; x.drawLit(); \
+         return { material: s.material, light: x.state.view.light, fast, exact, native: keep.includes('#define LOBES_NATIVE_POW') };",
+    );
+    assert_eq!(v["material"]["model"], "lafortune");
+    assert_eq!(v["native"], true);
+    let (fast, exact) = (numbers(&v["fast"]), numbers(&v["exact"]));
+    let peak = exact.iter().fold(0.0, |m: f64, &x| m.max(x));
+    let apart = fast.iter().zip(&exact).fold(0.0, |m: f64, (a, b)| m.max((a - b).abs())) / peak;
+    let light = numbers(&v["light"]);
+    let cpu = cpu_render(&v["material"], [light[0], light[1], light[2]], 16);
+    let diffs = lit_differences(&fast, &cpu);
+    let q = |p: f64| diffs[((diffs.len() - 1) as f64 * p) as usize];
+    println!(
+        "driver's pow against exact: {apart:.2e} of the peak; {} pixels compared with lobes render; \
+         |GPU - CPU| / max: median {:.2e}, 95% {:.2e}, 99% {:.2e}",
+        diffs.len(),
+        q(0.5),
+        q(0.95),
+        q(0.99)
+    );
+    assert!(apart > 0.0 && apart < 1e-4, "{apart:e}");
+    assert!(diffs.len() > 40_000, "{} pixels", diffs.len());
+    assert!(q(0.5) < 1e-4 && q(0.95) < 1e-3 && q(0.99) < 1e-2, "{:e} {:e} {:e}", q(0.5), q(0.95), q(0.99));
 }
 
 /// The shape table of a shipped mesh as the page places it (`/api/meshes`): the file, the

@@ -1116,7 +1116,8 @@ function pass() {
     if (!s.glsl) return;
     let programs;
     try {
-      programs = mesh ? [litProgram(s.glsl.library), litProgram(s.glsl.library, v.lighting, true)] : [litProgram(s.glsl.library)];
+      const lib = s.glsl.library_fast;
+      programs = mesh ? [litProgram(lib), litProgram(lib, v.lighting, true)] : [litProgram(lib)];
     } catch (e) {
       errors.push(`material ${i + 1}: ${e.message}`);
       return;
@@ -1446,10 +1447,11 @@ window.lobesExplore = {
   readLinear,
   drawLit,
   accumulate,
-  // Compiles and links a material's fragment library under the lit view's main.
+  // Compiles and links a fragment library under each of the lit view's mains (point light and
+  // studio, analytic object and mesh).
   compile: (library) => {
     try {
-      litProgram(library);
+      for (const lighting of ['point', 'studio']) for (const mesh of [false, true]) litProgram(library, lighting, mesh);
       return null;
     } catch (e) {
       return e.message;

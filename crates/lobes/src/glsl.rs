@@ -361,6 +361,15 @@ pub fn fragment_library(material: &Material, target: Target) -> String {
     s
 }
 
+/// [`fragment_library`] with `LOBES_NATIVE_POW` defined after the preamble: `lobes_pow` is the
+/// driver's `pow`, faster than the CPU's polynomials and only as exact as the driver (the
+/// explorer's lit view; the exported shader and the GPU renderer keep the exact powers).
+pub fn fragment_library_fast(material: &Material, target: Target) -> String {
+    let library = fragment_library(material, target);
+    let preamble = target.preamble();
+    format!("{preamble}#define LOBES_NATIVE_POW\n{}", &library[preamble.len()..])
+}
+
 /// A self-contained fragment shader for `material` on `target`: the library, the material's
 /// [`uniforms`], a point light (`light_position`, `light_intensity`) and `camera_position`
 /// (world space), the world-space inputs `v_position`, `v_normal` and `v_tangent` from the vertex

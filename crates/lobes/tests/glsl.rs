@@ -563,3 +563,20 @@ fn the_environment_file_compiles_with_its_accessors_for_every_target() {
         compile(&shader, target, "environment");
     }
 }
+
+#[test]
+fn fakefur_eval_adds_every_layer_slot() {
+    // fakefur_eval is written out slot by slot, innermost first: each of the FAKEFUR_MAX_LAYERS
+    // slots once, and the array size is the Rust limit.
+    let source = file("fakefur.glsl");
+    assert!(source.contains(&format!("const int FAKEFUR_MAX_LAYERS = {};", lobes::glsl::FAKEFUR_MAX_LAYERS)));
+    let body = &source[source.find("vec3 fakefur_eval(").unwrap()..];
+    let body = &body[..body.find("\n}\n").unwrap()];
+    let mut at = 0;
+    for k in (0..lobes::glsl::FAKEFUR_MAX_LAYERS).rev() {
+        let line = format!("if (m.layer_count > {k}) {{ f = fakefur_over(hair_layer_eval(m.hair[{k}], wi, wo), f); }}");
+        let found = body[at..].find(&line).unwrap_or_else(|| panic!("slot {k} missing or out of order"));
+        at += found + line.len();
+    }
+    assert_eq!(body.matches("hair_layer_eval(").count(), lobes::glsl::FAKEFUR_MAX_LAYERS);
+}
