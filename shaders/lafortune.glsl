@@ -41,11 +41,12 @@ vec3 lafortune_eval(Lafortune m, vec3 wi, vec3 wo) {
     if (!lobes_above(wi, wo)) {
         return vec3(0.0);
     }
-    // The lobes are added in order after the diffuse term, as in the Rust code. Written out rather
-    // than looped: with constant indices a compiler that knows lobe_count (a material baked in as
-    // a constant) drops the unused slots and keeps the used lobes in registers, where a loop over
-    // the array copies it (SwiftShader: 15 -> 20 frames/s for a three-lobe preset at 512 x 512).
+    // The lobes are added in order after the diffuse term, as in the Rust code.
     vec3 f = m.diffuse * LOBES_FRAC_1_PI;
+#ifdef LOBES_NATIVE_POW
+    // The lit view's fast form: written out rather than looped, so that with constant indices a
+    // compiler drops the unused slots and keeps the used lobes in registers where a loop over the
+    // array copies it (SwiftShader: 15 -> 20 frames/s for a three-lobe preset at 512 x 512).
     if (m.lobe_count > 0) { f += lafortune_lobe_eval(m.lobes[0], wi, wo); }
     if (m.lobe_count > 1) { f += lafortune_lobe_eval(m.lobes[1], wi, wo); }
     if (m.lobe_count > 2) { f += lafortune_lobe_eval(m.lobes[2], wi, wo); }
@@ -54,6 +55,19 @@ vec3 lafortune_eval(Lafortune m, vec3 wi, vec3 wo) {
     if (m.lobe_count > 5) { f += lafortune_lobe_eval(m.lobes[5], wi, wo); }
     if (m.lobe_count > 6) { f += lafortune_lobe_eval(m.lobes[6], wi, wo); }
     if (m.lobe_count > 7) { f += lafortune_lobe_eval(m.lobes[7], wi, wo); }
+#else
+    // The exact form keeps the loop: lavapipe's compiler rounds the written-out sum differently
+    // (an ulp or two of a lobe's base, which exponents of 3000 magnify past the 1e-4 to which
+    // crates/lobes-gpu/tests/sampling.rs holds the GPU to the CPU), and agreeing with the CPU is
+    // what this form is for. The explorer's browser tests hold the two forms within 1e-4 of the
+    // peak of each other.
+    for (int j = 0; j < LAFORTUNE_MAX_LOBES; ++j) {
+        if (j >= m.lobe_count) {
+            break;
+        }
+        f += lafortune_lobe_eval(m.lobes[j], wi, wo);
+    }
+#endif
     return f;
 }
 

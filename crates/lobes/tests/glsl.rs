@@ -528,9 +528,9 @@ fn documented_vertex_shader_links_with_exported_fragment_shaders() {
 }
 
 #[test]
-fn lafortune_eval_adds_every_lobe_slot() {
-    // lafortune_eval is written out slot by slot: it must name each of the MAX_LOBES slots once,
-    // and the array size must be the Rust limit.
+fn lafortune_eval_fast_form_adds_every_lobe_slot() {
+    // lafortune_eval's fast form (LOBES_NATIVE_POW) is written out slot by slot: it must name
+    // each of the MAX_LOBES slots once, and the array size must be the Rust limit.
     use lobes::models::lafortune::MAX_LOBES;
     let source = file("lafortune.glsl");
     assert!(source.contains(&format!("const int LAFORTUNE_MAX_LOBES = {MAX_LOBES};")));
@@ -540,7 +540,8 @@ fn lafortune_eval_adds_every_lobe_slot() {
         let line = format!("if (m.lobe_count > {k}) {{ f += lafortune_lobe_eval(m.lobes[{k}], wi, wo); }}");
         assert_eq!(body.matches(&line).count(), 1, "slot {k}");
     }
-    assert_eq!(body.matches("lafortune_lobe_eval(").count(), MAX_LOBES);
+    // The slots, and the exact form's loop.
+    assert_eq!(body.matches("lafortune_lobe_eval(").count(), MAX_LOBES + 1);
 }
 
 #[test]
