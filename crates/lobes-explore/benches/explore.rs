@@ -35,7 +35,7 @@ fn main() {
 
     let page = support::open(addr, "");
     println!(
-        "lit sphere, 512 x 512, SwiftShader (medians of 5 runs of 20): point light frames per second, studio passes per second"
+        "lit sphere, 512 x 512, SwiftShader: point light frames per second (median of 5 runs of 20), studio passes per second (median of 3 runs of 5)"
     );
     let (mut worst, mut worst_studio) = (f64::INFINITY, f64::INFINITY);
     for p in lobes::presets::all() {
@@ -45,7 +45,7 @@ fn main() {
              l.value = 'point'; l.dispatchEvent(new Event('input')); await x.settled(); const point = []; \
              for (let i = 0; i < 5; i++) point.push(x.frameRate(20)); \
              l.value = 'studio'; l.dispatchEvent(new Event('input')); await x.settled(); const studio = []; \
-             for (let i = 0; i < 5; i++) studio.push(x.passRate(20)); return {{ point, studio }};",
+             for (let i = 0; i < 3; i++) studio.push(x.passRate(5)); return {{ point, studio }};",
             p.name
         ));
         let rate = |k: &str| median(v[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect());

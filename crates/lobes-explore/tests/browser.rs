@@ -166,14 +166,21 @@ fn cpu_render(material: &Value, light: [f64; 3], spp: u32) -> lobes_render::film
 
 /// [`cpu_render`] with another shape table.
 fn cpu_render_shape(material: &Value, light: [f64; 3], spp: u32, shape: &str) -> lobes_render::film::Image {
-    let mut scene: toml::Table = toml::from_str(&format!(
-        "[film]\nwidth = 512\nheight = 512\nfilter = \"box\"\n[render]\nspp = {spp}\nintegrator = \"direct\"\n\
-         [camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nup = [0, 1, 0]\nfov = 30\n\
-         [[lights]]\ntype = \"point\"\nposition = [{}, {}, {}]\nintensity = 25\n\
-         [[shapes]]\n{shape}",
+    let light = format!(
+        "[[lights]]\ntype = \"point\"\nposition = [{}, {}, {}]\nintensity = 25\n",
         light[0] * 5.0,
         light[1] * 5.0,
         light[2] * 5.0
+    );
+    cpu_render_scene(material, spp, &light, shape)
+}
+
+/// `lobes render` of the page's camera (512 x 512, box filter, direct lighting) with `lighting`
+/// (scene file tables) and one shape of the page's material.
+fn cpu_render_scene(material: &Value, spp: u32, lighting: &str, shape: &str) -> lobes_render::film::Image {
+    let mut scene: toml::Table = toml::from_str(&format!(
+        "[film]\nwidth = 512\nheight = 512\nfilter = \"box\"\n[render]\nspp = {spp}\nintegrator = \"direct\"\n\
+         [camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nup = [0, 1, 0]\nfov = 30\n{lighting}[[shapes]]\n{shape}"
     ))
     .unwrap();
     let m = toml::Value::try_from(material).unwrap();
@@ -250,19 +257,8 @@ fn after_a_slider_change_the_lit_sphere_matches_lobes_render() {
 /// box filter.
 fn cpu_render_studio(material: &Value, spp: u32) -> lobes_render::film::Image {
     let env = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/env/studio.exr");
-    let mut scene: toml::Table = toml::from_str(&format!(
-        "[film]\nwidth = 512\nheight = 512\nfilter = \"box\"\n[render]\nspp = {spp}\nintegrator = \"direct\"\n\
-         [camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nup = [0, 1, 0]\nfov = 30\n\
-         [environment]\nfile = {:?}\n[[shapes]]\ntype = \"sphere\"\nradius = 1\n",
-        env.canonicalize().unwrap().to_str().unwrap()
-    ))
-    .unwrap();
-    let m = toml::Value::try_from(material).unwrap();
-    scene["shapes"].as_array_mut().unwrap()[0].as_table_mut().unwrap().insert("material".into(), m);
-    let text = toml::to_string(&scene).unwrap();
-    let s = lobes_render::scene_file::from_str(&text, "studio-view.toml", std::path::Path::new("."))
-        .unwrap_or_else(|e| panic!("{e}\n{text}"));
-    lobes_render::render::render(&s, &|_, _| {}, &std::sync::atomic::AtomicBool::new(false)).image
+    let lighting = format!("[environment]\nfile = {:?}\n", env.canonicalize().unwrap().to_str().unwrap());
+    cpu_render_scene(material, spp, &lighting, "type = \"sphere\"\nradius = 1\n")
 }
 
 /// Side of the blocks over which the studio comparison averages (pixels).

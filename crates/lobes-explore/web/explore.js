@@ -1429,6 +1429,21 @@ async function start() {
   await refreshNow();
 }
 
+// Runs of `step` per second over `n` runs after a fresh draw, each waited for by reading a
+// pixel back (the benchmark's frame and pass rates).
+function rate(n, step) {
+  const gl = lit.gl;
+  const px = new Uint8Array(4);
+  drawLit();
+  gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
+  const t = performance.now();
+  for (let i = 0; i < n; i++) {
+    step();
+    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
+  }
+  return (n * 1000) / (performance.now() - t);
+}
+
 // What the browser tests read and drive (crates/lobes-explore/tests/browser.rs).
 window.lobesExplore = {
   state,
@@ -1459,29 +1474,7 @@ window.lobesExplore = {
   },
   polarDirs,
   // Frames per second of the lit view: `frames` redraws, each waited for by reading a pixel back.
-  frameRate: (frames) => {
-    const gl = lit.gl;
-    const px = new Uint8Array(4);
-    drawLit();
-    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
-    const t = performance.now();
-    for (let i = 0; i < frames; i++) {
-      drawLit();
-      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
-    }
-    return (frames * 1000) / (performance.now() - t);
-  },
+  frameRate: (frames) => rate(frames, drawLit),
   // Studio passes per second: `passes` passes after a fresh start, waited for as above.
-  passRate: (passes) => {
-    const gl = lit.gl;
-    const px = new Uint8Array(4);
-    drawLit();
-    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
-    const t = performance.now();
-    for (let i = 0; i < passes; i++) {
-      pass();
-      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
-    }
-    return (passes * 1000) / (performance.now() - t);
-  },
+  passRate: (passes) => rate(passes, pass),
 };
