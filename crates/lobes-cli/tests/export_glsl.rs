@@ -51,7 +51,9 @@ fn inline_materials_and_replacing_an_old_file() {
     assert!(text.contains("uniform float alpha_y;") && text.contains("//   alpha_y "));
     assert!(text.contains("int    1  (duer; 0 = ward, 1 = duer, 2 = balanced)"), "{}", &text[..1200]);
     // The struct is built from the uniforms once, in lobes_material(), which the shading calls.
-    assert!(text.contains("Ward lobes_material() {\n    return Ward(diffuse, specular, alpha_x, alpha_y, variant);\n}"));
+    assert!(
+        text.contains("Ward lobes_material() {\n    return Ward(diffuse, specular, alpha_x, alpha_y, variant);\n}")
+    );
     assert!(text.contains("Ward M = lobes_material();\n    return ward_eval(M, wi, wo);"));
 }
 
