@@ -46,7 +46,11 @@ TOML
 "$lobes" render "$seeds/tiny.toml" -o "$seeds/image_exr/tiny.exr" -q
 "$lobes" render "$seeds/tiny.toml" -o "$seeds/texture_png/tiny.png" -q
 cp scenes/*.toml "$seeds/tiny.toml" "$seeds/scene_toml/"
-cp scenes/meshes/*.obj "$seeds/mesh_obj/"
+# Small OBJ seeds (the shipped meshes are 64 to 244 KB, which makes every execution slow): a
+# tetrahedron with texture coordinates and normals, and a quad with relative (negative) indices.
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvt 0 0\nvt 1 0\nvt 0 1\nvn 0 0 1\n'\
+'f 1/1/1 2/2/1 3/3/1\nf 1/1/1 2/2/1 4/3/1\nf 1/1 3/2 4/3\nf 2//1 3//1 4//1\n' > "$seeds/mesh_obj/tetra.obj"
+printf 'o quad\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf -4 -3 -2 -1\n' > "$seeds/mesh_obj/quad.obj"
 cp scenes/meshes/*.gltf "$seeds/mesh_gltf/"
 cp scenes/textures/*.png "$seeds/texture_png/"
 printf '#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 1 +X 2\n\x80\x80\x80\x81\x40\x40\x40\x81' > "$seeds/image_hdr/tiny.hdr"

@@ -9,6 +9,9 @@ use std::f32::consts::PI;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+mod support;
+use support::glb::glb;
+
 fn meshes_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/meshes")
 }
@@ -582,30 +585,6 @@ fn gltf_loads_with_unit_tangents() {
         n_hits += 1;
     }
     assert!(n_hits > 50);
-}
-
-/// The glTF binary container around `json` and `bin`.
-fn glb(json: &[u8], bin: &[u8]) -> Vec<u8> {
-    let pad = |v: &[u8], fill: u8| {
-        let mut v = v.to_vec();
-        while !v.len().is_multiple_of(4) {
-            v.push(fill);
-        }
-        v
-    };
-    let (json, bin) = (pad(json, b' '), pad(bin, 0));
-    let total = 12 + 8 + json.len() + 8 + bin.len();
-    let mut out = Vec::new();
-    out.extend(b"glTF");
-    out.extend(2u32.to_le_bytes());
-    out.extend((total as u32).to_le_bytes());
-    out.extend((json.len() as u32).to_le_bytes());
-    out.extend(b"JSON");
-    out.extend(&json);
-    out.extend((bin.len() as u32).to_le_bytes());
-    out.extend(b"BIN\0");
-    out.extend(&bin);
-    out
 }
 
 fn scratch(name: &str) -> PathBuf {

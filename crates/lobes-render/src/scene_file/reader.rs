@@ -3,7 +3,7 @@
 //! file, the line and column, the field's path and what is allowed.
 
 use glam::Vec3;
-use std::cell::RefCell;
+use std::cell::{OnceCell, RefCell};
 use std::fmt;
 use toml::Value;
 use toml::de::{DeTable, DeValue};
@@ -76,14 +76,17 @@ impl fmt::Display for Path {
 pub struct Doc<'t> {
     pub file: String,
     text: &'t str,
-    spans: Option<toml::Spanned<DeTable<'t>>>,
+    /// The spanned parse, made when the first error needs a position: a second parse of the
+    /// whole text, which for a scene of a million shapes would double the reading time and add
+    /// gigabytes to the peak memory of every scene that has no error.
+    spans: OnceCell<Option<toml::Spanned<DeTable<'t>>>>,
 }
 
 impl<'t> Doc<'t> {
     /// Parses `text`; syntax and type errors carry the line and column.
     pub fn parse(file: &str, text: &'t str) -> Result<(Doc<'t>, toml::Table), SceneError> {
         let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-            let doc = Doc { file: file.to_string(), text, spans: None };
+            let doc = Doc { file: file.to_string(), text, spans: OnceCell::new() };
             SceneError {
                 file: file.to_string(),
                 position: e.span().map(|s| doc.line_col(s.start)),
@@ -91,8 +94,7 @@ impl<'t> Doc<'t> {
                 message: e.message().trim_end().to_string(),
             }
         })?;
-        let spans = DeTable::parse(text).ok();
-        Ok((Doc { file: file.to_string(), text, spans }, table))
+        Ok((Doc { file: file.to_string(), text, spans: OnceCell::new() }, table))
     }
 
     fn line_col(&self, offset: usize) -> (usize, usize) {
@@ -104,7 +106,7 @@ impl<'t> Doc<'t> {
 
     /// The line and column of the value at `path` (or of the nearest enclosing value found).
     pub fn position(&self, path: &Path) -> Option<(usize, usize)> {
-        let root = self.spans.as_ref()?;
+        let root = self.spans.get_or_init(|| DeTable::parse(self.text).ok()).as_ref()?;
         let mut span = root.span();
         let mut here: Option<&DeValue> = None;
         let mut table: Option<&DeTable> = Some(root.get_ref());

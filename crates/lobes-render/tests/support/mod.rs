@@ -1,0 +1,3 @@
+//! Helpers shared by the test binaries that include them (`mod support;`).
+
+pub mod glb;
