@@ -196,6 +196,45 @@ fn ctrl_c_stops_the_render_and_writes_nothing() {
     assert_eq!(files(&dir), ["scene.toml"]);
 }
 
+/// SIGKILL while the image is being written (no handler can run) leaves the destination holding
+/// the previous complete file: the image goes to a temporary file beside it, renamed into place
+/// only once complete. The kill comes as soon as the temporary file holds its first bytes, and
+/// the test checks that it was still there (so the write was cut short).
+#[test]
+fn sigkill_during_the_write_keeps_the_previous_file() {
+    use std::os::unix::process::ExitStatusExt;
+    let (dir, scene) = with_scene("sigkill", &scene_text());
+    // A 1024 x 1024 film: its file takes long enough to write (tens of milliseconds) that the
+    // kill lands inside it.
+    let big =
+        scene_text().replace("width = 24\nheight = 20", "width = 1024\nheight = 1024").replace("spp = 4", "spp = 1");
+    let big_scene = dir.join("big.toml");
+    std::fs::write(&big_scene, big).unwrap();
+    for name in ["out.exr", "out.png"] {
+        let out = dir.join(name);
+        ok(&render(&scene, &out, &[]));
+        let previous = std::fs::read(&out).unwrap();
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_lobes"))
+            .args(["render", big_scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "-q"])
+            .spawn()
+            .unwrap();
+        let tmp = lobes::io::temp_path_of(&out, child.id());
+        let started = std::time::Instant::now();
+        while !std::fs::metadata(&tmp).is_ok_and(|m| m.len() > 0) {
+            assert!(child.try_wait().unwrap().is_none(), "{name}: the render ended before its file was seen");
+            assert!(started.elapsed().as_secs() < 120, "{name}: no temporary file after 120 s");
+            std::thread::sleep(std::time::Duration::from_micros(200));
+        }
+        child.kill().unwrap();
+        let status = child.wait().unwrap();
+        assert_eq!(status.signal(), Some(9), "{name}: {status:?}");
+        assert!(tmp.exists(), "{name}: the temporary file was renamed before the kill");
+        assert_eq!(std::fs::read(&out).unwrap(), previous, "{name}: the destination changed");
+        std::fs::remove_file(&tmp).unwrap();
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// `lobes bench --render` times the scenes it is given and reports what it rendered.
 #[test]
 fn bench_render_reports_samples_per_second() {

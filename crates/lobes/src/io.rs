@@ -7,8 +7,15 @@ use std::path::{Path, PathBuf};
 
 /// The temporary name used while `path` is being written (same folder, so the rename is atomic).
 pub fn temp_path(path: &Path) -> PathBuf {
+    temp_path_of(path, std::process::id())
+}
+
+/// The temporary name process `pid` writes `path` under: `.NAME.PID.tmp` beside it, so that two
+/// processes writing one destination never share a temporary file. A process killed while
+/// writing (SIGKILL, power loss) leaves its temporary file there, and the destination as it was.
+pub fn temp_path_of(path: &Path, pid: u32) -> PathBuf {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+    path.with_file_name(format!(".{name}.{pid}.tmp"))
 }
 
 /// Writes through `write` into a temporary file, then renames it to `path`. On any error the
