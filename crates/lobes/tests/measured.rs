@@ -230,7 +230,17 @@ fn bad_rgl_files_name_the_file_and_field() {
     let e = err(&nan_at("vndf", -1.0));
     assert!(e.contains("field `vndf`: element 0 is -1; allowed finite, non-negative values"), "{e}");
     let e = err(&nan_at("sigma", 0.0));
-    assert!(e.contains("field `sigma`: element 0 is 0; allowed positive values"), "{e}");
+    assert!(e.contains("field `sigma`: element 0 is 0; allowed 1e-10 to 1e10 (it divides)"), "{e}");
+    // Values beyond measured::MAX_VALUE, which would overflow f32 in f and its sample weights.
+    let e = err(&nan_at("rgb", -1e20));
+    assert!(e.contains("field `rgb`: element 0 is -100000000000000000000; allowed magnitudes up to 1e10"), "{e}");
+    for field in ["ndf", "vndf", "luminance", "sigma"] {
+        let e = err(&nan_at(field, 2e10));
+        assert!(
+            e.contains(&format!("field `{field}`: element 0 is 20000000000; allowed magnitudes up to 1e10")),
+            "{e}"
+        );
+    }
     // A mis-shaped field, a missing field.
     let e = err(&synthetic_with(|name| name == "vndf", &good));
     assert!(e.contains("field `vndf`: missing from the file"), "{e}");

@@ -33,7 +33,9 @@ pub enum Data {
 /// The extensions [`load`] reads.
 /// Largest value of f (1/sr, per channel) a measured file may hold: ten orders of magnitude above
 /// a white diffuser's 1/pi, and far enough below f32's limit that sums of bins and sample
-/// weights f cos / pdf stay finite (a fuzzed MERL file of 1e43 gave infinite weights).
+/// weights f cos / pdf stay finite (a fuzzed MERL file of 1e43 gave infinite weights). RGL files
+/// hold f as a product of tables (rgb x ndf / (4 sigma)); each of their tables is bounded by it
+/// too (the seven shared RGL files peak at 600, in a sharp gloss's ndf).
 pub const MAX_VALUE: f64 = 1e10;
 
 pub const EXTENSIONS: &[&str] = &["bsdf", "binary", "npy", "csv"];

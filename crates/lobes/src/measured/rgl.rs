@@ -37,6 +37,7 @@
 //! Elevations are computed as `2 asin(|d - z| / 2)` (Mitsuba's form), which keeps full precision
 //! near the normal, where `acos(d.z)` loses it.
 
+use super::MAX_VALUE;
 use super::tensor::{Dtype, TensorFile};
 use super::warp::{Axes, Warp2d};
 use crate::bsdf::{Bsdf, Sample, above, half_vector};
@@ -190,12 +191,20 @@ impl Rgl {
             if shape[rank - 2] < 2 || shape[rank - 1] < 2 {
                 return Err(err(name, format!("has shape {shape:?}; each table needs at least 2 x 2 nodes")));
             }
+            if let Some(i) = v.iter().position(|x| f64::from(x.abs()) > MAX_VALUE) {
+                return Err(err(name, format!("element {i} is {}; allowed magnitudes up to {MAX_VALUE:e}", v[i])));
+            }
             Ok((shape[rank - 2], shape[rank - 1], v))
         };
         let (nh, nw, ndf) = table("ndf", 2, &[], true)?;
         let (sh, sw, sigma) = table("sigma", 2, &[], true)?;
-        if let Some(i) = sigma.iter().position(|&s| s <= 0.0) {
-            return Err(err("sigma", format!("element {i} is {}; allowed positive values (it divides)", sigma[i])));
+        // sigma divides rgb x ndf (each at most MAX_VALUE): at least 1 / MAX_VALUE keeps the
+        // quotient, and the sample weights made from it, inside f32.
+        if let Some(i) = sigma.iter().position(|&s| f64::from(s) < 1.0 / MAX_VALUE) {
+            return Err(err(
+                "sigma",
+                format!("element {i} is {}; allowed {:e} to {MAX_VALUE:e} (it divides)", sigma[i], 1.0 / MAX_VALUE),
+            ));
         }
         let (vh, vw, vndf) = table("vndf", 4, &[np, nt], true)?;
         let (lh, lw, luminance) = table("luminance", 4, &[np, nt], true)?;
