@@ -6,6 +6,11 @@
 #
 #   scripts/fuzz.sh [SECONDS] [TARGET ...]
 #
+# FUZZ_JOBS=N runs N targets at a time. FUZZ_FLAGS adds cargo-fuzz build options: the test suite
+# (scripts/test.sh) runs every target for a few seconds as a smoke test with "--dev --sanitizer
+# none" (unoptimised and uninstrumented, a quicker build); long runs keep the default (optimised,
+# with AddressSanitizer).
+#
 # Needs the nightly toolchain and cargo-fuzz (scripts/setup-fuzz.sh installs it). Corpora grow in
 # target/fuzz-corpus/TARGET (kept between runs, not committed); the summary line of each target
 # (executions, corpus size) is printed at the end.
@@ -74,17 +79,38 @@ if [ -d ../shared/data/measured ]; then
   cp "$smallest" "$seeds/measured_rgl/"
 fi
 
-failed=()
-for t in $targets; do
-  echo "== $t: $seconds s"
-  if ! cargo +nightly fuzz run --fuzz-dir fuzz "$t" "$corpus/$t" "$seeds/$t" -- \
+# Build every target once, then run up to FUZZ_JOBS of them at a time (default 1; each is one
+# libFuzzer process on one core).
+read -r -a flags <<< "${FUZZ_FLAGS:-}"
+cargo +nightly fuzz build --fuzz-dir fuzz "${flags[@]}"
+jobs=${FUZZ_JOBS:-1}
+fuzz_one() {
+  local t=$1
+  if cargo +nightly fuzz run --fuzz-dir fuzz "${flags[@]}" "$t" "$corpus/$t" "$seeds/$t" -- \
       -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=2048 -print_final_stats=1 \
       > "target/fuzz-$t.log" 2>&1; then
+    echo ok > "target/fuzz-$t.status"
+  else
+    echo failed > "target/fuzz-$t.status"
+  fi
+}
+for t in $targets; do
+  while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || true; done
+  echo "== $t: $seconds s"
+  rm -f "target/fuzz-$t.status"
+  fuzz_one "$t" &
+done
+wait
+
+failed=()
+for t in $targets; do
+  if [ "$(cat "target/fuzz-$t.status" 2>/dev/null)" != ok ]; then
     failed+=("$t")
     tail -40 "target/fuzz-$t.log"
   fi
-  grep -E "^stat::number_of_executed_units|Done [0-9]+ runs" "target/fuzz-$t.log" | tail -1 | sed "s/^/  $t: /"
-  echo "  $t: corpus $(ls "$corpus/$t" | wc -l) files"
+  runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "target/fuzz-$t.log" | tail -1)
+  rss=$(sed -n 's/^stat::peak_rss_mb: *//p' "target/fuzz-$t.log" | tail -1)
+  echo "  $t: ${runs:-?} executions, corpus $(ls "$corpus/$t" | wc -l) files, peak RSS ${rss:-?} MB"
 done
 if [ ${#failed[@]} -gt 0 ]; then
   echo "fuzzing found failures in: ${failed[*]} (inputs under fuzz/artifacts/)" >&2

@@ -76,6 +76,7 @@ fn a_million_spheres_render() {
     )
     .unwrap_or_else(|e| panic!("{e}"));
     reset_peak();
+    let clock = std::time::Instant::now();
     let side = 100;
     let mut instances = Vec::with_capacity(side * side * side);
     let mut objects = Vec::with_capacity(side * side * side);
@@ -94,7 +95,7 @@ fn a_million_spheres_render() {
     let scene = Scene { geometry: Geometry::new(instances), objects, ..base };
     let r = run(&scene);
     let peak = peak_mib();
-    println!("10^6 spheres: peak resident {peak:.0} MiB");
+    println!("10^6 spheres: {:.1} s to build and render, peak resident {peak:.0} MiB", clock.elapsed().as_secs_f64());
     assert_eq!(r.stats.bad_samples, 0);
     // The lattice's front layer covers 3.5% of its square (pi 0.04^2 / 0.1^2 = 50%, seen through
     // a 20-degree view of a 10-unit square from 30 units, which fills about 95% of the image);
@@ -154,6 +155,7 @@ fn ten_million_triangles_render() {
     let dir = scratch("mesh");
     std::fs::write(dir.join("field.glb"), height_field_glb(2500, 2000)).unwrap();
     reset_peak();
+    let clock = std::time::Instant::now();
     let text = view(
         "[[shapes]]\ntype = \"mesh\"\nfile = \"field.glb\"\nmaterial = { model = \"lambert\", albedo = 0.5 }\n\
          tangent = { type = \"axis\", direction = [1, 0, 0] }\n",
@@ -163,7 +165,10 @@ fn ten_million_triangles_render() {
     assert_eq!(accel.mesh().triangle_count(), 10_000_000);
     let r = run(&scene);
     let peak = peak_mib();
-    println!("10^7 triangles: peak resident {peak:.0} MiB");
+    println!(
+        "10^7 triangles: {:.1} s to read, build and render, peak resident {peak:.0} MiB",
+        clock.elapsed().as_secs_f64()
+    );
     std::fs::remove_dir_all(&dir).ok();
     assert_eq!(r.stats.bad_samples, 0);
     // The field (12 units across) fills the view (10.6 units across at z = 0).
