@@ -82,7 +82,10 @@ fi
 # Build every target once, then run up to FUZZ_JOBS of them at a time (default 1; each is one
 # libFuzzer process on one core).
 read -r -a flags <<< "${FUZZ_FLAGS:-}"
-cargo +nightly fuzz build --fuzz-dir fuzz "${flags[@]}"
+if ! cargo +nightly fuzz build --fuzz-dir fuzz "${flags[@]}" > target/fuzz-build.log 2>&1; then
+  tail -50 target/fuzz-build.log
+  exit 1
+fi
 jobs=${FUZZ_JOBS:-1}
 fuzz_one() {
   local t=$1
