@@ -2,7 +2,8 @@
 //! per second of its studio view (one sample per pixel each) for every analytic preset in headless
 //! Chromium on SwiftShader, and the time an API eval of 65,536 pairs
 //! (the 3D lobe's largest grid) takes to answer, request sent to response read, over loopback.
-//! Medians of repeated runs; `cargo bench -p lobes-explore` (docs/explore.md quotes it).
+//! Medians of repeated runs; `cargo bench -p lobes-explore` (docs/explore.md quotes it), or
+//! `cargo bench -p lobes-explore -- PRESET...` for some presets only.
 
 #[path = "../tests/support/mod.rs"]
 mod support;
@@ -38,7 +39,9 @@ fn main() {
         "lit sphere, 512 x 512, SwiftShader: point light frames per second (median of 5 runs of 20), studio passes per second (median of 3 runs of 5)"
     );
     let (mut worst, mut worst_studio) = (f64::INFINITY, f64::INFINITY);
-    for p in lobes::presets::all() {
+    // Cargo passes `--bench` (and any option given after `--`); the other arguments name presets.
+    let only: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
+    for p in lobes::presets::all().iter().filter(|p| only.is_empty() || only.iter().any(|n| *n == p.name)) {
         let v = page.eval(&format!(
             "const x = window.lobesExplore; const l = document.getElementById('lighting'); \
              const p = document.getElementById('preset'); p.value = {:?}; p.dispatchEvent(new Event('change')); \
