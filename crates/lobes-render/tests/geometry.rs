@@ -715,6 +715,26 @@ fn mesh_errors_name_the_file_and_the_problem() {
         "{err:?}"
     );
 
+    // Found by fuzzing: a relative index reaching before the first normal made tobj 4.0 overflow
+    // (a panic with overflow checks); every index is now checked first, naming the line.
+    let p = write(&tmp, "relative.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//-5\n");
+    let e = Mesh::load(&p).unwrap_err().to_string();
+    assert!(
+        e.contains(
+            "relative.obj: line 5: face vertex `3//-5`: normal index -5 is out of range (1 normals before this line"
+        ),
+        "{e}"
+    );
+    let p = write(&tmp, "huge.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/6148914691236517206\n");
+    let e = Mesh::load(&p).unwrap_err().to_string();
+    assert!(e.contains("huge.obj: line 5: face vertex `3/6148914691236517206`: texture coordinate index"), "{e}");
+    let p = write(&tmp, "zero.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n");
+    let e = Mesh::load(&p).unwrap_err().to_string();
+    assert!(e.contains("zero.obj: line 4: face vertex `0`: position index 0 is out of range"), "{e}");
+    // A face may refer ahead to a vertex defined later in the file.
+    let p = write(&tmp, "ahead.obj", "v 0 0 0\nf 1 2 3\nv 1 0 0\nv 0 1 0\n");
+    assert_eq!(Mesh::load(&p).unwrap().triangle_count(), 1);
+
     let p = write(&tmp, "nan.obj", "v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n");
     let err = Mesh::load(&p).unwrap_err();
     assert!(matches!(err, GeometryError::NonFinite { attribute: "position", vertex: 1, .. }), "{err:?}");

@@ -60,15 +60,17 @@ pub(super) fn parse(text: &[u8], name: String) -> Result<Mesh, GeometryError> {
 
 /// Refuses files with more than [`MAX_TRIANGLES`] triangles (a polygon of n vertices makes
 /// n - 2) or three times as many vertices, counted from the face and vertex lines before
-/// anything is parsed or allocated.
+/// anything is parsed or allocated; then checks every face's indices ([`check_faces`]).
 fn check_size(text: &[u8], name: &str) -> Result<(), GeometryError> {
     let mut triangles = 0u64;
-    let mut vertices = 0u64;
+    let mut totals = [0u64; 3];
     for line in text.split(|&b| b == b'\n') {
         let mut words = line.split(|b| b.is_ascii_whitespace()).filter(|w| !w.is_empty());
         match words.next() {
             Some(b"f") => triangles += (words.count() as u64).saturating_sub(2),
-            Some(b"v") => vertices += 1,
+            Some(b"v") => totals[0] += 1,
+            Some(b"vt") => totals[1] += 1,
+            Some(b"vn") => totals[2] += 1,
             _ => {}
         }
     }
@@ -76,8 +78,57 @@ fn check_size(text: &[u8], name: &str) -> Result<(), GeometryError> {
     if triangles > MAX_TRIANGLES {
         return Err(too_large("triangles", triangles, MAX_TRIANGLES));
     }
-    if vertices > 3 * MAX_TRIANGLES {
-        return Err(too_large("vertices", vertices, 3 * MAX_TRIANGLES));
+    if totals[0] > 3 * MAX_TRIANGLES {
+        return Err(too_large("vertices", totals[0], 3 * MAX_TRIANGLES));
+    }
+    check_faces(text, name, totals)
+}
+
+/// Checks that every index of every face names a position, texture coordinate or normal that
+/// exists: a positive index one of the file's (`totals`, as OBJ lets a face refer ahead), a
+/// negative one, counted back from the latest, one already read. tobj resolves a relative
+/// index past the start to an enormous one, and then multiplies it (tobj 4.0 overflows there,
+/// found by fuzzing: a panic in builds with overflow checks, and a wrapped index otherwise).
+/// Indices that are not integers are left to tobj, which reports them.
+fn check_faces(text: &[u8], name: &str, totals: [u64; 3]) -> Result<(), GeometryError> {
+    const KINDS: [&str; 3] = ["position", "texture coordinate", "normal"];
+    let mut seen = [0u64; 3];
+    for (i, line) in text.split(|&b| b == b'\n').enumerate() {
+        let mut words = line.split(|b| b.is_ascii_whitespace()).filter(|w| !w.is_empty());
+        let kind = match words.next() {
+            Some(b"v") => Some(0),
+            Some(b"vt") => Some(1),
+            Some(b"vn") => Some(2),
+            Some(b"f") => None,
+            _ => continue,
+        };
+        if let Some(k) = kind {
+            seen[k] += 1;
+            continue;
+        }
+        for word in words {
+            for (k, part) in word.split(|&b| b == b'/').take(3).enumerate() {
+                let Some(index) = std::str::from_utf8(part).ok().and_then(|p| p.parse::<i64>().ok()) else { continue };
+                let (ok, available, counted) = if index > 0 {
+                    (index.unsigned_abs() <= totals[k], totals[k], "in the file")
+                } else {
+                    (index != 0 && index.unsigned_abs() <= seen[k], seen[k], "before this line")
+                };
+                if !ok {
+                    return Err(GeometryError::Parse {
+                        mesh: name.to_string(),
+                        line: Some(i + 1),
+                        message: format!(
+                            "face vertex `{}`: {} index {index} is out of range ({available} {}s {counted}; \
+                             allowed 1 to {available}, or -1 to -{available} counting back)",
+                            String::from_utf8_lossy(word),
+                            KINDS[k],
+                            KINDS[k]
+                        ),
+                    });
+                }
+            }
+        }
     }
     Ok(())
 }
