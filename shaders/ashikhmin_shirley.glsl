@@ -36,9 +36,12 @@ vec3 ashikhmin_shirley_eval(AshikhminShirley m, vec3 wi, vec3 wo) {
         return vec3(0.0);
     }
     vec3 h = lobes_normalize(wi + wo);
-    float kh = dot(wi, h);
+    // k.h = |wi + wo| / 2 for unit directions: dot(wi, h) cancels when wi ~ -wo (ashikhmin_shirley.rs).
+    float kh = 0.5 * lobes_length(wi + wo);
     float norm = sqrt((m.nu + 1.0) * (m.nv + 1.0)) / (8.0 * LOBES_PI);
-    float lobe = norm * lobes_pow(h.z, ashikhmin_shirley_exponent(m, h)) / (kh * max(wi.z, wo.z));
+    // (n.h)^e with n.h also as 1 - n.h = (h.x^2 + h.y^2) / (1 + h.z).
+    float n_h = lobes_pow_cos(h.z, (h.x * h.x + h.y * h.y) / (1.0 + h.z), ashikhmin_shirley_exponent(m, h));
+    float lobe = norm * n_h / (kh * max(wi.z, wo.z));
     vec3 fresnel = lobes_fresnel_schlick(m.rs, kh);
     float diffuse_shape = (1.0 - lobes_pow5(1.0 - 0.5 * wi.z)) * (1.0 - lobes_pow5(1.0 - 0.5 * wo.z));
     vec3 diffuse = m.rd * (vec3(1.0) - m.rs) * (ASHIKHMIN_SHIRLEY_DIFFUSE_NORM * diffuse_shape);

@@ -19,10 +19,15 @@ vec3 banks_eval(Banks m, vec3 wi, vec3 wo) {
     if (!lobes_above(wi, wo)) {
         return vec3(0.0);
     }
-    // sin(T, wi) from the components across the tangent (banks.rs says why).
+    // sin(T, wi) from the components across the tangent, and V.R' also as 1 - V.R' from
+    // differences of nearly equal numbers (banks.rs says why).
     float l_n = lobes_safe_sqrt(wi.y * wi.y + wi.z * wi.z);
-    float v_r = l_n * lobes_safe_sqrt(wo.y * wo.y + wo.z * wo.z) - wi.x * wo.x;
-    return m.kd * l_n + m.ks * lobes_pow(max(v_r, 0.0), m.exponent);
+    float v_n = lobes_safe_sqrt(wo.y * wo.y + wo.z * wo.z);
+    float sin_diff = ((wi.y - wo.y) * (wi.y + wo.y) + (wi.z - wo.z) * (wi.z + wo.z)) / (l_n + v_n);
+    float cos_sum = wi.x + wo.x;
+    float one_minus_v_r = 0.5 * (cos_sum * cos_sum + sin_diff * sin_diff);
+    float v_r = l_n * v_n - wi.x * wo.x;
+    return m.kd * l_n + m.ks * lobes_pow_cos(v_r, one_minus_v_r, m.exponent);
 }
 
 // The fibre mixture of sampling.glsl: cosine hemisphere for kd, a band about the mirror cone

@@ -15,6 +15,12 @@ struct BlinnPhong {
     float exponent;
 };
 
+// (n.h)^n for the unit half vector h, with n.h also as 1 - h.z = (h.x^2 + h.y^2) / (1 + h.z)
+// (blinn_phong.rs normal_lobe).
+float blinn_phong_normal_lobe(vec3 h, float n) {
+    return lobes_pow_cos(h.z, (h.x * h.x + h.y * h.y) / (1.0 + h.z), n);
+}
+
 vec3 blinn_phong_eval(BlinnPhong m, vec3 wi, vec3 wo) {
     if (!lobes_above(wi, wo)) {
         return vec3(0.0);
@@ -28,7 +34,7 @@ vec3 blinn_phong_eval(BlinnPhong m, vec3 wi, vec3 wo) {
     }
     vec3 h = hv / sqrt(l2);
     float n = m.exponent;
-    float lobe = (n + 8.0) / (8.0 * LOBES_PI) * lobes_pow(h.z, n);
+    float lobe = (n + 8.0) / (8.0 * LOBES_PI) * blinn_phong_normal_lobe(h, n);
     return m.diffuse * LOBES_FRAC_1_PI + m.specular * lobe;
 }
 
@@ -52,7 +58,7 @@ float blinn_phong_pdf(BlinnPhong m, vec3 wo, vec3 wi) {
         float o_h = dot(wo, h);
         if (h.z > 0.0 && o_h > 0.0) {
             float n = m.exponent;
-            pdf += p.y * (n + 1.0) / (2.0 * LOBES_PI) * lobes_pow(h.z, n) / (4.0 * o_h);
+            pdf += p.y * (n + 1.0) / (2.0 * LOBES_PI) * blinn_phong_normal_lobe(h, n) / (4.0 * o_h);
         }
     }
     return pdf;

@@ -160,6 +160,48 @@ vec3 lobes_pow3(vec3 x, vec3 y) {
 #endif
 }
 
+// ln(1 - d) for |d| < 1/8 (math.rs ln_1m_small): -(d + d^2/2 + ... + d^9/9), truncation below
+// 1e-9 of the value; formed without 1 - d, whose rounding it avoids (a correction through
+// (1 - d) - 1 would rely on the compiler leaving that expression alone). The coefficients are the
+// float values of 1/9, 1/8, ..., 1/2.
+float lobes_ln_1m_small(float d) {
+    float p = 0.111111112;
+    p = p * d + 0.125;
+    p = p * d + 0.142857149;
+    p = p * d + 0.166666672;
+    p = p * d + 0.200000003;
+    p = p * d + 0.25;
+    p = p * d + 0.333333343;
+    p = p * d + 0.5;
+    p = p * d + 1.0;
+    return -d * p;
+}
+
+// c^y for a cosine c clamped at 0, given also as d = 1 - c computed on its own (math.rs pow_cos):
+// for |d| < 1/8 the logarithm is lobes_ln_1m_small(d), where c itself rounds to float's spacing
+// below 1 and y magnifies that (0.06 at y = 1e6); lobes_log2(c) otherwise. 0^0 = 1 and 0^y = 0
+// for y > 0, as lobes_pow.
+float lobes_pow_cos(float c, float d, float y) {
+#ifdef LOBES_NATIVE_POW
+    return lobes_pow(max(c, 0.0), y);
+#else
+    bool near_one = abs(d) < 0.125;
+    float l = near_one ? lobes_ln_1m_small(d) * LOBES_LOG2_E : lobes_log2(c);
+    float r = lobes_exp2(y * l);
+    r = !near_one && c <= 0.0 ? 0.0 : r;
+    return y == 0.0 ? 1.0 : r;
+#endif
+}
+
+// lobes_pow_cos per channel; with LOBES_NATIVE_POW lobes_pow3 of c (see lobes_pow3).
+vec3 lobes_pow_cos3(vec3 c, vec3 d, vec3 y) {
+#ifdef LOBES_NATIVE_POW
+    return lobes_pow3(max(c, vec3(0.0)), y);
+#else
+    return vec3(lobes_pow_cos(c.x, d.x, y.x), lobes_pow_cos(c.y, d.y, y.y), lobes_pow_cos(c.z, d.z, y.z));
+#endif
+}
+
 // x^5, the Schlick Fresnel power (math.rs pow5).
 float lobes_pow5(float x) {
     float x2 = x * x;

@@ -89,7 +89,8 @@ float cook_torrance_g(CookTorrance m, vec3 wi, vec3 wo, vec3 h) {
     } else if (m.shadowing == COOK_TORRANCE_SMITH_CORRELATED) {
         return 1.0 / (1.0 + cook_torrance_lambda(m, wi) + cook_torrance_lambda(m, wo));
     }
-    float k = 2.0 * h.z / dot(wo, h);
+    // wo.h = |wi + wo| / 2 for unit directions: dot(wo, h) cancels when wi ~ -wo (cook_torrance.rs).
+    float k = 2.0 * h.z / (0.5 * lobes_length(wi + wo));
     return min(min(k * wo.z, k * wi.z), 1.0);
 }
 

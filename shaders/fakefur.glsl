@@ -157,10 +157,10 @@ float hair_layer_transmittance(HairLayer l, vec3 w, float sin_t) {
     return lobes_exp(-l.coverage * sin_t / w.z);
 }
 
-// Goldman's opacity alpha_f(w) for a direction above the horizon, given sin(w, T)
-// (fakefur.rs HairLayer::opacity).
+// Goldman's opacity alpha_f(w) for a direction above the horizon, given sin(w, T), as
+// -expm1(-D A_h g(w)), which keeps a thin layer's digits (fakefur.rs HairLayer::opacity).
 float hair_layer_opacity(HairLayer l, vec3 w, float sin_t) {
-    return 1.0 - hair_layer_transmittance(l, w, sin_t);
+    return -lobes_exp_m1(-l.coverage * sin_t / w.z);
 }
 
 // The hair layer's part of f (xyz) and the weight (1 - alpha_f(wo)) (1 - alpha_f(wi)) of what lies
@@ -170,23 +170,25 @@ vec4 hair_layer_eval(HairLayer l, vec3 wi, vec3 wo) {
     if (!lobes_above(wi, wo)) {
         return vec4(0.0);
     }
-    vec3 ft = kajiya_kay_fibre_terms(l.hair_tangent, wi, wo);
-    float si = ft.x;
-    float so = ft.y;
-    float cone = ft.z;
-    vec3 t = l.hair_tangent;
-    // (T x wi).(T x wo) = wi.wo - (T.wi)(T.wo) for unit T; undefined (0/0) when either direction
-    // runs along the hair, where kappa = 0 weighs reflection and transmission equally.
+    KajiyaKayFibreTerms ft = kajiya_kay_fibre_terms(l.hair_tangent, wi, wo);
+    float si = ft.sin_i;
+    float so = ft.sin_o;
+    // kappa from the cross products themselves (wi.wo - (T.wi)(T.wo) cancels near the hair);
+    // undefined (0/0) when either direction runs along the hair, where kappa = 0 weighs
+    // reflection and transmission equally.
     float denom = si * so;
-    float kappa = denom > 0.0 ? clamp((dot(wi, wo) - dot(t, wi) * dot(t, wo)) / denom, -1.0, 1.0) : 0.0;
+    float kappa = denom > 0.0 ? clamp(ft.cross_dot / denom, -1.0, 1.0) : 0.0;
     float f_dir = 0.5 * (1.0 + kappa) * l.rho_reflect + 0.5 * (1.0 - kappa) * l.rho_transmit;
-    float f_surface = 1.0 + l.rho_surface * (lobes_smoothstep(l.cos_theta_max, l.cos_theta_min, wi.z) - 1.0);
-    vec3 f_hair = (l.kd * si + l.ks * lobes_pow(max(cone, 0.0), l.exponent)) * (f_dir * f_surface);
+    // 1 + rho_surface (smoothstep - 1) without its cancellation (fakefur.rs).
+    float lit = lobes_smoothstep(l.cos_theta_max, l.cos_theta_min, wi.z);
+    float f_surface = (1.0 - l.rho_surface) + l.rho_surface * lit;
+    vec3 f_hair = (l.kd * si + l.ks * lobes_pow_cos(ft.cone, ft.one_minus_cone, l.exponent)) * (f_dir * f_surface);
     float t_i = hair_layer_transmittance(l, wi, si);
     float t_o = hair_layer_transmittance(l, wo, so);
-    float a_i = 1.0 - t_i;
-    float a_o = 1.0 - t_o;
-    return vec4(f_hair * (a_o * (1.0 - l.hair_shadow * a_i) / wi.z), t_o * t_i);
+    float a_o = hair_layer_opacity(l, wo, so);
+    // 1 - s alpha_f(wi) as (1 - s) + s (1 - alpha_f(wi)) (fakefur.rs).
+    float unshadowed = (1.0 - l.hair_shadow) + l.hair_shadow * t_i;
+    return vec4(f_hair * (a_o * unshadowed / wi.z), t_o * t_i);
 }
 
 // A hair layer's (hair, weight) over f of what lies under it; under a completely hiding layer

@@ -15,23 +15,37 @@ struct KajiyaKay {
     float exponent;
 };
 
-// The fibre terms shared with Goldman's fur (kajiya_kay.rs fibre_terms): (sin(t, wi), sin(t, wo),
-// cone cosine) for the fibre direction t.
-vec3 kajiya_kay_fibre_terms(vec3 t, vec3 wi, vec3 wo) {
+// The fibre terms shared with Goldman's fur (kajiya_kay.rs FibreTerms and fibre_terms) for the
+// unit fibre direction t.
+struct KajiyaKayFibreTerms {
+    float sin_i;
+    float sin_o;
+    float cone;
+    float one_minus_cone;
+    float cross_dot;
+};
+
+KajiyaKayFibreTerms kajiya_kay_fibre_terms(vec3 t, vec3 wi, vec3 wo) {
+    vec3 ci = cross(t, wi);
+    vec3 co = cross(t, wo);
+    // The sines as |t x w|, and 1 - cone from (t.wi + t.wo)^2 and the difference of the sines
+    // (kajiya_kay.rs says why).
+    float si = lobes_length(ci);
+    float so = lobes_length(co);
     float ti = dot(t, wi);
     float to = dot(t, wo);
-    // The sines as |t x w| (kajiya_kay.rs says why).
-    float si = length(cross(t, wi));
-    float so = length(cross(t, wo));
-    return vec3(si, so, si * so - ti * to);
+    float sum = ti + to;
+    float s = si + so;
+    float sin_diff = s > 0.0 ? dot(ci - co, ci + co) / s : 0.0;
+    return KajiyaKayFibreTerms(si, so, si * so - ti * to, 0.5 * (sum * sum + sin_diff * sin_diff), dot(ci, co));
 }
 
 vec3 kajiya_kay_eval(KajiyaKay m, vec3 wi, vec3 wo) {
     if (!lobes_above(wi, wo)) {
         return vec3(0.0);
     }
-    vec3 ft = kajiya_kay_fibre_terms(vec3(1.0, 0.0, 0.0), wi, wo);
-    return m.kd * ft.x + m.ks * lobes_pow(max(ft.z, 0.0), m.exponent);
+    KajiyaKayFibreTerms ft = kajiya_kay_fibre_terms(vec3(1.0, 0.0, 0.0), wi, wo);
+    return m.kd * ft.sin_i + m.ks * lobes_pow_cos(ft.cone, ft.one_minus_cone, m.exponent);
 }
 
 // The same fibre mixture as Banks (kajiya_kay.rs; docs/sampling/kajiya_kay.md).

@@ -31,10 +31,24 @@ struct Lafortune {
 // An unused lobe slot.
 const LafortuneLobe LAFORTUNE_LOBE_NONE = LafortuneLobe(vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0));
 
-// The lobe's value per channel, no diffuse (lafortune.rs Lobe::eval).
+// One axis's term of 2 (1 - base) for unit directions, a^2 + b^2 - 2 C a b, as
+// (a - s b)^2 + 2 (1 - |C|) s a b with s the sign of C (lafortune.rs Lobe::eval says why).
+vec3 lafortune_one_minus_term(vec3 c, float a, float b, float q) {
+    vec3 s = vec3(c.x < 0.0 ? -1.0 : 1.0, c.y < 0.0 ? -1.0 : 1.0, c.z < 0.0 ? -1.0 : 1.0);
+    vec3 t = vec3(a) - s * b;
+    return t * t + 2.0 * (vec3(1.0) - abs(c)) * s * q;
+}
+
+// The lobe's value per channel, no diffuse (lafortune.rs Lobe::eval): the base and, on its own,
+// 1 - base, which keeps its precision near the peak.
 vec3 lafortune_lobe_eval(LafortuneLobe l, vec3 wi, vec3 wo) {
-    vec3 base = l.cx * (wi.x * wo.x) + l.cy * (wi.y * wo.y) + l.cz * (wi.z * wo.z);
-    return lobes_pow3(max(base, vec3(0.0)), l.n);
+    float qx = wi.x * wo.x;
+    float qy = wi.y * wo.y;
+    float qz = wi.z * wo.z;
+    vec3 base = l.cx * qx + l.cy * qy + l.cz * qz;
+    vec3 d = 0.5 * (lafortune_one_minus_term(l.cx, wi.x, wo.x, qx) + lafortune_one_minus_term(l.cy, wi.y, wo.y, qy)
+        + lafortune_one_minus_term(l.cz, wi.z, wo.z, qz));
+    return lobes_pow_cos3(base, d, l.n);
 }
 
 vec3 lafortune_eval(Lafortune m, vec3 wi, vec3 wo) {

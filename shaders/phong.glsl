@@ -14,13 +14,20 @@ struct Phong {
     float exponent;
 };
 
+// max(0, r.wo)^n with r the mirror of wi, and r.wo also as 1 - r.wo = |r - wo|^2 / 2, which keeps
+// its precision near the peak (phong.rs mirror_lobe).
+float phong_mirror_lobe(vec3 wi, vec3 wo, float n) {
+    float r_dot_o = -wi.x * wo.x - wi.y * wo.y + wi.z * wo.z;
+    vec3 dr = vec3(wi.x + wo.x, wi.y + wo.y, wi.z - wo.z);
+    return lobes_pow_cos(r_dot_o, 0.5 * (dr.x * dr.x + dr.y * dr.y + dr.z * dr.z), n);
+}
+
 vec3 phong_eval(Phong m, vec3 wi, vec3 wo) {
     if (!lobes_above(wi, wo)) {
         return vec3(0.0);
     }
-    float r_dot_o = -wi.x * wo.x - wi.y * wo.y + wi.z * wo.z;
     float n = m.exponent;
-    float lobe = (n + 2.0) / (2.0 * LOBES_PI) * lobes_pow(max(r_dot_o, 0.0), n);
+    float lobe = (n + 2.0) / (2.0 * LOBES_PI) * phong_mirror_lobe(wi, wo, n);
     return m.diffuse * LOBES_FRAC_1_PI + m.specular * lobe;
 }
 
@@ -41,9 +48,8 @@ float phong_pdf(Phong m, vec3 wo, vec3 wi) {
     vec2 p = phong_strategy_probabilities(m);
     float pdf = p.x * lobes_cosine_pdf(wi);
     if (p.y > 0.0) {
-        float r_dot_o = -wi.x * wo.x - wi.y * wo.y + wi.z * wo.z;
         float n = m.exponent;
-        pdf += p.y * (n + 1.0) / (2.0 * LOBES_PI) * lobes_pow(max(r_dot_o, 0.0), n);
+        pdf += p.y * (n + 1.0) / (2.0 * LOBES_PI) * phong_mirror_lobe(wi, wo, n);
     }
     return pdf;
 }

@@ -5,7 +5,9 @@
 //! direction pairs, so the models use these instead: plain arithmetic on the IEEE-754 bit pattern,
 //! inlined into the caller. Accuracy (checked against `std` in this module's tests): `log2` and
 //! `exp2` within 4 ulp over their domains, `pow` within 2e-6 relative wherever the result is a
-//! normal `f32` and `|y log2 x| < 60`; `cbrt` within 4e-7 relative; `atan2` within 3e-7 relative; `sin_cos_turns` within 2e-7
+//! normal `f32` and `|y log2 x| < 60`, and so is `pow_cos` for a cosine lobe's c^y given c and
+//! 1 - c (also where c itself has rounded to 1); `exp_m1` within 3e-7 relative near 0 (and
+//! `exp`'s bound away from it); `cbrt` within 4e-7 relative; `atan2` within 3e-7 relative; `sin_cos_turns` within 2e-7
 //! absolute. The polynomial coefficients of `atan2` and `sin_cos_turns` are this project's own fits
 //! (iteratively reweighted least squares on 20001 Chebyshev nodes, in `f64`): `atan` on [0, 1] to
 //! 1.5e-8 relative, `sin(2 pi t)` and `cos(2 pi t)` on [-1/8, 1/8] to 4e-9 and 5e-11.
@@ -99,6 +101,71 @@ pub fn pow(x: f32, y: f32) -> f32 {
     } else {
         r
     }
+}
+
+/// ln(1 - d) for |d| < 1/8: -(d + d^2/2 + ... + d^9/9), whose truncation is below 1e-9 of the
+/// value, formed without 1 - d (whose rounding is what it avoids). Multiplications and additions
+/// only, the GLSL library's `lobes_ln_1m_small` operation for operation: the usual correction
+/// through (1 - d) - 1 would rely on shader compilers leaving that expression alone, and they fold
+/// it (docs/glsl.md).
+#[inline(always)]
+fn ln_1m_small(d: f32) -> f32 {
+    let p = 1.0 / 9.0;
+    let p = p * d + 1.0 / 8.0;
+    let p = p * d + 1.0 / 7.0;
+    let p = p * d + 1.0 / 6.0;
+    let p = p * d + 1.0 / 5.0;
+    let p = p * d + 1.0 / 4.0;
+    let p = p * d + 1.0 / 3.0;
+    let p = p * d + 1.0 / 2.0;
+    let p = p * d + 1.0;
+    -d * p
+}
+
+/// c^y for a cosine c in [-1, 1] clamped at 0, and y >= 0, with 0^0 = 1 and 0^y = 0 for y > 0
+/// (as [`pow`]): a cosine lobe `max(0, c)^y`, given c also as `d = 1 - c` computed on its own.
+/// Near the lobe's peak c rounds to f32's spacing below 1 (6e-8), which y magnifies y-fold (0.06
+/// at y = 10^6), while d computed from the components that make it up keeps its relative
+/// precision; near c = 0 it is the other way round. So for |d| < 1/8 the logarithm is
+/// ln(1 - d) by [`ln_1m_small`], and log2(c) otherwise: there c <= 7/8, so c^y is above 1e-6 of
+/// a unit peak only for y < 105, and c's own rounding costs it at most 1.3e-5. (d < 0 is a base
+/// above 1: a Lafortune lobe with |C| > 1.)
+#[inline(always)]
+pub fn pow_cos(c: f32, d: f32, y: f32) -> f32 {
+    let near_one = d.abs() < 0.125;
+    // Both logarithms are computed and one selected, like `pow`'s special cases, so that loops
+    // calling this vectorise.
+    let (near, far) = (ln_1m_small(d) * LOG2_E, log2(c));
+    let r = exp2(y * if near_one { near } else { far });
+    if y == 0.0 {
+        1.0
+    } else if !near_one && c <= 0.0 {
+        0.0
+    } else {
+        r
+    }
+}
+
+/// e^x - 1, accurate for small |x|, where `exp(x) - 1` cancels (a thin hair layer's opacity
+/// 1 - e^-x keeps none of its digits there): for |x| < 1/2 the Taylor series to x^10 (truncation
+/// below 1e-11), else e^x - 1 (at least 0.39 in size, no cancellation). The series of the GLSL
+/// library's `lobes_exp_m1`, with the coefficients 1/k! as constants rather than its quotients
+/// x / k (which cost a division each here; the two differ by rounding).
+#[inline(always)]
+pub fn exp_m1(x: f32) -> f32 {
+    let p = 1.0 / 3_628_800.0;
+    let p = p * x + 1.0 / 362_880.0;
+    let p = p * x + 1.0 / 40_320.0;
+    let p = p * x + 1.0 / 5_040.0;
+    let p = p * x + 1.0 / 720.0;
+    let p = p * x + 1.0 / 120.0;
+    let p = p * x + 1.0 / 24.0;
+    let p = p * x + 1.0 / 6.0;
+    let p = p * x + 1.0 / 2.0;
+    let p = p * x + 1.0;
+    // Both computed and one selected, so that loops calling this vectorise.
+    let direct = exp(x) - 1.0;
+    if x.abs() < 0.5 { x * p } else { direct }
 }
 
 /// x^5, the Schlick Fresnel power.
@@ -316,6 +383,56 @@ mod tests {
         assert_eq!(pow(0.0, 3.0), 0.0);
         assert_eq!(pow(0.0, 0.0), 1.0);
         assert_eq!(pow(-0.5, 3.0), 0.0);
+    }
+
+    #[test]
+    fn pow_cos_matches_f64() {
+        // Lobes from y = 1 to 10^6 over the range where c^y is a normal f32 and |y log2 c| <= 60,
+        // from the peak (d near 0) down to c near 0.
+        for &y in &[1.0f32, 50.0, 1e3, 1e4, 1e6] {
+            for k in 1..8000 {
+                let t = k as f64 / 8000.0;
+                let d = (t * t * t * (60.0 / y as f64).min(1.0)) as f32;
+                let c = 1.0 - d as f64;
+                let want = c.powf(y as f64);
+                if want < f32::MIN_POSITIVE as f64 || c <= 0.0 {
+                    continue;
+                }
+                // The bound of `pow`: exp2 magnifies the rounding of its argument y log2(c).
+                let tol = 2e-6 * (1.0 + want.log2().abs() / 10.0);
+                let got = pow_cos(c as f32, d, y) as f64;
+                assert!(((got - want) / want).abs() < tol, "pow_cos({c}, {d}, {y}) = {got}, want {want}");
+            }
+        }
+        // A base above 1 (d < 0), as a Lafortune lobe with |C| > 1 has near its peak.
+        let c = 1.001f32;
+        let want = (c as f64).powf(1e3);
+        assert!((pow_cos(c, (1.0 - c as f64) as f32, 1e3) as f64 / want - 1.0).abs() < 1e-5);
+        // Small cosines come from c: 1 - d would keep none of their digits.
+        assert!((pow_cos(1e-6, 1.0 - 1e-6, 1.0) / 1e-6 - 1.0).abs() < 1e-6);
+        assert_eq!(pow_cos(0.0, 1.0, 3.0), 0.0);
+        assert_eq!(pow_cos(-0.5, 1.5, 3.0), 0.0);
+        assert_eq!(pow_cos(-0.5, 1.5, 0.0), 1.0);
+        assert_eq!(pow_cos(1.0, 0.0, 1e6), 1.0);
+    }
+
+    #[test]
+    fn exp_m1_matches_std() {
+        let mut x = -80.0f32;
+        while x < 80.0 {
+            for v in [x, x * 1e-6, x * 1e-30] {
+                let want = (v as f64).exp_m1();
+                if want == 0.0 {
+                    continue;
+                }
+                // 3e-7 near 0; farther out the bound of `exp`, whose argument x log2(e) rounds.
+                let tol = 3e-7 + 1e-7 * (v as f64).abs();
+                let got = exp_m1(v) as f64;
+                assert!(((got - want) / want).abs() < tol, "exp_m1({v}) = {got}, want {want}");
+            }
+            x += 0.0173;
+        }
+        assert_eq!(exp_m1(0.0), 0.0);
     }
 
     #[test]

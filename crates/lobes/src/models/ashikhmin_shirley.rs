@@ -15,7 +15,7 @@
 //! with `p_spec = lum(F(wo.z)) / (lum(F(wo.z)) + lum(Rd (1 - Rs)))`.
 
 use crate::bsdf::{Bsdf, MIN_COS, Sample, above, cosine_hemisphere};
-use crate::math::{pow, pow5};
+use crate::math::{pow_cos, pow5};
 use crate::microfacet::{mixture_pdf, reflect, specular_probability};
 use crate::models::phong::MAX_EXPONENT;
 use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reciprocity};
@@ -67,9 +67,14 @@ impl Bsdf for AshikhminShirley {
             return Vec3::ZERO;
         }
         let h = (wi + wo).normalize();
-        let kh = wi.dot(h);
+        // k.h = |wi + wo| / 2 for unit directions: wi.dot(h) cancels when wi ~ -wo (grazing, from
+        // opposite sides), where it is off by 500 times for cosines near 1e-4.
+        let kh = 0.5 * (wi + wo).length();
         let norm = ((self.nu + 1.0) * (self.nv + 1.0)).sqrt() / (8.0 * PI);
-        let lobe = norm * pow(h.z, self.exponent(h)) / (kh * wi.z.max(wo.z));
+        // (n.h)^e with n.h also as 1 - n.h = (h.x^2 + h.y^2) / (1 + h.z): n.h itself rounds to
+        // f32's spacing below 1, which e magnifies (`math::pow_cos`).
+        let n_h = pow_cos(h.z, (h.x * h.x + h.y * h.y) / (1.0 + h.z), self.exponent(h));
+        let lobe = norm * n_h / (kh * wi.z.max(wo.z));
         let fresnel = self.rs + (Vec3::ONE - self.rs) * pow5(1.0 - kh);
         let diffuse_shape = (1.0 - pow5(1.0 - 0.5 * wi.z)) * (1.0 - pow5(1.0 - 0.5 * wo.z));
         let diffuse = self.rd * (Vec3::ONE - self.rs) * (28.0 / (23.0 * PI) * diffuse_shape);

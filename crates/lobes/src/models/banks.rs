@@ -10,7 +10,7 @@
 //! reciprocal when kd > 0 (the diffuse term depends on L alone).
 
 use crate::bsdf::{Bsdf, Sample, above};
-use crate::math::{pow, safe_sqrt};
+use crate::math::{pow_cos, safe_sqrt};
 use crate::models::phong::MAX_EXPONENT;
 use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reciprocity};
 use crate::sampling::FibreMix;
@@ -70,8 +70,20 @@ impl Bsdf for Banks {
         // sin(T, wi) from the components across the tangent: for a unit wi it equals sqrt(1 -
         // (wi.T)^2), which cancels in f32 within about 1e-3 rad of the tangent (2% there).
         let l_n = safe_sqrt(wi.y * wi.y + wi.z * wi.z);
-        let v_r = l_n * safe_sqrt(wo.y * wo.y + wo.z * wo.z) - wi.x * wo.x;
-        self.kd * l_n + self.ks * pow(v_r.max(0.0), self.exponent)
+        let v_n = safe_sqrt(wo.y * wo.y + wo.z * wo.z);
+        // V.R' = L.N' V.N' - (L.T)(V.T) is the dot product of the unit 2D vectors (L.T, L.N') and
+        // (-V.T, V.N'), so 1 - V.R' = ((L.T + V.T)^2 + (L.N' - V.N')^2) / 2, where
+        // L.N' - V.N' = (L.N'^2 - V.N'^2) / (L.N' + V.N') and the difference of squares is
+        // (L.y - V.y)(L.y + V.y) + (L.z - V.z)(L.z + V.z). Each difference is formed from the
+        // components before any product (exact where they are nearly equal, as L.T and -V.T are
+        // near the mirror cone), so 1 - V.R' keeps its relative precision, while V.R' itself
+        // rounds to f32's spacing below 1, which the exponent magnifies (13% at n = 10^6;
+        // `math::pow_cos`). L.N' + V.N' > 0: both directions are above the horizon.
+        let sin_diff = ((wi.y - wo.y) * (wi.y + wo.y) + (wi.z - wo.z) * (wi.z + wo.z)) / (l_n + v_n);
+        let cos_sum = wi.x + wo.x;
+        let one_minus_v_r = 0.5 * (cos_sum * cos_sum + sin_diff * sin_diff);
+        let v_r = l_n * v_n - wi.x * wo.x;
+        self.kd * l_n + self.ks * pow_cos(v_r, one_minus_v_r, self.exponent)
     }
 
     /// A mixture of cosine-hemisphere sampling (diffuse) and a band around the mirror cone

@@ -6,7 +6,7 @@
 //! `f = rho_d / pi + rho_s (n + 8) / (8 pi) (n.h)^n`.
 
 use crate::bsdf::{Bsdf, Sample, above, cosine_hemisphere, cosine_pdf, half_vector};
-use crate::math::pow;
+use crate::math::pow_cos;
 use crate::models::phong::MAX_EXPONENT;
 use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reciprocity};
 use crate::sampling::{finish, lobe_sample, lum, normalise, pick};
@@ -26,6 +26,14 @@ pub const INFO: ModelInfo = ModelInfo {
     params: PARAMS,
     reciprocity: Reciprocity::Reciprocal,
 };
+
+/// `(n.h)^n` for the unit half vector h (h.z > -1), with n.h also as
+/// `1 - h.z = (h.x^2 + h.y^2) / (1 + h.z)`, which keeps its relative precision where h.z itself
+/// rounds to f32's spacing below 1 and n magnifies that (9% at n = 10^6; `math::pow_cos`).
+#[inline(always)]
+pub fn normal_lobe(h: Vec3, n: f32) -> f32 {
+    pow_cos(h.z, (h.x * h.x + h.y * h.y) / (1.0 + h.z), n)
+}
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BlinnPhong {
@@ -57,7 +65,7 @@ impl Bsdf for BlinnPhong {
         }
         let Some(h) = half_vector(wi, wo) else { return Vec3::ZERO };
         let n = self.exponent;
-        let lobe = (n + 8.0) / (8.0 * PI) * pow(h.z, n);
+        let lobe = (n + 8.0) / (8.0 * PI) * normal_lobe(h, n);
         self.diffuse * FRAC_1_PI + self.specular * lobe
     }
 
@@ -83,7 +91,7 @@ impl Bsdf for BlinnPhong {
     }
 
     /// `p_d cos_i / pi + p_s (n + 1) / (2 pi) (n.h)^n / (4 wo.h)` above both horizons, else 0;
-    /// h and (n.h)^n are computed as in `eval`.
+    /// h and (n.h)^n ([`normal_lobe`]) are computed as in `eval`.
     fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         if !above(wi, wo) {
             return 0.0;
@@ -96,7 +104,7 @@ impl Bsdf for BlinnPhong {
             let o_h = wo.dot(h);
             if h.z > 0.0 && o_h > 0.0 {
                 let n = self.exponent;
-                p += p_s * (n + 1.0) / (2.0 * PI) * pow(h.z, n) / (4.0 * o_h);
+                p += p_s * (n + 1.0) / (2.0 * PI) * normal_lobe(h, n) / (4.0 * o_h);
             }
         }
         p

@@ -214,7 +214,9 @@ impl CookTorrance {
             Shadowing::SmithSeparable => 1.0 / ((1.0 + self.lambda(dist, wi)) * (1.0 + self.lambda(dist, wo))),
             Shadowing::SmithCorrelated => 1.0 / (1.0 + self.lambda(dist, wi) + self.lambda(dist, wo)),
             Shadowing::VCavity => {
-                let k = 2.0 * h.z / wo.dot(h);
+                // wo.h = |wi + wo| / 2 for unit directions: wo.dot(h) cancels when wi ~ -wo
+                // (grazing, from opposite sides), where it is off by 250 times for cosines near 1e-4.
+                let k = 2.0 * h.z / (0.5 * (wi + wo).length());
                 (k * wo.z).min(k * wi.z).min(1.0)
             }
         }

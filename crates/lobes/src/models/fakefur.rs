@@ -26,7 +26,7 @@
 
 use crate::bsdf::{Bsdf, MIN_COS, Sample, above};
 use crate::material::Material;
-use crate::math::{exp, pow, smoothstep};
+use crate::math::{exp, exp_m1, pow_cos, smoothstep};
 use crate::models::banks::MAX_INTENSITY;
 use crate::models::kajiya_kay::fibre_terms;
 use crate::models::phong::MAX_EXPONENT;
@@ -202,10 +202,12 @@ impl Fakefur {
 }
 
 impl HairLayer {
-    /// Goldman's opacity alpha_f(w) for a direction above the horizon, given sin(w, T).
+    /// Goldman's opacity alpha_f(w) for a direction above the horizon, given sin(w, T):
+    /// 1 - exp(-D A_h g(w)) as -expm1(-D A_h g(w)), which keeps the digits of a thin layer's
+    /// opacity that 1 - transmittance loses (all of them below 6e-8).
     #[inline(always)]
     pub fn opacity(&self, w: Vec3, sin_t: f32) -> f32 {
-        1.0 - self.transmittance(w, sin_t)
+        -exp_m1(-self.coverage * sin_t / w.z)
     }
 
     /// 1 - alpha_f(w) = exp(-D A_h g(w)), computed directly: 1 - opacity would keep only the
@@ -224,18 +226,28 @@ impl HairLayer {
         if !above(wi, wo) {
             return (Vec3::ZERO, 0.0);
         }
-        let (si, so, cone) = fibre_terms(self.hair_tangent, wi, wo);
-        let t = self.hair_tangent;
-        // (T x wi).(T x wo) = wi.wo - (T.wi)(T.wo) for unit T; undefined (0/0) when either
-        // direction runs along the hair, where kappa = 0 weighs reflection and transmission equally.
+        let ft = fibre_terms(self.hair_tangent, wi, wo);
+        let (si, so) = (ft.sin_i, ft.sin_o);
+        // kappa from the cross products themselves: their dot product equals wi.wo - (T.wi)(T.wo)
+        // for unit T, but that form cancels when both directions are near the hair (wi.wo and
+        // (T.wi)(T.wo) both near +-1). Undefined (0/0) when either direction runs along the hair,
+        // where kappa = 0 weighs reflection and transmission equally.
         let denom = si * so;
-        let kappa = if denom > 0.0 { ((wi.dot(wo) - t.dot(wi) * t.dot(wo)) / denom).clamp(-1.0, 1.0) } else { 0.0 };
+        let kappa = if denom > 0.0 { (ft.cross_dot / denom).clamp(-1.0, 1.0) } else { 0.0 };
         let f_dir = 0.5 * (1.0 + kappa) * self.rho_reflect + 0.5 * (1.0 - kappa) * self.rho_transmit;
-        let f_surface = 1.0 + self.rho_surface * (smoothstep(self.cos_theta_max, self.cos_theta_min, wi.z) - 1.0);
-        let f_hair = (self.kd * si + self.ks * pow(cone.max(0.0), self.exponent)) * (f_dir * f_surface);
+        // Goldman's 1 + rho_surface (smoothstep - 1) as (1 - rho_surface) + rho_surface smoothstep:
+        // the same number without the cancellation that leaves 0 for rho_surface = 1 where the
+        // smoothstep is below 6e-8.
+        let lit = smoothstep(self.cos_theta_max, self.cos_theta_min, wi.z);
+        let f_surface = (1.0 - self.rho_surface) + self.rho_surface * lit;
+        let f_hair =
+            (self.kd * si + self.ks * pow_cos(ft.cone, ft.one_minus_cone, self.exponent)) * (f_dir * f_surface);
         let (t_i, t_o) = (self.transmittance(wi, si), self.transmittance(wo, so));
-        let (a_i, a_o) = (1.0 - t_i, 1.0 - t_o);
-        (f_hair * (a_o * (1.0 - self.hair_shadow * a_i) / wi.z), t_o * t_i)
+        let a_o = self.opacity(wo, so);
+        // 1 - s alpha_f(wi) as (1 - s) + s (1 - alpha_f(wi)): no cancellation when s = 1 and the
+        // layer is nearly opaque.
+        let unshadowed = (1.0 - self.hair_shadow) + self.hair_shadow * t_i;
+        (f_hair * (a_o * unshadowed / wi.z), t_o * t_i)
     }
 }
 

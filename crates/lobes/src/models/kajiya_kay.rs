@@ -10,7 +10,7 @@
 //! Not reciprocal when kd > 0.
 
 use crate::bsdf::{Bsdf, Sample, above};
-use crate::math::pow;
+use crate::math::pow_cos;
 use crate::models::banks::MAX_INTENSITY;
 use crate::models::phong::MAX_EXPONENT;
 use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reciprocity};
@@ -38,14 +38,46 @@ pub const INFO: ModelInfo = ModelInfo {
     reciprocity: Reciprocity::NotReciprocal("the diffuse term kd sin(T, wi) depends on wi alone"),
 };
 
-/// The fibre terms shared with Goldman's fur: sines of wi and wo to the fibre `t`, and the cone cosine.
+/// The fibre terms shared with Goldman's fur, for the unit fibre direction `t`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FibreTerms {
+    /// sin(t, wi) and sin(t, wo).
+    pub sin_i: f32,
+    pub sin_o: f32,
+    /// The cone cosine sin(t, wi) sin(t, wo) - (t.wi)(t.wo), and 1 - it computed on its own
+    /// (`math::pow_cos` takes both).
+    pub cone: f32,
+    pub one_minus_cone: f32,
+    /// (t x wi).(t x wo).
+    pub cross_dot: f32,
+}
+
+/// The [`FibreTerms`] of `wi` and `wo` about the fibre `t`.
 #[inline(always)]
-pub fn fibre_terms(t: Vec3, wi: Vec3, wo: Vec3) -> (f32, f32, f32) {
-    let (ti, to) = (t.dot(wi), t.dot(wo));
+pub fn fibre_terms(t: Vec3, wi: Vec3, wo: Vec3) -> FibreTerms {
+    let (ci, co) = (t.cross(wi), t.cross(wo));
     // The sines as |t x w|: for unit vectors they equal sqrt(1 - (t.w)^2), which cancels in f32
     // within about 1e-3 rad of the fibre (2% there).
-    let (si, so) = (t.cross(wi).length(), t.cross(wo).length());
-    (si, so, si * so - ti * to)
+    let (si, so) = (ci.length(), co.length());
+    // The cone cosine is the dot product of the unit 2D vectors (t.wi, si) and (-t.wo, so), so
+    // 1 - cone = ((t.wi + t.wo)^2 + (si - so)^2) / 2 with si - so = (ci - co).(ci + co) / (si + so).
+    // Each difference is formed before any product (exact where its terms are nearly equal, as
+    // t.wi and -t.wo are near the mirror cone), so 1 - cone keeps its relative precision, while
+    // the cone cosine itself rounds to f32's spacing below 1, which the exponent magnifies (13%
+    // at p = 10^6; `math::pow_cos`). si + so is 0 only when both directions
+    // run along the fibre, where the cone cosine is -(t.wi)(t.wo) and the sum term alone gives
+    // 1 - cone.
+    let (ti, to) = (t.dot(wi), t.dot(wo));
+    let sum = ti + to;
+    let s = si + so;
+    let sin_diff = if s > 0.0 { (ci - co).dot(ci + co) / s } else { 0.0 };
+    FibreTerms {
+        sin_i: si,
+        sin_o: so,
+        cone: si * so - ti * to,
+        one_minus_cone: 0.5 * (sum * sum + sin_diff * sin_diff),
+        cross_dot: ci.dot(co),
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,8 +99,8 @@ impl Bsdf for KajiyaKay {
         if !above(wi, wo) {
             return Vec3::ZERO;
         }
-        let (si, _, cone) = fibre_terms(Vec3::X, wi, wo);
-        self.kd * si + self.ks * pow(cone.max(0.0), self.exponent)
+        let ft = fibre_terms(Vec3::X, wi, wo);
+        self.kd * ft.sin_i + self.ks * pow_cos(ft.cone, ft.one_minus_cone, self.exponent)
     }
 
     /// A mixture of cosine-hemisphere sampling (diffuse) and a band around the mirror cone

@@ -8,7 +8,7 @@
 //! (2 pi))^(1/n)`: the lobe's scale lives inside the C's.
 
 use crate::bsdf::{Bsdf, MIN_COS, Sample, above, cosine_hemisphere, cosine_pdf};
-use crate::math::pow;
+use crate::math::pow_cos;
 use crate::models::phong::MAX_EXPONENT;
 use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reciprocity};
 use crate::sampling::{LUMINANCE, finish, lobe_pdf, lobe_sample, lum, pick};
@@ -81,8 +81,21 @@ impl Lobe {
     /// The lobe's value per channel (no diffuse).
     #[inline(always)]
     pub fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
-        let base = self.cx * (wi.x * wo.x) + self.cy * (wi.y * wo.y) + self.cz * (wi.z * wo.z);
-        Vec3::new(pow(base.x.max(0.0), self.n.x), pow(base.y.max(0.0), self.n.y), pow(base.z.max(0.0), self.n.z))
+        let (qx, qy, qz) = (wi.x * wo.x, wi.y * wo.y, wi.z * wo.z);
+        let base = self.cx * qx + self.cy * qy + self.cz * qz;
+        // Near a lobe's peak the base rounds to f32's spacing at 1 (6e-8), which n magnifies
+        // (6% at n = 10^6), so 1 - base is computed on its own (`math::pow_cos` takes both). For
+        // unit wi, wo it is the sum over the axes k of (a^2 + b^2 - 2 C a b) / 2 (a = wi.k,
+        // b = wo.k), and each term is written as (a - s b)^2 + 2 (1 - |C|) s a b with s the sign
+        // of C: near the peak a - s b is a difference of nearly equal numbers (exact) and 1 - |C|
+        // is small, where a^2 + b^2 - 2 C a b would cancel. Symmetric in wi and wo, bit for bit.
+        let term = |c: Vec3, a: f32, b: f32, q: f32| {
+            let s = Vec3::select(c.cmplt(Vec3::ZERO), Vec3::NEG_ONE, Vec3::ONE);
+            let t = Vec3::splat(a) - s * b;
+            t * t + 2.0 * (Vec3::ONE - c.abs()) * s * q
+        };
+        let d = 0.5 * (term(self.cx, wi.x, wo.x, qx) + term(self.cy, wi.y, wo.y, qy) + term(self.cz, wi.z, wo.z, qz));
+        Vec3::new(pow_cos(base.x, d.x, self.n.x), pow_cos(base.y, d.y, self.n.y), pow_cos(base.z, d.z, self.n.z))
     }
 }
 

@@ -6,7 +6,7 @@
 //! of `wi`. With rho_d + rho_s <= 1 it conserves energy.
 
 use crate::bsdf::{Bsdf, Sample, above, cosine_hemisphere, cosine_pdf};
-use crate::math::pow;
+use crate::math::pow_cos;
 use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reciprocity};
 use crate::sampling::{finish, lobe_sample, lum, normalise, pick};
 use glam::Vec3;
@@ -29,6 +29,17 @@ pub const INFO: ModelInfo = ModelInfo {
     params: PARAMS,
     reciprocity: Reciprocity::Reciprocal,
 };
+
+/// `max(0, r.wo)^n`, r = (-wi.x, -wi.y, wi.z) the mirror of wi, for unit wi and wo, with r.wo
+/// also as `1 - r.wo = |r - wo|^2 / 2`: near the peak the components of r - wo are differences of
+/// nearly equal numbers (exact), while r.wo itself rounds to f32's spacing below 1, which n
+/// magnifies (6% at n = 10^6; `math::pow_cos`).
+#[inline(always)]
+pub fn mirror_lobe(wi: Vec3, wo: Vec3, n: f32) -> f32 {
+    let r_dot_o = -wi.x * wo.x - wi.y * wo.y + wi.z * wo.z;
+    let (dx, dy, dz) = (wi.x + wo.x, wi.y + wo.y, wi.z - wo.z);
+    pow_cos(r_dot_o, 0.5 * (dx * dx + dy * dy + dz * dz), n)
+}
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Phong {
@@ -64,9 +75,8 @@ impl Bsdf for Phong {
         if !above(wi, wo) {
             return Vec3::ZERO;
         }
-        let r_dot_o = -wi.x * wo.x - wi.y * wo.y + wi.z * wo.z;
         let n = self.exponent;
-        let lobe = (n + 2.0) / (2.0 * PI) * pow(r_dot_o.max(0.0), n);
+        let lobe = (n + 2.0) / (2.0 * PI) * mirror_lobe(wi, wo, n);
         self.diffuse * FRAC_1_PI + self.specular * lobe
     }
 
@@ -85,8 +95,8 @@ impl Bsdf for Phong {
     }
 
     /// `p_d cos_i / pi + p_s (n + 1) / (2 pi) max(0, r.wi)^n` above both horizons, else 0. The
-    /// lobe's cosine is computed exactly as in `eval` (r.wi = r(wi).wo), so the lobe's pdf and f
-    /// share their zeros.
+    /// lobe is [`mirror_lobe`], as in `eval` (r.wi = r(wi).wo), so the lobe's pdf and f share
+    /// their zeros.
     fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         if !above(wi, wo) {
             return 0.0;
@@ -94,9 +104,8 @@ impl Bsdf for Phong {
         let [p_d, p_s] = self.strategy_probabilities();
         let mut p = p_d * cosine_pdf(wi);
         if p_s > 0.0 {
-            let r_dot_o = -wi.x * wo.x - wi.y * wo.y + wi.z * wo.z;
             let n = self.exponent;
-            p += p_s * (n + 1.0) / (2.0 * PI) * pow(r_dot_o.max(0.0), n);
+            p += p_s * (n + 1.0) / (2.0 * PI) * mirror_lobe(wi, wo, n);
         }
         p
     }
