@@ -183,6 +183,9 @@ impl Texture {
         let name = format!("{format:?}");
         let corrupt = |m: String| err(format!("cannot decode the {name} data (truncated or corrupt): {m}"));
 
+        if format == ImageFormat::OpenExr {
+            lobes::io::check_exr_blocks(&bytes).map_err(corrupt)?;
+        }
         // The header alone first, so that absurd sizes are refused before anything is allocated.
         let header = reader()?;
         let (w, h) = guarded(|| header.into_dimensions()).map_err(corrupt)?;

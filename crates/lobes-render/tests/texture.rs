@@ -231,6 +231,15 @@ fn missing_folder_empty_and_non_image_files() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The fuzzed OpenEXR file of `crates/lobes/tests/data` (tiles of 2^31 bytes declared in 588
+/// bytes) is refused as a texture too, before the decoder reserves anything.
+#[test]
+fn an_exr_declaring_huge_blocks_is_refused() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../lobes/tests/data/fuzz-huge-tiles.exr");
+    let msg = load_err(&path).message;
+    assert!(msg.contains("OpenEXR header 0 describes blocks of up to 128849068032 bytes"), "{msg}");
+}
+
 #[test]
 fn corrupt_png_is_a_decode_error() {
     let dir = scratch("corrupt");

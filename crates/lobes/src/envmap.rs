@@ -393,6 +393,9 @@ impl EnvMap {
         }
 
         let corrupt = |message: String| err(EnvMapErrorKind::Corrupt { format: name, message });
+        if format == ImageFormat::OpenExr {
+            crate::io::check_exr_blocks(&bytes).map_err(corrupt)?;
+        }
         // The header alone first, so that absurd sizes are refused before anything is allocated.
         let reader = image::ImageReader::with_format(Cursor::new(bytes.as_slice()), format);
         let (w, h) = guarded(|| reader.into_dimensions()).map_err(corrupt)?;

@@ -61,6 +61,42 @@ pub fn guarded<T>(f: impl FnOnce() -> image::ImageResult<T>) -> Result<T, String
     }
 }
 
+/// The most an OpenEXR block may expand when decompressed: deflate (ZIP) reaches about 1032 to 1,
+/// the most of any EXR compression; RLE, PIZ, PXR24 and B44 reach less.
+const EXR_MAX_EXPANSION: usize = 1032;
+
+/// Refuses an OpenEXR file whose headers describe blocks larger than the file could hold, before
+/// the decoder sees it. The `exr` crate (1.74) reserves each block's buffer from the size the
+/// block claims, up to the largest block the header allows: a 588-byte file declaring tiles of
+/// 2^31 bytes made it reserve gigabytes (found by fuzzing). A real file's largest block,
+/// decompressed, is at most [`EXR_MAX_EXPANSION`] times the file's size; the 16 MiB beside that
+/// admits small files with tiles larger than the image, which pad to the full tile.
+pub fn check_exr_blocks(bytes: &[u8]) -> Result<(), String> {
+    // The header is read unvalidated (the decoder validates it after this), so its sizes can be
+    // anything: their product is taken in u128, and a panic in the reader is the file's error.
+    let meta = std::panic::catch_unwind(|| exr::meta::MetaData::read_from_buffered(bytes, false))
+        .map_err(|_| "cannot read the OpenEXR header: the reader failed".to_string())?
+        .map_err(|e| format!("cannot read the OpenEXR header: {e}"))?;
+    let limit = bytes.len().saturating_mul(EXR_MAX_EXPANSION).saturating_add(16 << 20);
+    for (i, header) in meta.headers.iter().enumerate() {
+        let pixels = match header.blocks {
+            exr::meta::BlockDescription::Tiles(t) => t.tile_size.0 as u128 * t.tile_size.1 as u128,
+            exr::meta::BlockDescription::ScanLines => {
+                header.compression.scan_lines_per_block() as u128 * header.layer_size.0 as u128
+            }
+        };
+        let block = pixels * header.channels.bytes_per_pixel as u128;
+        if block > limit as u128 {
+            return Err(format!(
+                "OpenEXR header {i} describes blocks of up to {block} bytes, which a file of {} bytes cannot \
+                 hold (allowed up to {limit} bytes: {EXR_MAX_EXPANSION} times the file size plus 16 MiB)",
+                bytes.len()
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Decodes an image whose header said it is `w` x `h`, with the decoder limited to `max_w` x
 /// `max_h` and `max_alloc` bytes (so a lying header cannot make it allocate more), through
 /// [`guarded`]; an image of another size than the header's is an error too.

@@ -911,6 +911,14 @@ fn load_err(path: &PathBuf) -> lobes::envmap::EnvMapError {
     }
 }
 
+/// Found by fuzzing: a 588-byte OpenEXR file whose header declares tiles of 2^31 bytes made the
+/// exr crate reserve gigabytes for one block; the header is checked against the file's size first.
+#[test]
+fn an_exr_header_declaring_huge_blocks_is_refused() {
+    let e = load_err(&data_file("fuzz-huge-tiles.exr")).to_string();
+    assert!(e.contains("describes blocks of up to 128849068032 bytes, which a file of 588 bytes cannot hold"), "{e}");
+}
+
 #[test]
 fn valid_files_load() {
     let dir = test_dir("valid");
