@@ -16,11 +16,39 @@ pub fn read_table(path: &Path, cols: usize) -> Result<Vec<f64>, String> {
     }
 }
 
+/// Where the data of a `.npy` file starts: after the magic, the version, the header's length
+/// (two bytes in version 1, four in versions 2 and 3) and the header. npyz (0.9) reserves the
+/// header's declared length before reading it, so a short file declaring a 4 GB header made it
+/// allocate 4 GB (found by fuzzing); the length is checked against the file first.
+fn npy_data_start(bytes: &[u8]) -> Result<usize, String> {
+    if !bytes.starts_with(b"\x93NUMPY") || bytes.len() < 10 {
+        return Err("not a .npy file (it does not start with \\x93NUMPY and a version)".into());
+    }
+    let (len, at) = match bytes[6] {
+        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
+        2 | 3 if bytes.len() >= 12 => (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12),
+        v => return Err(format!("format version {v} is not one of 1, 2 and 3")),
+    };
+    if len > bytes.len() - at {
+        return Err(format!("the header claims {len} bytes, but only {} follow", bytes.len() - at));
+    }
+    Ok(at + len)
+}
+
 fn read_npy(bytes: &[u8], cols: usize) -> Result<Vec<f64>, String> {
+    let data_bytes = bytes.len() - npy_data_start(bytes)?;
     let npy = npyz::NpyFile::new(bytes).map_err(|e| e.to_string())?;
     let shape = npy.shape().to_vec();
     if shape.len() != 2 || shape[1] != cols as u64 {
         return Err(format!("shape is {shape:?}, expected [N, {cols}]"));
+    }
+    // The values are read into a vector reserved from the shape: at 4 bytes each (float32, the
+    // smaller of the two accepted types) they must fit in the file.
+    if shape[0].saturating_mul(cols as u64).saturating_mul(4) > data_bytes as u64 {
+        return Err(format!(
+            "shape is {shape:?}, but the file holds only {data_bytes} bytes of data ({} values of float32 at most)",
+            data_bytes / 4
+        ));
     }
     let fortran = npy.order() == npyz::Order::Fortran;
     let data: Vec<f64> = match npy.try_data::<f64>() {
@@ -55,4 +83,48 @@ fn read_csv(text: &str, cols: usize) -> Result<Vec<f64>, String> {
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::read_npy;
+
+    /// A version-1 `.npy` file of float32 with `shape` and `values`.
+    fn npy(shape: &str, values: &[f32]) -> Vec<u8> {
+        let mut header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': {shape}, }}");
+        while (10 + header.len() + 1) % 64 != 0 {
+            header.push(' ');
+        }
+        header.push('\n');
+        let mut out = b"\x93NUMPY\x01\x00".to_vec();
+        out.extend((header.len() as u16).to_le_bytes());
+        out.extend(header.as_bytes());
+        out.extend(values.iter().flat_map(|v| v.to_le_bytes()));
+        out
+    }
+
+    #[test]
+    fn a_small_table_reads() {
+        assert_eq!(
+            read_npy(&npy("(2, 3)", &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]), 3).unwrap(),
+            [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+        );
+    }
+
+    /// Found by fuzzing: a version-3 header claiming 4 GB made npyz reserve 4 GB.
+    #[test]
+    fn a_header_longer_than_the_file_is_refused() {
+        let mut bytes = b"\x93NUMPY\x03\x00".to_vec();
+        bytes.extend(0xffff_ff61u32.to_le_bytes());
+        bytes.extend(b"{'descr': '<f8', ");
+        let e = read_npy(&bytes, 6).unwrap_err();
+        assert!(e.contains("the header claims 4294967137 bytes, but only 17 follow"), "{e}");
+    }
+
+    /// A shape of 10^12 rows in a file without data would have the values' vector reserved from it.
+    #[test]
+    fn a_shape_larger_than_the_data_is_refused() {
+        let e = read_npy(&npy("(1000000000000, 6)", &[1.0; 6]), 6).unwrap_err();
+        assert!(e.contains("the file holds only 24 bytes of data (6 values of float32 at most)"), "{e}");
+    }
 }
