@@ -110,16 +110,14 @@ pub fn pow(x: f32, y: f32) -> f32 {
 /// it (docs/glsl.md).
 #[inline(always)]
 fn ln_1m_small(d: f32) -> f32 {
-    let p = 1.0 / 9.0;
-    let p = p * d + 1.0 / 8.0;
-    let p = p * d + 1.0 / 7.0;
-    let p = p * d + 1.0 / 6.0;
-    let p = p * d + 1.0 / 5.0;
-    let p = p * d + 1.0 / 4.0;
-    let p = p * d + 1.0 / 3.0;
-    let p = p * d + 1.0 / 2.0;
-    let p = p * d + 1.0;
-    -d * p
+    -d * horner(d, [1.0, 1.0 / 2.0, 1.0 / 3.0, 1.0 / 4.0, 1.0 / 5.0, 1.0 / 6.0, 1.0 / 7.0, 1.0 / 8.0, 1.0 / 9.0])
+}
+
+/// c[0] + x (c[1] + x (c[2] + ...)), by Horner's rule from the last coefficient: the same
+/// operations, in the same order, as the GLSL library's written-out `p = p * x + c` chains.
+#[inline(always)]
+fn horner<const N: usize>(x: f32, c: [f32; N]) -> f32 {
+    c[..N - 1].iter().rev().fold(c[N - 1], |p, &k| p * x + k)
 }
 
 /// c^y for a cosine c in [-1, 1] clamped at 0, and y >= 0, with 0^0 = 1 and 0^y = 0 for y > 0
@@ -153,16 +151,21 @@ pub fn pow_cos(c: f32, d: f32, y: f32) -> f32 {
 /// x / k (which cost a division each here; the two differ by rounding).
 #[inline(always)]
 pub fn exp_m1(x: f32) -> f32 {
-    let p = 1.0 / 3_628_800.0;
-    let p = p * x + 1.0 / 362_880.0;
-    let p = p * x + 1.0 / 40_320.0;
-    let p = p * x + 1.0 / 5_040.0;
-    let p = p * x + 1.0 / 720.0;
-    let p = p * x + 1.0 / 120.0;
-    let p = p * x + 1.0 / 24.0;
-    let p = p * x + 1.0 / 6.0;
-    let p = p * x + 1.0 / 2.0;
-    let p = p * x + 1.0;
+    let p = horner(
+        x,
+        [
+            1.0,
+            1.0 / 2.0,
+            1.0 / 6.0,
+            1.0 / 24.0,
+            1.0 / 120.0,
+            1.0 / 720.0,
+            1.0 / 5_040.0,
+            1.0 / 40_320.0,
+            1.0 / 362_880.0,
+            1.0 / 3_628_800.0,
+        ],
+    );
     // Both computed and one selected, so that loops calling this vectorise.
     let direct = exp(x) - 1.0;
     if x.abs() < 0.5 { x * p } else { direct }
