@@ -17,7 +17,8 @@ pub(super) fn load(path: &Path, name: String) -> Result<Mesh, GeometryError> {
 
 /// The mesh of an OBJ file's bytes.
 pub(super) fn parse(text: &[u8], name: String) -> Result<Mesh, GeometryError> {
-    check_size(text, &name)?;
+    let totals = check_size(text, &name)?;
+    check_faces(text, &name, totals)?;
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
     // Materials are not read: the scene file assigns them.
     let (models, _materials) =
@@ -60,8 +61,9 @@ pub(super) fn parse(text: &[u8], name: String) -> Result<Mesh, GeometryError> {
 
 /// Refuses files with more than [`MAX_TRIANGLES`] triangles (a polygon of n vertices makes
 /// n - 2) or three times as many vertices, counted from the face and vertex lines before
-/// anything is parsed or allocated; then checks every face's indices ([`check_faces`]).
-fn check_size(text: &[u8], name: &str) -> Result<(), GeometryError> {
+/// anything is parsed or allocated. Returns the counts of positions, texture coordinates and
+/// normals.
+fn check_size(text: &[u8], name: &str) -> Result<[u64; 3], GeometryError> {
     let mut triangles = 0u64;
     let mut totals = [0u64; 3];
     for line in text.split(|&b| b == b'\n') {
@@ -81,7 +83,7 @@ fn check_size(text: &[u8], name: &str) -> Result<(), GeometryError> {
     if totals[0] > 3 * MAX_TRIANGLES {
         return Err(too_large("vertices", totals[0], 3 * MAX_TRIANGLES));
     }
-    check_faces(text, name, totals)
+    Ok(totals)
 }
 
 /// Checks that every index of every face names a position, texture coordinate or normal that
