@@ -32,8 +32,28 @@ fn npy_data_start(bytes: &[u8]) -> Result<usize, String> {
     if len > bytes.len() - at {
         return Err(format!("the header claims {len} bytes, but only {} follow", bytes.len() - at));
     }
+    // npyz parses the header, a Python literal, with a backtracking parser whose time grows
+    // exponentially with the depth of nested brackets: 93 of them took over 10 s (found by
+    // fuzzing). A table's header is a dict holding a tuple, two deep; structured dtypes (which
+    // are refused later anyway) nest a few more.
+    let mut depth = 0usize;
+    let mut deepest = 0;
+    for &b in &bytes[at..at + len] {
+        match b {
+            b'(' | b'[' | b'{' => depth += 1,
+            b')' | b']' | b'}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        deepest = deepest.max(depth);
+    }
+    if deepest > MAX_HEADER_DEPTH {
+        return Err(format!("the header nests brackets {deepest} deep; allowed at most {MAX_HEADER_DEPTH}"));
+    }
     Ok(at + len)
 }
+
+/// Deepest bracket nesting accepted in a `.npy` header (see [`npy_data_start`]).
+const MAX_HEADER_DEPTH: usize = 8;
 
 fn read_npy(bytes: &[u8], cols: usize) -> Result<Vec<f64>, String> {
     let data_bytes = bytes.len() - npy_data_start(bytes)?;
@@ -119,6 +139,17 @@ mod tests {
         bytes.extend(b"{'descr': '<f8', ");
         let e = read_npy(&bytes, 6).unwrap_err();
         assert!(e.contains("the header claims 4294967137 bytes, but only 17 follow"), "{e}");
+    }
+
+    /// Found by fuzzing: 93 nested brackets in the header took npyz's parser over 10 s.
+    #[test]
+    fn a_deeply_nested_header_is_refused() {
+        let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+        let header = format!("{}\n", "[".repeat(93));
+        bytes.extend((header.len() as u16).to_le_bytes());
+        bytes.extend(header.as_bytes());
+        let e = read_npy(&bytes, 6).unwrap_err();
+        assert!(e.contains("the header nests brackets 93 deep; allowed at most 8"), "{e}");
     }
 
     /// A shape of 10^12 rows in a file without data would have the values' vector reserved from it.
