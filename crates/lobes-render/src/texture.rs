@@ -183,9 +183,6 @@ impl Texture {
         let name = format!("{format:?}");
         let corrupt = |m: String| err(format!("cannot decode the {name} data (truncated or corrupt): {m}"));
 
-        if format == ImageFormat::OpenExr {
-            lobes::io::check_exr_blocks(&bytes).map_err(corrupt)?;
-        }
         // The header alone first, so that absurd sizes are refused before anything is allocated.
         let header = reader()?;
         let (w, h) = guarded(|| header.into_dimensions()).map_err(corrupt)?;
@@ -194,7 +191,7 @@ impl Texture {
         // The decoder's buffer for the largest accepted image, RGBA f32 at most, plus its
         // working memory.
         let max_alloc = MAX_SIDE as u64 * MAX_SIDE as u64 * 16 + (64 << 20);
-        let img = decode_checked(reader()?, (w, h), (MAX_SIDE, MAX_SIDE), max_alloc).map_err(corrupt)?;
+        let img = decode_checked(&bytes, format, (w, h), (MAX_SIDE, MAX_SIDE), max_alloc).map_err(corrupt)?;
         drop(bytes);
 
         let color = img.color();

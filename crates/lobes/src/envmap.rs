@@ -393,18 +393,14 @@ impl EnvMap {
         }
 
         let corrupt = |message: String| err(EnvMapErrorKind::Corrupt { format: name, message });
-        if format == ImageFormat::OpenExr {
-            crate::io::check_exr_blocks(&bytes).map_err(corrupt)?;
-        }
         // The header alone first, so that absurd sizes are refused before anything is allocated.
         let reader = image::ImageReader::with_format(Cursor::new(bytes.as_slice()), format);
         let (w, h) = guarded(|| reader.into_dimensions()).map_err(corrupt)?;
         check_size(w as u64, h as u64).map_err(err)?;
 
-        let reader = image::ImageReader::with_format(Cursor::new(bytes.as_slice()), format);
         // Room for the largest accepted map as RGBA f32 plus the decoder's working copy.
         let max_alloc = 2 * MAX_WIDTH as u64 * MAX_HEIGHT as u64 * 16 + (64 << 20);
-        let img = decode_checked(reader, (w, h), (MAX_WIDTH, MAX_HEIGHT), max_alloc).map_err(corrupt)?;
+        let img = decode_checked(&bytes, format, (w, h), (MAX_WIDTH, MAX_HEIGHT), max_alloc).map_err(corrupt)?;
         drop(bytes);
         let rgb = img.into_rgb32f();
         let data: Vec<Vec3> = rgb.pixels().map(|p| Vec3::new(p.0[0], p.0[1], p.0[2])).collect();

@@ -97,15 +97,22 @@ pub fn check_exr_blocks(bytes: &[u8]) -> Result<(), String> {
     Ok(())
 }
 
-/// Decodes an image whose header said it is `w` x `h`, with the decoder limited to `max_w` x
-/// `max_h` and `max_alloc` bytes (so a lying header cannot make it allocate more), through
-/// [`guarded`]; an image of another size than the header's is an error too.
-pub fn decode_checked<R: std::io::BufRead + std::io::Seek>(
-    mut reader: image::ImageReader<R>,
+/// Decodes `bytes`, an image in `format` whose header said it is `w` x `h`, with the decoder
+/// limited to `max_w` x `max_h` and `max_alloc` bytes (so a lying header cannot make it allocate
+/// more), through [`guarded`]; an image of another size than the header's is an error too. An
+/// OpenEXR file's blocks are checked against its size first ([`check_exr_blocks`]), which the
+/// allocation limit does not cover.
+pub fn decode_checked(
+    bytes: &[u8],
+    format: image::ImageFormat,
     (w, h): (u32, u32),
     (max_w, max_h): (u32, u32),
     max_alloc: u64,
 ) -> Result<image::DynamicImage, String> {
+    if format == image::ImageFormat::OpenExr {
+        check_exr_blocks(bytes)?;
+    }
+    let mut reader = image::ImageReader::with_format(std::io::Cursor::new(bytes), format);
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(max_w);
     limits.max_image_height = Some(max_h);
