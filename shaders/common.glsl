@@ -74,7 +74,18 @@ vec3 lobes_normalize(vec3 v) {
 }
 
 // log2(x) for finite x > 0; -inf for x = 0 and NaN for x < 0 (math.rs log2).
+//
+// LOBES_NATIVE_MATH (the explorer's lit view, lobes::glsl::fragment_library_fast) makes
+// lobes_log2, lobes_exp2 and lobes_pow the driver's log2, exp2 and pow: faster (SwiftShader runs
+// one of these polynomials in about the time of 20 multiplications), to the driver's precision
+// rather than the CPU's (the explorer's browser tests state the difference).
 float lobes_log2(float x) {
+#ifdef LOBES_NATIVE_MATH
+    float r = log2(x);
+    // The driver's log2 is undefined at and below 0.
+    r = x < 0.0 ? lobes_nan() : r;
+    return x == 0.0 ? -lobes_infinity() : r;
+#else
     // Subnormal inputs would decode with the wrong exponent: scale them up by 2^23 first.
     bool sub = x < LOBES_MIN_POSITIVE;
     float xs = sub ? x * 8388608.0 : x;
@@ -97,10 +108,15 @@ float lobes_log2(float x) {
     r = lobes_is_inf(x) ? lobes_infinity() : r;
     r = lobes_is_nan(x) || x < 0.0 ? lobes_nan() : r;
     return x == 0.0 ? -lobes_infinity() : r;
+#endif
 }
 
 // 2^x; results below the smallest normal float flush to 0 (math.rs exp2).
 float lobes_exp2(float x) {
+#ifdef LOBES_NATIVE_MATH
+    // Flushed below the smallest normal float as the polynomial form is.
+    return x < -126.0 ? 0.0 : exp2(x);
+#else
     // Clamp so that the integer part fits the exponent field; 2^128 overflows to +inf below.
     float xc = clamp(x, -127.0, 128.0);
     float i = floor(xc + 0.5);
@@ -122,6 +138,7 @@ float lobes_exp2(float x) {
     r = x >= 128.0 ? lobes_infinity() : r;
     r = x < -126.0 ? 0.0 : r;
     return lobes_is_nan(x) ? lobes_nan() : r;
+#endif
 }
 
 // e^x (math.rs exp).
@@ -131,14 +148,12 @@ float lobes_exp(float x) {
 
 // x^y for x >= 0 and y >= 0, with 0^0 = 1 and 0^y = 0 for y > 0 (math.rs pow).
 //
-// With LOBES_NATIVE_POW defined (the explorer's lit view, lobes::glsl::fragment_library_fast) it
-// is the driver's pow instead: faster (SwiftShader: a three-lobe Lafortune fit from 19 to 31
-// frames/s), to the driver's precision rather than the CPU's (the explorer's browser tests state
-// the difference).
+// With LOBES_NATIVE_MATH (see lobes_log2) it is the driver's pow (SwiftShader: a three-lobe
+// Lafortune fit from 19 to 31 frames/s).
 float lobes_pow(float x, float y) {
     // Both branches' values are computed and one selected: divergent branches cost more than
     // the arithmetic on software rasterisers (SwiftShader: 19 against 34 frames/s for Phong).
-#ifdef LOBES_NATIVE_POW
+#ifdef LOBES_NATIVE_MATH
     float r = pow(x, y);
 #else
     float r = lobes_exp2(y * lobes_log2(x));
@@ -147,10 +162,10 @@ float lobes_pow(float x, float y) {
     return y == 0.0 ? 1.0 : r;
 }
 
-// lobes_pow per channel; with LOBES_NATIVE_POW one vector pow and vector selects, which
+// lobes_pow per channel; with LOBES_NATIVE_MATH one vector pow and vector selects, which
 // software rasterisers run faster than three scalar calls.
 vec3 lobes_pow3(vec3 x, vec3 y) {
-#ifdef LOBES_NATIVE_POW
+#ifdef LOBES_NATIVE_MATH
     // GLSL leaves pow(0, 0) undefined (exp2(0 log2 0) is NaN on many drivers): x is raised to
     // the smallest normal float first, which gives 1 for y = 0 and, for y > 0, at most
     // 1.2e-38^y where 0 is exact (invisible in any image).
@@ -182,7 +197,7 @@ float lobes_ln_1m_small(float d) {
 // below 1 and y magnifies that (0.06 at y = 1e6); lobes_log2(c) otherwise. 0^0 = 1 and 0^y = 0
 // for y > 0, as lobes_pow.
 float lobes_pow_cos(float c, float d, float y) {
-#ifdef LOBES_NATIVE_POW
+#ifdef LOBES_NATIVE_MATH
     return lobes_pow(max(c, 0.0), y);
 #else
     bool near_one = abs(d) < 0.125;
@@ -193,9 +208,9 @@ float lobes_pow_cos(float c, float d, float y) {
 #endif
 }
 
-// lobes_pow_cos per channel; with LOBES_NATIVE_POW lobes_pow3 of c (see lobes_pow3).
+// lobes_pow_cos per channel; with LOBES_NATIVE_MATH lobes_pow3 of c (see lobes_pow3).
 vec3 lobes_pow_cos3(vec3 c, vec3 d, vec3 y) {
-#ifdef LOBES_NATIVE_POW
+#ifdef LOBES_NATIVE_MATH
     return lobes_pow3(max(c, vec3(0.0)), y);
 #else
     return vec3(lobes_pow_cos(c.x, d.x, y.x), lobes_pow_cos(c.y, d.y, y.y), lobes_pow_cos(c.z, d.z, y.z));

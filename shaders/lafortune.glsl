@@ -57,7 +57,7 @@ vec3 lafortune_eval(Lafortune m, vec3 wi, vec3 wo) {
     }
     // The lobes are added in order after the diffuse term, as in the Rust code.
     vec3 f = m.diffuse * LOBES_FRAC_1_PI;
-#ifdef LOBES_NATIVE_POW
+#ifdef LOBES_NATIVE_MATH
     // The lit view's fast form: written out rather than looped, so that with constant indices a
     // compiler drops the unused slots and keeps the used lobes in registers where a loop over the
     // array copies it (SwiftShader: 15 -> 20 frames/s for a three-lobe preset at 512 x 512).

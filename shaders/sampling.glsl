@@ -104,22 +104,23 @@ float lobes_ln_1p(float x) {
     return 2.0 * (s + s * s2 * p);
 }
 
-// e^x - 1, accurate for small |x|: for |x| < 1/2 the Taylor series to x^10 (truncation below
-// 1e-11), else e^x - 1 (at least 0.39 in size, no cancellation).
+// e^x - 1, accurate for small |x| (math.rs exp_m1, operation for operation): for |x| < 1/2 the
+// Taylor series to x^10 (truncation below 1e-11) by Horner's rule, else e^x - 1 (at least 0.39
+// in size, no cancellation); both computed and one selected, as lobes_pow does. The coefficients
+// are the float values of 1/10!, 1/9!, ..., 1/2.
 float lobes_exp_m1(float x) {
-    if (!(abs(x) < 0.5)) {
-        return lobes_exp(x) - 1.0;
-    }
-    float p = 1.0 + x / 10.0;
-    p = 1.0 + x / 9.0 * p;
-    p = 1.0 + x / 8.0 * p;
-    p = 1.0 + x / 7.0 * p;
-    p = 1.0 + x / 6.0 * p;
-    p = 1.0 + x / 5.0 * p;
-    p = 1.0 + x / 4.0 * p;
-    p = 1.0 + x / 3.0 * p;
-    p = 1.0 + x / 2.0 * p;
-    return x * p;
+    float p = 2.75573200e-7;
+    p = p * x + 2.75573188e-6;
+    p = p * x + 2.48015876e-5;
+    p = p * x + 1.98412701e-4;
+    p = p * x + 1.38888892e-3;
+    p = p * x + 8.33333377e-3;
+    p = p * x + 4.16666679e-2;
+    p = p * x + 0.166666672;
+    p = p * x + 0.5;
+    p = p * x + 1.0;
+    float direct = lobes_exp(x) - 1.0;
+    return abs(x) < 0.5 ? x * p : direct;
 }
 
 // A cosine-distributed direction (bsdf.rs cosine_hemisphere: Malley's method on the concentric

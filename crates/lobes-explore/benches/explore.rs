@@ -51,11 +51,17 @@ fn main() {
              for (let i = 0; i < 3; i++) studio.push(x.passRate(5)); return {{ point, studio }};",
             p.name
         ));
-        let rate = |k: &str| median(v[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect());
-        let (fps, studio) = (rate("point"), rate("studio"));
+        let runs = |k: &str| v[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect::<Vec<f64>>();
+        let (fps, studio) = (median(runs("point")), median(runs("studio")));
+        // The fastest run: what the machine does when nothing else takes its cores.
+        let best = runs("point").into_iter().fold(0.0, f64::max);
         worst = worst.min(fps);
         worst_studio = worst_studio.min(studio);
-        println!("  {:28} {:16} {fps:6.1} fps {studio:6.1} passes/s", p.name, p.value["model"].as_str().unwrap_or(""));
+        println!(
+            "  {:28} {:16} {fps:6.1} fps (best run {best:5.1}) {studio:6.1} passes/s",
+            p.name,
+            p.value["model"].as_str().unwrap_or("")
+        );
     }
     println!("slowest preset: {worst:.1} fps, {worst_studio:.1} studio passes/s");
     assert!(page.errors().is_empty(), "{:?}", page.errors());

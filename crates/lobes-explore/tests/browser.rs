@@ -228,8 +228,12 @@ fn after_a_slider_change_the_lit_sphere_matches_lobes_render() {
     let v = page.eval(
         "const r = document.querySelector('input[type=range][aria-label=alpha_y]'); r.value = '520'; \
          r.dispatchEvent(new Event('input')); await window.lobesExplore.settled(); \
-         const s = window.lobesExplore.state; s.view.light = [0.3, 0.5, Math.sqrt(1 - 0.34)]; window.lobesExplore.drawLit(); \
-         return { material: s.slots[0].material, light: s.view.light, pixels: Array.from(window.lobesExplore.readLinear()) };",
+         const s = window.lobesExplore.state; s.view.light = [0.3, 0.5, Math.sqrt(1 - 0.34)]; s.view.exposure = 1; \
+         window.lobesExplore.drawLit(); \
+         const gl = document.getElementById('lit').getContext('webgl2'); const screen = new Uint8Array(512 * 512 * 4); \
+         gl.readPixels(0, 0, 512, 512, gl.RGBA, gl.UNSIGNED_BYTE, screen); \
+         const pixels = Array.from(window.lobesExplore.readLinear()); s.view.exposure = 0; window.lobesExplore.drawLit(); \
+         return { material: s.slots[0].material, light: s.view.light, pixels, screen: Array.from(screen) };",
     );
     let light: Vec<f64> = numbers(&v["light"]);
     let gpu = numbers(&v["pixels"]);
@@ -249,6 +253,19 @@ fn after_a_slider_change_the_lit_sphere_matches_lobes_render() {
     // 16 samples average the highlight's steepest gradients; measured 4%).
     assert!(q(0.5) < 1e-4 && q(0.99) < 1e-3 && q(1.0) < 0.1, "{:e} {:e} {:e}", q(0.5), q(0.99), q(1.0));
     assert_ne!(v["material"]["alpha_y"], json!(0.22), "the slider moved alpha_y");
+    // The screen (drawn straight by the point light's main) is the linear image times
+    // 2^exposure in 8-bit sRGB: within one level, the rounding of two float evaluations.
+    let screen = numbers(&v["screen"]);
+    let srgb = |c: f64| {
+        let c = c.clamp(0.0, 1.0);
+        if c < 0.0031308 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
+    };
+    let mut worst = 0.0f64;
+    for (k, (&s, &l)) in screen.iter().zip(&gpu).enumerate() {
+        let want = if k % 4 == 3 { 255.0 } else { (255.0 * srgb(2.0 * l)).round() };
+        worst = worst.max((s - want).abs());
+    }
+    assert!(worst <= 1.0, "the screen differs from the encoded linear image by {worst} levels");
     page.screenshot("explore-lit.png");
 }
 
@@ -346,7 +363,7 @@ fn with_the_drivers_pow_the_lafortune_sphere_matches_lobes_render() {
          const s = x.state.slots[0]; x.drawLit(); const fast = Array.from(x.readLinear()); \
          const keep = s.glsl.library_fast; s.glsl.library_fast = s.glsl.library; x.drawLit(); \
          const exact = Array.from(x.readLinear()); s.glsl.library_fast = keep; x.drawLit(); \
-         return { material: s.material, light: x.state.view.light, fast, exact, native: keep.includes('#define LOBES_NATIVE_POW') };",
+         return { material: s.material, light: x.state.view.light, fast, exact, native: keep.includes('#define LOBES_NATIVE_MATH') };",
     );
     assert_eq!(v["material"]["model"], "lafortune");
     assert_eq!(v["native"], true);

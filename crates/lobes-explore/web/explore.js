@@ -691,10 +691,12 @@ function multiply(a, b) {
 
 // The lit view's geometry, after the library: the camera ray through a point of the viewport (as
 // `lobes render` shoots them, through the same camera), intersected with the object analytically.
-// Objects: 0, the unit sphere at the origin with the uv tangent (along the parallels about +z, the
-// axis toward the camera); 1, the unit disc through the origin with normal u_disc_normal and
-// concentric tangents; 2, nothing (the background behind a mesh). The tangent is turned by
-// u_rotation about the normal.
+// The object is LIT_OBJECT, which litProgram defines before this (a program per object: software
+// rasterisers run every branch of a choice made by a uniform): 0, the unit sphere at the origin
+// with the uv tangent (along the parallels about +z, the axis toward the camera); 1, the unit
+// disc through the origin with normal u_disc_normal and concentric tangents; 2, nothing (the
+// background behind a mesh). The tangent is turned about the normal by the angle whose cosine and
+// sine are u_rotation_cs (computed once per draw rather than per pixel).
 const LIT_GEOMETRY = `
 out vec4 frag_color;
 uniform vec2 u_viewport_origin;
@@ -702,41 +704,47 @@ uniform vec2 u_viewport_size;
 uniform vec3 u_camera_right;
 uniform vec3 u_camera_up;
 uniform vec3 u_camera_forward;
-uniform int u_object;
 uniform vec3 u_disc_normal;
-uniform float u_rotation;
+uniform vec2 u_rotation_cs;
+// The shading frame of unit normal n and a tangent t perpendicular to it (both objects give
+// such a pair, so the Gram-Schmidt step of lobes_shade has nothing to do), t turned by the
+// rotation; the frame of n alone where t is zero (the sphere's poles, the disc's centre), as
+// lobes render falls back.
+LobesFrame lit_frame(vec3 n, vec3 t) {
+  float tl = lobes_length(t);
+  if (!(tl > 0.0)) return lobes_frame_from_normal(n);
+  vec3 tu = t * (1.0 / tl);
+  vec3 tr = u_rotation_cs.x * tu + u_rotation_cs.y * cross(n, tu);
+  return LobesFrame(tr, cross(n, tr), n);
+}
 // The camera ray through film point xy (pixels): its direction, and whether it hits the object
-// (then p, the normal n and the tangent t).
-bool lit_hit(vec2 xy, out vec3 d, out vec3 p, out vec3 n, out vec3 t) {
+// (then p and the shading frame).
+bool lit_hit(vec2 xy, out vec3 d, out vec3 p, out LobesFrame frame) {
   vec2 ndc = 2.0 * (xy - u_viewport_origin) / u_viewport_size - 1.0;
   vec3 o = camera_position;
   d = normalize(u_camera_forward + ndc.x * u_camera_right + ndc.y * u_camera_up);
   p = vec3(0.0);
-  n = vec3(0.0, 0.0, 1.0);
-  t = vec3(1.0, 0.0, 0.0);
-  if (u_object == 0) {
-    float b = dot(o, d);
-    float disc = b * b - (dot(o, o) - 1.0);
-    if (disc < 0.0) return false;
-    float s = -b - sqrt(disc);
-    if (s <= 0.0) return false;
-    p = o + s * d;
-    n = normalize(p);
-    t = vec3(-p.y, p.x, 0.0);
-  } else if (u_object == 1) {
-    float dn = dot(d, u_disc_normal);
-    float s = -dot(o, u_disc_normal) / dn;
-    p = o + s * d;
-    if (!(s > 0.0) || dot(p, p) > 1.0) return false;
-    // The side facing the camera.
-    n = dn < 0.0 ? u_disc_normal : -u_disc_normal;
-    t = cross(u_disc_normal, p);
-  } else {
-    return false;
-  }
-  vec3 bt = cross(n, t);
-  t = cos(u_rotation) * t + sin(u_rotation) * bt;
+  frame = LobesFrame(vec3(1.0, 0.0, 0.0), vec3(0.0, 1.0, 0.0), vec3(0.0, 0.0, 1.0));
+#if LIT_OBJECT == 0
+  float b = dot(o, d);
+  float disc = b * b - (dot(o, o) - 1.0);
+  if (disc < 0.0) return false;
+  float s = -b - sqrt(disc);
+  if (s <= 0.0) return false;
+  p = o + s * d;
+  frame = lit_frame(normalize(p), vec3(-p.y, p.x, 0.0));
   return true;
+#elif LIT_OBJECT == 1
+  float dn = dot(d, u_disc_normal);
+  float s = -dot(o, u_disc_normal) / dn;
+  p = o + s * d;
+  if (!(s > 0.0) || dot(p, p) > 1.0) return false;
+  // The side facing the camera.
+  frame = lit_frame(dn < 0.0 ? u_disc_normal : -u_disc_normal, cross(u_disc_normal, p));
+  return true;
+#else
+  return false;
+#endif
 }
 `;
 
@@ -765,24 +773,39 @@ out vec4 frag_color;
 in vec3 v_position;
 in vec3 v_normal;
 in vec3 v_tangent;
-uniform float u_rotation;
-bool lit_hit(vec2 xy, out vec3 d, out vec3 p, out vec3 n, out vec3 t) {
+uniform vec2 u_rotation_cs;
+bool lit_hit(vec2 xy, out vec3 d, out vec3 p, out LobesFrame frame) {
   p = v_position;
   d = normalize(p - camera_position);
-  n = normalize(v_normal);
-  t = v_tangent;
-  vec3 bt = cross(n, t);
-  t = cos(u_rotation) * t + sin(u_rotation) * bt;
+  vec3 n = normalize(v_normal);
+  vec3 t = v_tangent;
+  t = u_rotation_cs.x * t + u_rotation_cs.y * cross(n, t);
+  frame = lobes_frame_from_normal_tangent_or_fallback(n, t);
   return true;
 }
 `;
 
-// Point light: one ray per pixel centre shaded by `lobes_shade`; misses are black. Alpha 1: one
-// sample.
-const LIT_MAIN = `
+// Linear radiance to the screen's sRGB, clamped to [0, 1] (the show pass and the point light's
+// main).
+const SRGB = `
+vec3 srgb(vec3 c) {
+  c = clamp(c, 0.0, 1.0);
+  return mix(12.92 * c, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, c));
+}
+`;
+
+// Point light: one ray per pixel centre shaded by `lobes_shade`; misses are black. Drawn
+// straight to the screen (u_encode: times u_scale = 2^exposure, as sRGB), or as linear radiance
+// into a float target for readLinear (alpha 1: one sample). The screen path skips the float
+// target and the show pass: on SwiftShader those cost about as much as shading Lambert.
+const LIT_MAIN = SRGB + `
+uniform bool u_encode;
+uniform float u_scale;
 void main() {
-  vec3 d, p, n, t;
-  frag_color = lit_hit(gl_FragCoord.xy, d, p, n, t) ? vec4(lobes_shade(p, n, t), 1.0) : vec4(0.0, 0.0, 0.0, 1.0);
+  vec3 d, p;
+  LobesFrame frame;
+  vec3 l = lit_hit(gl_FragCoord.xy, d, p, frame) ? lobes_shade_in_frame(p, frame) : vec3(0.0);
+  frag_color = vec4(u_encode ? srgb(l * u_scale) : l, 1.0);
 }
 `;
 
@@ -816,12 +839,12 @@ void main() {
   ivec2 px = ivec2(gl_FragCoord.xy);
   uint state = lobes_pcg_hash(lobes_pcg_hash(u_pass) ^ uint(px.y * 8192 + px.x));
   vec2 jitter = vec2(lobes_uniform(state), lobes_uniform(state));
-  vec3 d, p, n, t;
+  vec3 d, p;
+  LobesFrame frame;
   vec3 l = vec3(0.0);
-  if (!lit_hit(vec2(px) + jitter, d, p, n, t)) {
+  if (!lit_hit(vec2(px) + jitter, d, p, frame)) {
     l = env_eval_pdf(d).xyz;
   } else {
-    LobesFrame frame = lobes_frame_from_normal_tangent_or_fallback(n, t);
     vec3 wo = lobes_to_local(frame, -d);
     vec3 wi_w;
     vec4 e = env_sample(vec2(lobes_uniform(state), lobes_uniform(state)), wi_w);
@@ -858,10 +881,7 @@ precision highp float;
 uniform sampler2D u_image;
 uniform float u_scale;
 out vec4 colour;
-vec3 srgb(vec3 c) {
-  c = clamp(c, 0.0, 1.0);
-  return mix(12.92 * c, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, c));
-}
+${SRGB}
 void main() {
   // The sum of the samples over their count (alpha).
   vec4 sum = texelFetch(u_image, ivec2(gl_FragCoord.xy), 0);
@@ -949,14 +969,19 @@ async function loadEnvironment() {
   };
 }
 
+// The analytic objects' LIT_OBJECT values (LIT_GEOMETRY).
+const OBJECT_IDS = { sphere: 0, disc: 1, none: 2 };
+
 // The program for a material's fragment library under the lighting's main, for an analytic
-// object or a mesh, compiled once.
-function litProgram(library, lighting = state.view.lighting, mesh = false) {
-  const key = `${lighting} ${mesh}\n${library}`;
+// object (sphere, disc or none) or a mesh (any other name), compiled once.
+function litProgram(library, lighting, object) {
+  const mesh = !(object in OBJECT_IDS);
+  const key = `${lighting} ${mesh ? 'mesh' : object}\n${library}`;
   let p = lit.programs.get(key);
   if (!p) {
     const studio = lighting === 'studio';
-    const fs = library + (studio ? lit.env.source : '') + (mesh ? MESH_GEOMETRY : LIT_GEOMETRY) + (studio ? IBL_MAIN : LIT_MAIN);
+    const geometry = mesh ? MESH_GEOMETRY : `#define LIT_OBJECT ${OBJECT_IDS[object]}\n${LIT_GEOMETRY}`;
+    const fs = library + (studio ? lit.env.source : '') + geometry + (studio ? IBL_MAIN : LIT_MAIN);
     p = program(lit.gl, mesh ? MESH_VS : SHOW_VS, fs);
     lit.programs.set(key, p);
   }
@@ -1060,10 +1085,13 @@ async function showObject() {
 // on animation frames, `accumulate`).
 function drawLit() {
   lit.samples = 0;
-  const gl = lit.gl;
-  gl.bindFramebuffer(gl.FRAMEBUFFER, lit.targets[lit.current].fb);
-  gl.clearColor(0, 0, 0, 0);
-  gl.clear(gl.COLOR_BUFFER_BIT);
+  if (state.view.lighting === 'studio') {
+    // The first pass adds to these sums.
+    const gl = lit.gl;
+    gl.bindFramebuffer(gl.FRAMEBUFFER, lit.targets[lit.current].fb);
+    gl.clearColor(0, 0, 0, 0);
+    gl.clear(gl.COLOR_BUFFER_BIT);
+  }
   pass();
   if (state.view.lighting === 'studio' && !lit.timer) lit.timer = requestAnimationFrame(progress);
 }
@@ -1083,10 +1111,12 @@ function accumulate(n) {
   return lit.samples;
 }
 
-// One pass: every viewport's material drawn into the target (point light) or added to the last
-// pass's sums into the other target (studio), then shown. A mesh is drawn over a background pass
-// of the analytic program with no object (black, or the environment).
-function pass() {
+// One pass: every viewport's material drawn straight to the screen (point light), or added to the
+// last pass's sums into the other target (studio) and then shown; with \`linear\`, the point
+// light's linear radiance into the current target instead of the screen (readLinear). A mesh is
+// drawn over a background pass of the analytic program with no object (black, or the
+// environment).
+function pass(linear = false) {
   const gl = lit.gl;
   const c = $('lit');
   const v = state.view;
@@ -1096,7 +1126,8 @@ function pass() {
   const from = lit.targets[lit.current];
   if (studio) lit.current = 1 - lit.current;
   const to = lit.targets[lit.current];
-  gl.bindFramebuffer(gl.FRAMEBUFFER, to.fb);
+  const screen = !studio && !linear;
+  gl.bindFramebuffer(gl.FRAMEBUFFER, screen ? null : to.fb);
   gl.viewport(0, 0, c.width, c.height);
   gl.clearColor(0, 0, 0, studio ? 0 : 1);
   gl.clearDepth(1);
@@ -1117,7 +1148,7 @@ function pass() {
     let programs;
     try {
       const lib = s.glsl.library_fast;
-      programs = mesh ? [litProgram(lib), litProgram(lib, v.lighting, true)] : [litProgram(lib)];
+      programs = mesh ? [litProgram(lib, v.lighting, 'none'), litProgram(lib, v.lighting, v.object)] : [litProgram(lib, v.lighting, v.object)];
     } catch (e) {
       errors.push(`material ${i + 1}: ${e.message}`);
       return;
@@ -1134,10 +1165,9 @@ function pass() {
       set('u_camera_right', 'uniform3fv', right.map((c) => c * tx));
       set('u_camera_up', 'uniform3fv', up.map((c) => c * ty));
       set('u_camera_forward', 'uniform3fv', forward);
-      set('u_object', 'uniform1i', mesh ? 2 : v.object === 'disc' ? 1 : 0);
       // The disc turned 60 degrees about x, toward the camera's top.
       set('u_disc_normal', 'uniform3fv', [0, Math.sin(60 * deg), Math.cos(60 * deg)]);
-      set('u_rotation', 'uniform1f', v.rotation * deg);
+      set('u_rotation_cs', 'uniform2fv', [Math.cos(v.rotation * deg), Math.sin(v.rotation * deg)]);
       set('light_position', 'uniform3fv', light);
       set('light_intensity', 'uniform3fv', [LIGHT_INTENSITY, LIGHT_INTENSITY, LIGHT_INTENSITY]);
       set('camera_position', 'uniform3fv', CAMERA);
@@ -1158,6 +1188,9 @@ function pass() {
         });
         ['u_accum', 'u_env_texels', 'u_env_rows', 'u_env_patches'].forEach((name, unit) => set(name, 'uniform1i', unit));
         set('u_pass', 'uniform1ui', lit.samples);
+      } else {
+        set('u_encode', 'uniform1i', screen ? 1 : 0);
+        set('u_scale', 'uniform1f', screen ? Math.pow(2, v.exposure) : 1);
       }
       if (onMesh) {
         gl.enable(gl.DEPTH_TEST);
@@ -1175,12 +1208,15 @@ function pass() {
   lit.samples = studio ? lit.samples + 1 : 1;
   gl.bindFramebuffer(gl.FRAMEBUFFER, null);
   gl.viewport(0, 0, c.width, c.height);
-  gl.useProgram(lit.show);
-  gl.activeTexture(gl.TEXTURE0);
-  gl.bindTexture(gl.TEXTURE_2D, to.tex);
-  gl.uniform1i(gl.getUniformLocation(lit.show, 'u_image'), 0);
-  gl.uniform1f(gl.getUniformLocation(lit.show, 'u_scale'), Math.pow(2, v.exposure));
-  gl.drawArrays(gl.TRIANGLES, 0, 3);
+  if (linear) return;
+  if (studio) {
+    gl.useProgram(lit.show);
+    gl.activeTexture(gl.TEXTURE0);
+    gl.bindTexture(gl.TEXTURE_2D, to.tex);
+    gl.uniform1i(gl.getUniformLocation(lit.show, 'u_image'), 0);
+    gl.uniform1f(gl.getUniformLocation(lit.show, 'u_scale'), Math.pow(2, v.exposure));
+    gl.drawArrays(gl.TRIANGLES, 0, 3);
+  }
   lit.frames++;
   $('samples').textContent = studio ? `${lit.samples} sample${lit.samples === 1 ? '' : 's'} per pixel` : '';
   if (errors.length) status(errors.join('; '));
@@ -1192,6 +1228,8 @@ function pass() {
 function readLinear() {
   const gl = lit.gl;
   const c = $('lit');
+  // The point light's view is on the screen only: draw its linear radiance first.
+  if (state.view.lighting !== 'studio') pass(true);
   const out = new Float32Array(c.width * c.height * 4);
   gl.bindFramebuffer(gl.FRAMEBUFFER, lit.targets[lit.current].fb);
   gl.readPixels(0, 0, c.width, c.height, gl.RGBA, gl.FLOAT, out);
@@ -1463,10 +1501,10 @@ window.lobesExplore = {
   drawLit,
   accumulate,
   // Compiles and links a fragment library under each of the lit view's mains (point light and
-  // studio, analytic object and mesh).
+  // studio; sphere, disc, no object and mesh).
   compile: (library) => {
     try {
-      for (const lighting of ['point', 'studio']) for (const mesh of [false, true]) litProgram(library, lighting, mesh);
+      for (const lighting of ['point', 'studio']) for (const object of ['sphere', 'disc', 'none', 'mesh']) litProgram(library, lighting, object);
       return null;
     } catch (e) {
       return e.message;

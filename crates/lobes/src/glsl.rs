@@ -281,7 +281,8 @@ pub fn pdf_call(material: &Material) -> String {
 /// uniforms, `<Struct> lobes_material()` (the material built from its uniforms) and
 /// `vec3 lobes_shade(vec3 position, vec3 normal, vec3 tangent)`: f Li max(0, cos_i) at a
 /// world-space point lit by the point light and seen from `camera_position`, the frame from the
-/// normal and tangent as `lobes render` builds it. For other lighting it also defines the
+/// normal and tangent as `lobes render` builds it (`lobes_shade_in_frame(vec3 position,
+/// LobesFrame frame)` takes a frame the caller built instead). For other lighting it also defines the
 /// material's functions in the local frame: `vec3 lobes_material_eval(vec3 wi, vec3 wo)` (f),
 /// `LobesSample lobes_material_sample(vec3 wo, vec3 u)` and `float lobes_material_pdf(vec3 wo,
 /// vec3 wi)`. A front end that places its own geometry (the explorer ray-casts its sphere)
@@ -342,16 +343,19 @@ pub fn fragment_library(material: &Material, target: Target) -> String {
          vec3 lobes_material_eval(vec3 wi, vec3 wo) {{\n    {name} M = lobes_material();\n    return {call};\n}}\n\n\
          LobesSample lobes_material_sample(vec3 wo, vec3 u) {{\n    {name} M = lobes_material();\n    return {sample};\n}}\n\n\
          float lobes_material_pdf(vec3 wo, vec3 wi) {{\n    {name} M = lobes_material();\n    return {pdf};\n}}\n\n\
-         // f Li max(0, cos_i) at a world-space point with its normal and tangent, lit by the point\n\
-         // light and seen from the camera.\n\
-         vec3 lobes_shade(vec3 position, vec3 normal, vec3 tangent) {{\n\
-         \x20   LobesFrame frame = lobes_frame_from_normal_tangent_or_fallback(normal, tangent);\n\
+         // f Li max(0, cos_i) at a world-space point with its shading frame, lit by the point light\n\
+         // and seen from the camera.\n\
+         vec3 lobes_shade_in_frame(vec3 position, LobesFrame frame) {{\n\
          \x20   vec3 to_light = light_position - position;\n\
          \x20   float dist2 = dot(to_light, to_light);\n\
          \x20   vec3 wi = lobes_to_local(frame, to_light * (1.0 / sqrt(dist2)));\n\
          \x20   vec3 wo = lobes_to_local(frame, lobes_normalize(camera_position - position));\n\
          \x20   vec3 f = lobes_material_eval(wi, wo);\n\
          \x20   return f * (light_intensity / dist2) * max(wi.z, 0.0);\n\
+         }}\n\n\
+         // The same with the frame built from a normal and a tangent as `lobes render` builds it.\n\
+         vec3 lobes_shade(vec3 position, vec3 normal, vec3 tangent) {{\n\
+         \x20   return lobes_shade_in_frame(position, lobes_frame_from_normal_tangent_or_fallback(normal, tangent));\n\
          }}\n",
         name = struct_name(material),
         call = eval_call(material),
@@ -361,13 +365,14 @@ pub fn fragment_library(material: &Material, target: Target) -> String {
     s
 }
 
-/// [`fragment_library`] with `LOBES_NATIVE_POW` defined after the preamble: `lobes_pow` is the
-/// driver's `pow`, faster than the CPU's polynomials and only as exact as the driver (the
-/// explorer's lit view; the exported shader and the GPU renderer keep the exact powers).
+/// [`fragment_library`] with `LOBES_NATIVE_MATH` defined after the preamble: `lobes_pow`,
+/// `lobes_exp2` and `lobes_log2` are the driver's `pow`, `exp2` and `log2`, faster than the CPU's
+/// polynomials and only as exact as the driver (the explorer's lit view; the exported shader and
+/// the GPU renderer keep the exact forms).
 pub fn fragment_library_fast(material: &Material, target: Target) -> String {
     let library = fragment_library(material, target);
     let preamble = target.preamble();
-    format!("{preamble}#define LOBES_NATIVE_POW\n{}", &library[preamble.len()..])
+    format!("{preamble}#define LOBES_NATIVE_MATH\n{}", &library[preamble.len()..])
 }
 
 /// A self-contained fragment shader for `material` on `target`: the library, the material's

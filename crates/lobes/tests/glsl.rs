@@ -529,7 +529,7 @@ fn documented_vertex_shader_links_with_exported_fragment_shaders() {
 
 #[test]
 fn lafortune_eval_fast_form_adds_every_lobe_slot() {
-    // lafortune_eval's fast form (LOBES_NATIVE_POW) is written out slot by slot: it must name
+    // lafortune_eval's fast form (LOBES_NATIVE_MATH) is written out slot by slot: it must name
     // each of the MAX_LOBES slots once, and the array size must be the Rust limit.
     use lobes::models::lafortune::MAX_LOBES;
     let source = file("lafortune.glsl");
