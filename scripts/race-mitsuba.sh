@@ -1,7 +1,12 @@
 #!/usr/bin/env bash
-# The render race: scenes/bench-sphere.toml (exactly ../shared/anchors/mitsuba_render.py's scene)
-# rendered at 64 spp by lobes and, when Mitsuba 3 is installed, by Mitsuba's llvm_ad_rgb variant,
-# alternating ROUNDS times on this machine. Prints each renderer's median time and samples per
+# The render races, `scripts/race-mitsuba.sh [sphere|path]`:
+# - sphere (the default): scenes/bench-sphere.toml, exactly ../shared/anchors/mitsuba_render.py's
+#   scene (direct lighting of an anisotropic sphere by the sky);
+# - path: scenes/bench-path.toml, exactly ../shared/anchors/mitsuba_path.py's scene (a path-traced
+#   torus knot over a floor, a quad light and the sky); the script also checks that the anchor's
+#   knot OBJ is, byte for byte, the text lobes' committed mesh was made from.
+# Each is rendered at 64 spp by lobes and, when Mitsuba 3 is installed, by Mitsuba's llvm_ad_rgb
+# variant, alternating ROUNDS times on this machine. Prints each renderer's median time and samples per
 # second and their ratio, the RMSE of each round's image against a high-spp lobes reference (and
 # its mean over the rounds; each round renders another seed), and the mean difference between the
 # two renderers' images (with its noise level).
@@ -15,17 +20,25 @@ PY=${MITSUBA_PYTHON:-/tmp/mitsuba-venv/bin/python}
 ANCHORS=${LOBES_ANCHORS:-../shared/anchors}
 ROUNDS=${ROUNDS:-3}
 REF_SPP=${REF_SPP:-2048}
-OUT=out/race
+RACE=${1:-sphere}
+case "$RACE" in
+  sphere) SCENE=scenes/bench-sphere.toml; ANCHOR=mitsuba_render.py; OUT=out/race
+          ANCHOR_FILES=(--env "$OUT/mitsuba-env.exr"); SCENE_FILES=(scenes/env/bench-sky.exr) ;;
+  path) SCENE=scenes/bench-path.toml; ANCHOR=mitsuba_path.py; OUT=out/race-path
+        ANCHOR_FILES=(--env "$OUT/mitsuba-env.exr" --mesh "$OUT/mitsuba-knot.obj")
+        SCENE_FILES=(scenes/env/bench-sky.exr scenes/meshes/bench-knot.glb) ;;
+  *) echo "usage: scripts/race-mitsuba.sh [sphere|path]" >&2; exit 2 ;;
+esac
 export DRJIT_LIBLLVM_PATH=${DRJIT_LIBLLVM_PATH:-/usr/lib/x86_64-linux-gnu/libLLVM-19.so}
 cargo build --release --locked -q -p lobes-cli
 LOBES="${CARGO_TARGET_DIR:-target}/release/lobes"
 mkdir -p "$OUT"
 
-scene_hash=$(cat scenes/bench-sphere.toml scenes/env/bench-sky.exr | sha256sum | cut -c1-16)
+scene_hash=$(cat "$SCENE" "${SCENE_FILES[@]}" | sha256sum | cut -c1-16)
 ref="$OUT/reference-$REF_SPP-$scene_hash.exr"
 if [ ! -f "$ref" ]; then
   echo "reference: lobes at $REF_SPP spp (once per scene; kept as $ref)"
-  "$LOBES" render scenes/bench-sphere.toml --spp "$REF_SPP" --seed 1000 -o "$ref"
+  "$LOBES" render "$SCENE" --spp "$REF_SPP" --seed 1000 -o "$ref"
 fi
 
 have_mitsuba=0
@@ -35,21 +48,21 @@ if [ -x "$PY" ] && "$PY" -c 'import mitsuba' 2>/dev/null; then have_mitsuba=1; f
 rmse() { "$LOBES" diff "$1" "$2" --json | python3 -c 'import json,sys; print("%.5f" % json.load(sys.stdin)["rmse"])'; }
 lobes_times=() mitsuba_times=() lobes_rmse=() mitsuba_rmse=()
 for r in $(seq "$ROUNDS"); do
-  line=$("$LOBES" render scenes/bench-sphere.toml --spp 64 --seed "$r" -o "$OUT/lobes.exr" 2>&1 | tail -1)
+  line=$("$LOBES" render "$SCENE" --spp 64 --seed "$r" -o "$OUT/lobes.exr" 2>&1 | tail -1)
   lobes_times+=("$(echo "$line" | sed -E 's/.* in ([0-9.]+) s.*/\1/')")
   lobes_rmse+=("$(rmse "$ref" "$OUT/lobes.exr")")
   msg="round $r: lobes ${lobes_times[-1]} s (RMSE ${lobes_rmse[-1]})"
   if [ "$have_mitsuba" = 1 ]; then
     # The anchor renders seeds 0 (a warm-up, untimed) to --runs and keeps the last image, so
     # round r's image is Mitsuba's seed r: each round's RMSE comes from a different image.
-    m=$("$PY" "$ANCHORS/mitsuba_render.py" --spp 64 --runs "$r" --out "$OUT/mitsuba.exr" --env "$OUT/mitsuba-env.exr")
+    m=$("$PY" "$ANCHORS/$ANCHOR" --spp 64 --runs "$r" --out "$OUT/mitsuba.exr" "${ANCHOR_FILES[@]}")
     mitsuba_times+=("$(echo "$m" | sed -E 's/.*: ([0-9.]+) s .*/\1/')")
     mitsuba_rmse+=("$(rmse "$ref" "$OUT/mitsuba.exr")")
     msg="$msg, mitsuba ${mitsuba_times[-1]} s (RMSE ${mitsuba_rmse[-1]})"
   fi
   echo "$msg"
 done
-"$LOBES" render scenes/bench-sphere.toml --spp 64 --seed 2000 -o "$OUT/lobes-b.exr" -q
+"$LOBES" render "$SCENE" --spp 64 --seed 2000 -o "$OUT/lobes-b.exr" -q
 
 samples=$((512 * 512 * 64))
 python3 - "$samples" "${lobes_times[*]}" "${mitsuba_times[*]:-}" <<'PY'
@@ -75,6 +88,14 @@ if [ "$have_mitsuba" = 1 ]; then
     echo "environment map: Mitsuba's is identical to scenes/env/bench-sky.exr"
   else
     echo "environment map: Mitsuba's DIFFERS from scenes/env/bench-sky.exr"
+  fi
+  if [ "$RACE" = path ]; then
+    cargo run --release --locked -q -p lobes-render --example make-bench-knot -- "$OUT/lobes-knot.obj"
+    if cmp -s "$OUT/lobes-knot.obj" "$OUT/mitsuba-knot.obj"; then
+      echo "knot mesh: Mitsuba's OBJ is byte for byte the text scenes/meshes/bench-knot.glb was made from"
+    else
+      echo "knot mesh: Mitsuba's OBJ DIFFERS from lobes' knot text ($(cmp "$OUT/lobes-knot.obj" "$OUT/mitsuba-knot.obj" | head -1))"
+    fi
   fi
   echo "mean difference mitsuba - lobes (64 spp each), per channel:"
   d=$("$LOBES" diff "$OUT/lobes.exr" "$OUT/mitsuba.exr"); echo "${d%%$'\n'*}"

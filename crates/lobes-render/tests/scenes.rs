@@ -26,7 +26,7 @@ fn scene_files() -> Vec<PathBuf> {
 fn the_example_scenes_are_there() {
     let names: Vec<String> =
         scene_files().iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
-    for expected in ["area-light.toml", "bench-sphere.toml", "showcase.toml", "tangent-map.toml"] {
+    for expected in ["area-light.toml", "bench-path.toml", "bench-sphere.toml", "showcase.toml", "tangent-map.toml"] {
         assert!(names.iter().any(|n| n == expected), "scenes/{expected} is missing; found {names:?}");
     }
 }

@@ -47,6 +47,7 @@
 //! so they start strictly on the side they leave on.
 
 mod aabb;
+pub mod bench_knot;
 mod bvh;
 mod cylinder;
 mod disc;
