@@ -76,9 +76,9 @@ vec3 lobes_normalize(vec3 v) {
 // log2(x) for finite x > 0; -inf for x = 0 and NaN for x < 0 (math.rs log2).
 //
 // LOBES_NATIVE_MATH (the explorer's lit view, lobes::glsl::fragment_library_fast) makes
-// lobes_log2, lobes_exp2 and lobes_pow the driver's log2, exp2 and pow: faster (SwiftShader runs
-// one of these polynomials in about the time of 20 multiplications), to the driver's precision
-// rather than the CPU's (the explorer's browser tests state the difference).
+// lobes_log2, lobes_exp2 and lobes_pow the driver's log2, exp2 and pow: faster (SwiftShader, the
+// driver's exp2 and log2 against these: fake fur from 27 to 29 frames/s), to the driver's
+// precision rather than the CPU's (the explorer's browser tests state the difference).
 float lobes_log2(float x) {
 #ifdef LOBES_NATIVE_MATH
     float r = log2(x);

@@ -691,11 +691,11 @@ function multiply(a, b) {
 
 // The lit view's geometry, after the library: the camera ray through a point of the viewport (as
 // `lobes render` shoots them, through the same camera), intersected with the object analytically.
-// The object is LIT_OBJECT, which litProgram defines before this (a program per object: chosen by
-// a uniform, the if-chain cost SwiftShader 3.5 ms a frame at 512 x 512): 0, the unit sphere at the origin
-// with the uv tangent (along the parallels about +z, the axis toward the camera); 1, the unit
-// disc through the origin with normal u_disc_normal and concentric tangents; 2, nothing (the
-// background behind a mesh). The tangent is turned about the normal by the angle whose cosine and
+// The object is LIT_OBJECT, which litProgram defines before this (a program per object: chosen
+// by a uniform, the if-chain cost SwiftShader 3.5 ms a frame at 512 x 512): 0, the unit sphere
+// at the origin with the uv tangent (along the parallels about +z, the axis toward the camera);
+// 1, the unit disc through the origin with normal u_disc_normal and concentric tangents; 2,
+// nothing (the background behind a mesh). The tangent is turned about the normal by the angle whose cosine and
 // sine are u_rotation_cs (computed once per draw rather than per pixel).
 const LIT_GEOMETRY = `
 out vec4 frag_color;
@@ -794,7 +794,7 @@ vec3 srgb(vec3 c) {
 }
 `;
 
-// Point light: one ray per pixel centre shaded by `lobes_shade`; misses are black. Drawn
+// Point light: one ray per pixel centre shaded by `lobes_shade_in_frame`; misses are black. Drawn
 // straight to the screen (u_encode: times u_scale = 2^exposure, as sRGB), or as linear radiance
 // into a float target for readLinear (alpha 1: one sample). The screen path skips the float
 // target and the show pass.
@@ -1112,7 +1112,7 @@ function accumulate(n) {
 }
 
 // One pass: every viewport's material drawn straight to the screen (point light), or added to the
-// last pass's sums into the other target (studio) and then shown; with \`linear\`, the point
+// last pass's sums into the other target (studio) and then shown; with `linear`, the point
 // light's linear radiance into the current target instead of the screen (readLinear). A mesh is
 // drawn over a background pass of the analytic program with no object (black, or the
 // environment).

@@ -282,8 +282,8 @@ pub fn pdf_call(material: &Material) -> String {
 /// `vec3 lobes_shade(vec3 position, vec3 normal, vec3 tangent)`: f Li max(0, cos_i) at a
 /// world-space point lit by the point light and seen from `camera_position`, the frame from the
 /// normal and tangent as `lobes render` builds it (`lobes_shade_in_frame(vec3 position,
-/// LobesFrame frame)` takes a frame the caller built instead). For other lighting it also defines the
-/// material's functions in the local frame: `vec3 lobes_material_eval(vec3 wi, vec3 wo)` (f),
+/// LobesFrame frame)` takes a frame the caller built instead). For other lighting it also defines
+/// the material's functions in the local frame: `vec3 lobes_material_eval(vec3 wi, vec3 wo)` (f),
 /// `LobesSample lobes_material_sample(vec3 wo, vec3 u)` and `float lobes_material_pdf(vec3 wo,
 /// vec3 wi)`. A front end that places its own geometry (the explorer ray-casts its sphere)
 /// appends a `main` that calls them.
