@@ -5,11 +5,11 @@
 //! E > 1 means the model reflects more energy than it receives from that direction; an
 //! energy-conserving BRDF has E ≤ 1 everywhere.
 
-use crate::plot::curves::{self, Chart, Curve, Panel, Point};
 use anyhow::{Context, Result, bail};
 use glam::Vec3;
 use lobes::Material;
 use lobes::albedo::{Albedo, albedo_at};
+use lobes_plot::curves::{self, Chart, Curve, Panel, Point};
 use std::path::{Path, PathBuf};
 
 /// The outgoing polar angles θo (degrees): every 5° from the normal, and 89° for grazing.
@@ -51,7 +51,7 @@ pub fn run(args: &Args) -> Result<()> {
         bail!("--phi must be a finite angle in degrees (from the tangent T toward B); got {phi}");
     }
     if let Some(out) = &args.plot {
-        check_png(out)?;
+        lobes_plot::check_png("--plot", out)?;
     }
     let material = Material::from_source(&args.material)?;
     let (name, source) = describe(&args.material);
@@ -208,22 +208,6 @@ fn describe(source: &str) -> (String, Option<String>) {
     } else {
         (s.to_string(), lobes::presets::find(s).map(|p| p.source.clone()))
     }
-}
-
-/// The plot must be a .png in an existing folder (checked before the measurement).
-fn check_png(out: &Path) -> Result<()> {
-    let is_png = out.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("png"));
-    if !is_png {
-        bail!("--plot {}: the plot must be a .png file", out.display());
-    }
-    if out.is_dir() {
-        bail!("--plot {}: is a folder, not a file", out.display());
-    }
-    let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    if !parent.is_dir() {
-        bail!("--plot {}: the folder {} does not exist", out.display(), parent.display());
-    }
-    Ok(())
 }
 
 /// The albedo chart: one panel of luminance (grey materials) or one curve per channel (a single

@@ -1,9 +1,9 @@
 //! `lobes fit`: the CLI face of [`lobes::fit`] (a progress bar, FIT.toml, the ranking table).
 
-use crate::plot::fit_report;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use lobes::fit::{self, FitData, FitOptions, FitResult, Loss, Space, SpaceOptions, lm};
+use lobes_plot::fit_report;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]

@@ -6,7 +6,6 @@ mod diff;
 mod dirs;
 mod export_glsl;
 mod fit;
-mod plot;
 mod render;
 mod sample;
 
@@ -187,7 +186,7 @@ enum Cmd {
         output: PathBuf,
         /// Image size in pixels, WIDTHxHEIGHT.
         #[arg(long, default_value = "1600x1200")]
-        size: plot::Size,
+        size: lobes_plot::Size,
         /// Logarithmic radius (4 decades) in the polar panels.
         #[arg(long)]
         log: bool,
@@ -248,10 +247,10 @@ enum Cmd {
         #[arg(short, long)]
         output: PathBuf,
         /// Samples per pixel of the renders.
-        #[arg(long, default_value_t = plot::gallery::studio::DEFAULT_SPP)]
+        #[arg(long, default_value_t = lobes_plot::gallery::studio::DEFAULT_SPP)]
         spp: u32,
         /// Side of each (square) render in pixels.
-        #[arg(long, default_value_t = plot::gallery::studio::DEFAULT_SIZE)]
+        #[arg(long, default_value_t = lobes_plot::gallery::studio::DEFAULT_SIZE)]
         size: u32,
         /// Polar angle of the plots' incident direction, degrees, in [0, 90).
         #[arg(long, default_value_t = 45.0, allow_hyphen_values = true)]
@@ -261,7 +260,7 @@ enum Cmd {
         phi_i: f64,
         /// Size of each preset's four-panel plot in pixels, WIDTHxHEIGHT.
         #[arg(long, default_value = "1600x1200")]
-        plot_size: plot::Size,
+        plot_size: lobes_plot::Size,
         /// Logarithmic radius in the plots' polar panels.
         #[arg(long)]
         log: bool,
@@ -328,7 +327,7 @@ fn run(cli: Cli) -> Result<()> {
             }
         }
         Cmd::Plot { material, theta_i, phi_i, output, size, log } => {
-            plot::plot(&material, theta_i, phi_i, &output, size, log)
+            lobes_plot::plot(&material, theta_i, phi_i, &output, size, log)
         }
         Cmd::Diff { a, b, json } => diff::run(&a, &b, json),
         Cmd::Render { scene, output, spp, seed, threads, exposure, quiet, gpu } => {
@@ -337,7 +336,7 @@ fn run(cli: Cli) -> Result<()> {
         Cmd::ExportGlsl(args) => export_glsl::run(&args),
         Cmd::Fit(args) => fit::run(&args),
         Cmd::Gallery { output, spp, size, theta_i, phi_i, plot_size, log, add } => {
-            plot::gallery(&output, theta_i, phi_i, plot_size, log, size, spp, &add)
+            lobes_plot::gallery(&output, theta_i, phi_i, plot_size, log, size, spp, &add)
         }
     }
 }

@@ -1,5 +1,6 @@
-//! `lobes plot` and `lobes gallery`: PNG figures of a material's reflectance for one incident
-//! direction.
+//! lobes-plot: the figures of the front ends, as PNG files. `lobes plot` and `lobes gallery` are
+//! [`plot`] and [`gallery`]; `lobes fit --report` is [`fit_report`]; `lobes albedo`'s curve is
+//! drawn with [`curves`]. The CLI only parses arguments and calls these.
 //!
 //! - [`figure`](figure::figure): the four panels (two polar cuts, a Rusinkiewicz slice, a 3D lobe).
 //! - `gallery`: every preset rendered (a sphere, and a brushed disc when anisotropic) and plotted,
@@ -25,10 +26,10 @@ use anyhow::{Context, Result, bail};
 use lobes::Material;
 use std::path::Path;
 
-/// `lobes plot`.
+/// `lobes plot`: the four panels of `material` for one incident direction, written to `output`.
 pub fn plot(material: &str, theta_i: f64, phi_i: f64, output: &Path, size: Size, log: bool) -> Result<()> {
     let view = View::new(theta_i, phi_i, log)?;
-    check_output(output)?;
+    check_png("-o", output)?;
     let subject = subject(material)?;
     let png = figure::figure(&subject, &view, size)?.png()?;
     lobes::io::write_bytes_atomic(output, &png).with_context(|| "writing the plot".to_string())?;
@@ -82,18 +83,19 @@ fn subject(source: &str) -> Result<Subject> {
     Ok(Subject { name, material, source })
 }
 
-/// The output must be a .png in an existing folder (checked before the work, so a typo fails fast).
-fn check_output(output: &Path) -> Result<()> {
+/// A plot's output, given with `flag`, must be a .png in an existing folder (checked before the
+/// work, so a typo fails fast).
+pub fn check_png(flag: &str, output: &Path) -> Result<()> {
     let is_png = output.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("png"));
     if !is_png {
-        bail!("-o {}: the output must be a .png file", output.display());
+        bail!("{flag} {}: the plot must be a .png file", output.display());
     }
     if output.is_dir() {
-        bail!("-o {}: is a folder, not a file", output.display());
+        bail!("{flag} {}: is a folder, not a file", output.display());
     }
     let parent = output.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     if !parent.is_dir() {
-        bail!("-o {}: the folder {} does not exist", output.display(), parent.display());
+        bail!("{flag} {}: the folder {} does not exist", output.display(), parent.display());
     }
     Ok(())
 }
