@@ -52,9 +52,10 @@ fn main() {
             p.name
         ));
         let runs = |k: &str| v[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect::<Vec<f64>>();
-        let (fps, studio) = (median(runs("point")), median(runs("studio")));
+        let point = runs("point");
         // The fastest run: what the machine does when nothing else takes its cores.
-        let best = runs("point").into_iter().fold(0.0, f64::max);
+        let best = point.iter().copied().fold(0.0, f64::max);
+        let (fps, studio) = (median(point), median(runs("studio")));
         worst = worst.min(fps);
         worst_studio = worst_studio.min(studio);
         println!(
