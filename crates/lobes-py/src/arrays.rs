@@ -231,14 +231,14 @@ pub fn rows_arg<'py>(
 }
 
 /// The array a result of `shape` goes into: `out` when given (checked: a writeable, C-contiguous
-/// numpy array of that shape and dtype), else a new zeroed one (numpy's zeros come from calloc:
-/// fresh pages, no memset).
-pub fn output<'py, T: numpy::Element>(
+/// numpy array of that shape and dtype), else a new one whose memory may be a freed result's
+/// ([`crate::pool`]; the caller writes every element).
+pub fn output<'py, T: crate::pool::Pooled>(
     py: Python<'py>,
     out: Option<&Bound<'py, PyAny>>,
     shape: &[usize],
 ) -> PyResult<Bound<'py, numpy::PyArrayDyn<T>>> {
-    let Some(out) = out else { return Ok(numpy::PyArrayDyn::<T>::zeros(py, shape.to_vec(), false)) };
+    let Some(out) = out else { return crate::pool::array::<T>(py, shape) };
     let want = format!(
         "a writeable C-contiguous {} array of shape {}",
         std::any::type_name::<T>().replace("f32", "float32").replace("f64", "float64"),

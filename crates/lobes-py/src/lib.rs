@@ -6,6 +6,7 @@
 mod arrays;
 mod fit;
 mod material;
+mod pool;
 mod render;
 
 use material::{PyMaterial, material_arg, to_python};

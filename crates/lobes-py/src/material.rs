@@ -269,7 +269,7 @@ impl PyMaterial {
         let m = &self.material;
         let (x, y) = ((Numbers::of(&a.table), a.stride), (Numbers::of(&c.table), c.stride));
         /// Evaluates into `out` (or a new array) of element type `O` without the GIL.
-        fn eval_into<'py, O: numpy::Element + From<f32> + Copy + Send>(
+        fn eval_into<'py, O: crate::pool::Pooled + From<f32>>(
             py: Python<'py>,
             out: Option<&Bound<'py, PyAny>>,
             shape: &[usize],

@@ -1,5 +1,6 @@
 """Material.eval and .pdf: shapes, broadcasting, dtypes, errors, the GIL, threads."""
 
+import pickle
 import threading
 
 import numpy as np
@@ -130,3 +131,28 @@ def test_out_receives_the_result():
         M.eval(wi, wo, out=np.empty((99, 3), np.float32))
     with pytest.raises(ValueError, match="out must be"):
         M.eval(wi, wo, out=np.empty((3, 100), np.float32).T)
+
+
+def test_a_freed_result_lends_its_memory_to_the_next_one_of_a_like_size():
+    # Results of 1 MiB or more are backed by buffers that a freed result hands on (lobes-py's
+    # pool.rs); each new result still holds exactly its own values.
+    n = 1 << 19
+    wi, wo = hemisphere(n, 16).astype(np.float32), hemisphere(n, 17).astype(np.float32)
+    first = M.eval(wi, wo)
+    address, want = first.ctypes.data, first.copy()
+    assert first.flags.writeable and first.flags.c_contiguous and first.flags.owndata is False
+    del first
+    again = M.eval(wi, wo)
+    assert again.ctypes.data == address and np.array_equal(again, want)
+    other = M.eval(wo, wi)
+    assert other.ctypes.data != address, "a live result's memory is not lent out"
+    assert np.array_equal(again, want), "writing a second result left the first alone"
+    del again
+    small = M.eval(wi[: n // 4], wo[: n // 4])
+    assert small.ctypes.data != address, "a result a quarter the size takes a buffer of its own"
+    assert np.array_equal(small, want[: n // 4])
+    f64 = M.eval(wi.astype(np.float64), wo.astype(np.float64))
+    assert np.array_equal(f64.astype(np.float32), want)
+    pickled = pickle.loads(pickle.dumps(f64))
+    del f64
+    assert np.array_equal(pickled.astype(np.float32), want)
