@@ -16,6 +16,7 @@ use crate::models::measured::Measured;
 use crate::models::ward::{Ward, WardVariant};
 use glam::Vec3;
 use rayon::prelude::*;
+use std::ops::Range;
 
 /// Pairs per parallel task: large enough to amortise scheduling, small enough to balance.
 const CHUNK: usize = 16 * 1024;
@@ -220,28 +221,29 @@ where
         .map(|(c, o)| {
             let values = values as *const u8;
             let (base, len) = (c * ROW_BLOCK, o.len() / 3);
+            let next = ROW_BLOCK.min(n - base - len);
+            let ahead = [
+                wi.span(base + len, next),
+                wo.span(base + len, next),
+                (values.wrapping_add(3 * (base + len) * size_of::<O>()), 3 * next * size_of::<O>()),
+            ];
+            // Float32 rows of three, to float32 values: evaluated where they lie, unless a row
+            // is not unit length (the block is then redone below, which normalises or refuses it).
+            if let (Some(i), Some(w), Some(out)) = (wi.f32_rows(base, len), wo.f32_rows(base, len), O::as_f32_rows(o))
+                && in_slices(len, ahead, |r| {
+                    eval_chunk(m, RowPairs { wi: &i[r.clone()], wo: &w[r.clone()], out: &mut out[r] }, cosine)
+                })
+            {
+                return Ok(());
+            }
             STAGE.with_borrow_mut(|[a, b, f]| {
                 for s in [&mut *a, &mut *b, &mut *f] {
                     s.resize(len);
                 }
                 first(stage_rows(&wi, 0, base, a), stage_rows(&wo, 1, base, b))?;
-                // The block in slices, with the next block's rows fetched a slice at a time
-                // alongside: they arrive from memory while this block is evaluated (all at once,
-                // the requests would queue up and stall the evaluation instead).
-                let next = ROW_BLOCK.min(n - base - len);
-                let ahead = [
-                    wi.span(base + len, next),
-                    wo.span(base + len, next),
-                    (values.wrapping_add(3 * (base + len) * size_of::<O>()), 3 * next * size_of::<O>()),
-                ];
-                let slice = len.div_ceil(PREFETCH_SLICES).max(1);
-                for (k, start) in (0..len).step_by(slice).enumerate() {
-                    let r = start..(start + slice).min(len);
-                    eval_chunk(m, a.part(r.clone()), b.part(r.clone()), f.part_mut(r), cosine);
-                    for (start, bytes) in ahead {
-                        prefetch_part(start, bytes, k);
-                    }
-                }
+                in_slices(len, ahead, |r| {
+                    eval_chunk(m, SoaPairs { wi: a.part(r.clone()), wo: b.part(r.clone()), out: f.part_mut(r) }, cosine)
+                });
                 O::write_rows(f.view(), o);
                 Ok(())
             })
@@ -251,6 +253,22 @@ where
 
 /// Slices of an [`eval_rows`] block, each followed by a prefetch of its share of the next block.
 const PREFETCH_SLICES: usize = 8;
+
+/// `eval` on the slices of an [`eval_rows`] block of `len` rows, each followed by a prefetch of
+/// its share of `ahead` (the next block's rows and values): they arrive from memory while this
+/// block is evaluated (all at once, the requests would queue up and stall the evaluation
+/// instead). Returns whether every call returned true.
+fn in_slices(len: usize, ahead: [(*const u8, usize); 3], mut eval: impl FnMut(Range<usize>) -> bool) -> bool {
+    let slice = len.div_ceil(PREFETCH_SLICES).max(1);
+    let mut all = true;
+    for (k, start) in (0..len).step_by(slice).enumerate() {
+        all &= eval(start..(start + slice).min(len));
+        for (start, bytes) in ahead {
+            prefetch_part(start, bytes, k);
+        }
+    }
+    all
+}
 
 /// Asks the CPU to bring share `k` (of [`PREFETCH_SLICES`]) of the `bytes` bytes from `start`
 /// into its L2 cache: a hint, which reads nothing the program sees (so `start` need not point
@@ -264,6 +282,15 @@ fn prefetch_part(start: *const u8, bytes: usize, k: usize) {
             // SAFETY: SSE is part of every x86-64 CPU, and a prefetch is no memory access.
             unsafe { _mm_prefetch::<_MM_HINT_T1>(start.wrapping_add(line) as *const i8) };
         }
+    }
+}
+
+impl<'a, T: RowNumber> Rows<'a, T> {
+    /// Rows `base..base + len` as float32 rows of three, when the table is float32 with rows back
+    /// to back.
+    fn f32_rows(&self, base: usize, len: usize) -> Option<&'a [[f32; 3]]> {
+        let data = T::as_f32(self.data).filter(|_| self.stride == 3)?;
+        Some(data[3 * base + self.offset..][..3 * len].as_chunks().0)
     }
 }
 
@@ -281,6 +308,13 @@ impl<T> Rows<'_, T> {
 /// 6.8e-7 < [`UNIT_LEN2_TOLERANCE`] of 1: [`unit_direction`] takes it as given too.
 const F32_UNIT_LEN2: f32 = 5e-7;
 
+/// Whether a float32 row is unit length to within [`F32_UNIT_LEN2`], its squared length summed
+/// in f32 (false for NaN and infinities).
+#[inline(always)]
+fn is_unit_f32(v: [f32; 3]) -> bool {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2] - 1.0).abs() < F32_UNIT_LEN2
+}
+
 /// Rows into components; returns whether every row is unit length to within [`F32_UNIT_LEN2`]
 /// (false for NaN and infinities). One pass that vectorises: the shortcut of [`eval_rows`] for
 /// float32 input, which is nearly always unit length.
@@ -292,8 +326,7 @@ fn split_unit(rows: &[[f32; 3]], d: SoaMut) -> bool {
         let mut off = 0u32;
         for (j, v) in rows.iter().enumerate() {
             (x[j], y[j], z[j]) = (v[0], v[1], v[2]);
-            let len2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-            off |= !((len2 - 1.0).abs() < F32_UNIT_LEN2) as u32;
+            off |= !is_unit_f32(*v) as u32;
         }
         off == 0
     })
@@ -381,9 +414,14 @@ pub trait RowNumber: Copy + Into<f64> + Sync {
 pub trait ValueNumber: Copy + Send {
     /// Components `f` into interleaved RGB rows `out`.
     fn write_rows(f: Soa, out: &mut [Self]);
+    /// `out` as rows of three float32s, when it is float32.
+    fn as_f32_rows(out: &mut [Self]) -> Option<&mut [[f32; 3]]>;
 }
 
 impl ValueNumber for f32 {
+    fn as_f32_rows(out: &mut [f32]) -> Option<&mut [[f32; 3]]> {
+        Some(out.as_chunks_mut().0)
+    }
     fn write_rows(f: Soa, out: &mut [f32]) {
         simd_versions!(f32_values(f: Soa, out: &mut [f32]) -> () {
             let rows: &mut [[f32; 3]] = out.as_chunks_mut().0;
@@ -397,6 +435,9 @@ impl ValueNumber for f32 {
 }
 
 impl ValueNumber for f64 {
+    fn as_f32_rows(_: &mut [f64]) -> Option<&mut [[f32; 3]]> {
+        None
+    }
     fn write_rows(f: Soa, out: &mut [f64]) {
         for (k, rgb) in out.chunks_exact_mut(3).enumerate() {
             rgb.copy_from_slice(&[f.x[k].into(), f.y[k].into(), f.z[k].into()]);
@@ -479,10 +520,117 @@ fn normalise(x: &[f64], y: &[f64], z: &[f64], out: SoaMut) -> bool {
     })
 }
 
-impl Soa<'_> {
+impl<'a> Soa<'a> {
     fn len(&self) -> usize {
         self.x.len()
     }
+    fn slice(&self, r: Range<usize>) -> Soa<'a> {
+        Soa { x: &self.x[r.clone()], y: &self.y[r.clone()], z: &self.z[r] }
+    }
+}
+
+/// The pairs one pass of a kernel reads and the values it writes: components ([`SoaPairs`],
+/// what [`eval_batch`] takes) or interleaved float32 rows ([`RowPairs`], an (N, 3) table, which
+/// [`eval_rows`] evaluates where it lies instead of copying it into components and back). The
+/// model code above the kernels ([`eval_chunk`] and the [`PairOp`]s) is the same for both.
+trait Pairs {
+    /// A range of the same pairs, borrowed.
+    type Part<'b>: Pairs
+    where
+        Self: 'b;
+    fn len(&self) -> usize;
+    fn part(&mut self, r: Range<usize>) -> Self::Part<'_>;
+    /// One pass of `p` over every pair ([`kernel`]), at the CPU's SIMD level. Returns false when
+    /// an input row was not unit length (within [`F32_UNIT_LEN2`]); components are taken as
+    /// given, so for them it is always true.
+    fn run<P: PairOp>(self, p: P, cosine: bool) -> bool;
+}
+
+/// Directions and values as components.
+struct SoaPairs<'a> {
+    wi: Soa<'a>,
+    wo: Soa<'a>,
+    out: SoaMut<'a>,
+}
+
+impl Pairs for SoaPairs<'_> {
+    type Part<'b>
+        = SoaPairs<'b>
+    where
+        Self: 'b;
+    fn len(&self) -> usize {
+        self.out.x.len()
+    }
+    fn part(&mut self, r: Range<usize>) -> SoaPairs<'_> {
+        let SoaMut { x, y, z } = &mut self.out;
+        let out = SoaMut { x: &mut x[r.clone()], y: &mut y[r.clone()], z: &mut z[r.clone()] };
+        SoaPairs { wi: self.wi.slice(r.clone()), wo: self.wo.slice(r), out }
+    }
+    fn run<P: PairOp>(self, p: P, cosine: bool) -> bool {
+        dispatch(p, self.wi, self.wo, self.out, cosine);
+        true
+    }
+}
+
+/// Directions and values as rows of three float32s.
+struct RowPairs<'a> {
+    wi: &'a [[f32; 3]],
+    wo: &'a [[f32; 3]],
+    out: &'a mut [[f32; 3]],
+}
+
+impl Pairs for RowPairs<'_> {
+    type Part<'b>
+        = RowPairs<'b>
+    where
+        Self: 'b;
+    fn len(&self) -> usize {
+        self.out.len()
+    }
+    fn part(&mut self, r: Range<usize>) -> RowPairs<'_> {
+        RowPairs { wi: &self.wi[r.clone()], wo: &self.wo[r.clone()], out: &mut self.out[r] }
+    }
+    fn run<P: PairOp>(self, p: P, cosine: bool) -> bool {
+        let RowPairs { wi, wo, out } = self;
+        #[cfg(target_arch = "x86_64")]
+        {
+            #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2,fma,bmi2")]
+            fn avx512<P: PairOp>(p: P, wi: &[[f32; 3]], wo: &[[f32; 3]], out: &mut [[f32; 3]], cosine: bool) -> bool {
+                row_kernel(p, wi, wo, out, cosine)
+            }
+            #[target_feature(enable = "avx2,fma")]
+            fn avx2<P: PairOp>(p: P, wi: &[[f32; 3]], wo: &[[f32; 3]], out: &mut [[f32; 3]], cosine: bool) -> bool {
+                row_kernel(p, wi, wo, out, cosine)
+            }
+            match simd_level() {
+                // SAFETY: the CPU supports the features these functions were compiled for.
+                SimdLevel::Avx512 => return unsafe { avx512(p, wi, wo, out, cosine) },
+                SimdLevel::Avx2 => return unsafe { avx2(p, wi, wo, out, cosine) },
+                SimdLevel::Baseline => {}
+            }
+        }
+        row_kernel(p, wi, wo, out, cosine)
+    }
+}
+
+/// [`kernel`] over rows, checking as it goes that every input row is unit length (the check
+/// [`split_unit`] makes; an integer OR of the failures, so that the loop vectorises).
+#[inline(always)]
+fn row_kernel<P: PairOp>(p: P, wi: &[[f32; 3]], wo: &[[f32; 3]], out: &mut [[f32; 3]], cosine: bool) -> bool {
+    let n = out.len();
+    let (wi, wo) = (&wi[..n], &wo[..n]);
+    let mut off = 0u32;
+    for k in 0..n {
+        off |= !(is_unit_f32(wi[k]) & is_unit_f32(wo[k])) as u32;
+        let (i, o) = (Vec3::from(wi[k]), Vec3::from(wo[k]));
+        let prev = if P::READS_PREV { Vec3::from(out[k]) } else { Vec3::ZERO };
+        let mut f = p.apply(i, o, prev);
+        if cosine {
+            f *= i.z.max(0.0);
+        }
+        out[k] = f.to_array();
+    }
+    off == 0
 }
 
 /// Evaluates `m` on every pair (`wi[k]`, `wo[k]`) into `out[k]`: f, or f max(0, wi.z) with
@@ -502,9 +650,8 @@ pub fn eval_batch(m: &Material, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
     out.x.par_chunks_mut(CHUNK).zip(out.y.par_chunks_mut(CHUNK)).zip(out.z.par_chunks_mut(CHUNK)).enumerate().for_each(
         |(c, ((ox, oy), oz))| {
             let r = c * CHUNK..(c * CHUNK + ox.len());
-            let wi = Soa { x: &wi.x[r.clone()], y: &wi.y[r.clone()], z: &wi.z[r.clone()] };
-            let wo = Soa { x: &wo.x[r.clone()], y: &wo.y[r.clone()], z: &wo.z[r] };
-            eval_chunk(m, wi, wo, SoaMut { x: ox, y: oy, z: oz }, cosine);
+            let (wi, wo) = (wi.slice(r.clone()), wo.slice(r));
+            eval_chunk(m, SoaPairs { wi, wo, out: SoaMut { x: ox, y: oy, z: oz } }, cosine);
         },
     );
 }
@@ -586,49 +733,47 @@ impl<const V: u8> PairOp for FixedWard<V> {
     }
 }
 
-fn ct_chunk(m: &CookTorrance, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
+fn ct_chunk<B: Pairs>(m: &CookTorrance, b: B, cosine: bool) -> bool {
     match m.distribution {
-        Distribution::Ggx => ct_shadowing::<0>(m, wi, wo, out, cosine),
-        Distribution::Beckmann => ct_shadowing::<1>(m, wi, wo, out, cosine),
+        Distribution::Ggx => ct_shadowing::<0, B>(m, b, cosine),
+        Distribution::Beckmann => ct_shadowing::<1, B>(m, b, cosine),
     }
 }
 
-fn ct_shadowing<const D: u8>(m: &CookTorrance, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
+fn ct_shadowing<const D: u8, B: Pairs>(m: &CookTorrance, b: B, cosine: bool) -> bool {
     match m.shadowing {
-        Shadowing::SmithSeparable => ct_fresnel::<D, 0>(m, wi, wo, out, cosine),
-        Shadowing::SmithCorrelated => ct_fresnel::<D, 1>(m, wi, wo, out, cosine),
-        Shadowing::VCavity => ct_fresnel::<D, 2>(m, wi, wo, out, cosine),
+        Shadowing::SmithSeparable => ct_fresnel::<D, 0, B>(m, b, cosine),
+        Shadowing::SmithCorrelated => ct_fresnel::<D, 1, B>(m, b, cosine),
+        Shadowing::VCavity => ct_fresnel::<D, 2, B>(m, b, cosine),
     }
 }
 
-fn ct_fresnel<const D: u8, const S: u8>(m: &CookTorrance, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
+fn ct_fresnel<const D: u8, const S: u8, B: Pairs>(m: &CookTorrance, b: B, cosine: bool) -> bool {
     match m.fresnel {
-        Fresnel::None => dispatch(FixedCt::<D, S, 0>(*m), wi, wo, out, cosine),
-        Fresnel::Schlick => dispatch(FixedCt::<D, S, 1>(*m), wi, wo, out, cosine),
-        Fresnel::Conductor => dispatch(FixedCt::<D, S, 2>(*m), wi, wo, out, cosine),
+        Fresnel::None => b.run(FixedCt::<D, S, 0>(*m), cosine),
+        Fresnel::Schlick => b.run(FixedCt::<D, S, 1>(*m), cosine),
+        Fresnel::Conductor => b.run(FixedCt::<D, S, 2>(*m), cosine),
     }
 }
 
 /// Lafortune, one pass per lobe over the chunk: a loop over the lobes inside the loop over pairs
 /// would not vectorise. The passes add the terms in the same order as [`Bsdf::eval`], so the
 /// results are identical.
-fn lafortune_chunk(m: &Lafortune, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
-    let last = m.lobes.len() - 1;
-    let SoaMut { x, y, z } = out;
+fn lafortune_chunk<B: Pairs>(m: &Lafortune, mut b: B, cosine: bool) -> bool {
+    let (last, n) = (m.lobes.len() - 1, b.len());
+    let mut unit = true;
     // The passes run block by block, so that a block's directions and values stay in the L1/L2
     // cache from one lobe's pass to the next instead of streaming the whole chunk from memory
     // once per lobe.
-    for (b, ((x, y), z)) in
-        x.chunks_mut(LOBE_BLOCK).zip(y.chunks_mut(LOBE_BLOCK)).zip(z.chunks_mut(LOBE_BLOCK)).enumerate()
-    {
-        let r = b * LOBE_BLOCK..b * LOBE_BLOCK + x.len();
-        let wi = Soa { x: &wi.x[r.clone()], y: &wi.y[r.clone()], z: &wi.z[r.clone()] };
-        let wo = Soa { x: &wo.x[r.clone()], y: &wo.y[r.clone()], z: &wo.z[r] };
-        dispatch(Plain(Lambert { albedo: m.diffuse }), wi, wo, SoaMut { x: &mut *x, y: &mut *y, z: &mut *z }, false);
+    for start in (0..n).step_by(LOBE_BLOCK) {
+        let mut block = b.part(start..(start + LOBE_BLOCK).min(n));
+        let len = block.len();
+        unit &= block.part(0..len).run(Plain(Lambert { albedo: m.diffuse }), false);
         for (k, lobe) in m.lobes.iter().enumerate() {
-            dispatch(AddLobe(*lobe), wi, wo, SoaMut { x: &mut *x, y: &mut *y, z: &mut *z }, cosine && k == last);
+            unit &= block.part(0..len).run(AddLobe(*lobe), cosine && k == last);
         }
     }
+    unit
 }
 
 /// Pairs per block of the Lafortune passes: 1024 pairs of directions and values are 36 KiB.
@@ -650,27 +795,29 @@ impl PairOp for AddLobe {
 }
 
 /// One chunk: picks the model's monomorphic loop.
-fn eval_chunk(m: &Material, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
+/// One chunk of pairs: the model's passes over it. Returns [`Pairs::run`]'s verdict on the rows
+/// (for every pass).
+fn eval_chunk<B: Pairs>(m: &Material, mut b: B, cosine: bool) -> bool {
     match m {
-        Material::Lambert(b) => dispatch(Plain(*b), wi, wo, out, cosine),
-        Material::Phong(b) => dispatch(Plain(*b), wi, wo, out, cosine),
-        Material::BlinnPhong(b) => dispatch(Plain(*b), wi, wo, out, cosine),
-        Material::Lafortune(b) => lafortune_chunk(b, wi, wo, out, cosine),
-        Material::Banks(b) => dispatch(Plain(*b), wi, wo, out, cosine),
-        Material::Ward(b) => match b.variant {
-            WardVariant::Ward => dispatch(FixedWard::<0>(*b), wi, wo, out, cosine),
-            WardVariant::Duer => dispatch(FixedWard::<1>(*b), wi, wo, out, cosine),
-            WardVariant::Balanced => dispatch(FixedWard::<2>(*b), wi, wo, out, cosine),
+        Material::Lambert(m) => b.run(Plain(*m), cosine),
+        Material::Phong(m) => b.run(Plain(*m), cosine),
+        Material::BlinnPhong(m) => b.run(Plain(*m), cosine),
+        Material::Lafortune(m) => lafortune_chunk(m, b, cosine),
+        Material::Banks(m) => b.run(Plain(*m), cosine),
+        Material::Ward(m) => match m.variant {
+            WardVariant::Ward => b.run(FixedWard::<0>(*m), cosine),
+            WardVariant::Duer => b.run(FixedWard::<1>(*m), cosine),
+            WardVariant::Balanced => b.run(FixedWard::<2>(*m), cosine),
         },
-        Material::CookTorrance(b) => ct_chunk(b, wi, wo, out, cosine),
-        Material::AshikhminShirley(b) => dispatch(Plain(*b), wi, wo, out, cosine),
-        Material::KajiyaKay(b) => dispatch(Plain(*b), wi, wo, out, cosine),
-        Material::Measured(b) => dispatch(Tabulated(b), wi, wo, out, cosine),
-        Material::Fakefur(b) => {
+        Material::CookTorrance(m) => ct_chunk(m, b, cosine),
+        Material::AshikhminShirley(m) => b.run(Plain(*m), cosine),
+        Material::KajiyaKay(m) => b.run(Plain(*m), cosine),
+        Material::Measured(m) => b.run(Tabulated(m), cosine),
+        Material::Fakefur(m) => {
             // Two passes over the chunk: the skin's own loop, then the hair layer over it.
-            let SoaMut { x, y, z } = out;
-            eval_chunk(&b.skin, wi, wo, SoaMut { x: &mut *x, y: &mut *y, z: &mut *z }, false);
-            dispatch(HairOverSkin(b.hair), wi, wo, SoaMut { x, y, z }, cosine)
+            let n = b.len();
+            let skin = eval_chunk(&m.skin, b.part(0..n), false);
+            b.run(HairOverSkin(m.hair), cosine) & skin
         }
     }
 }
@@ -742,6 +889,7 @@ pub fn simd_level() -> SimdLevel {
     SimdLevel::Baseline
 }
 
+/// One pass of [`kernel`] over components, at the CPU's widest SIMD level.
 fn dispatch<P: PairOp>(b: P, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
     #[cfg(target_arch = "x86_64")]
     match simd_level() {
@@ -895,6 +1043,16 @@ mod tests {
         let (a, b) = (Rows { data: &wi64[..], stride: 3, offset: 0 }, Rows { data: &wo32[..], stride: 3, offset: 0 });
         eval_rows(&m, a, b, true, &mut packed).unwrap();
         assert!((0..n).all(|k| packed[3 * k..3 * k + 3] == [want.x[k], want.y[k], want.z[k]]));
+        // Float32 tables evaluated where they lie, with one row of twice unit length: its block
+        // is redone, normalising the row.
+        let wi32: Vec<f32> = (0..n).flat_map(|k| [wi.x[k], wi.y[k], wi.z[k]]).collect();
+        let mut long = wo32.clone();
+        long[3 * 9..3 * 9 + 3].iter_mut().for_each(|c| *c *= 2.0);
+        let f32_rows = |data| Rows { data, stride: 3, offset: 0 };
+        eval_rows(&m, f32_rows(&wi32[..]), f32_rows(&long[..]), true, &mut packed).unwrap();
+        let row9 = unit_direction(long[27..30].iter().map(|&c| c as f64).collect::<Vec<_>>().try_into().unwrap());
+        assert_eq!(packed[27..30], (m.eval(wi.get(9), row9.unwrap()) * wi.z[9]).to_array());
+        assert!((0..n).filter(|&k| k != 9).all(|k| packed[3 * k..3 * k + 3] == [want.x[k], want.y[k], want.z[k]]));
         // One direction for every row: stride 0.
         let one = [0.0f32, 0.0, 1.0];
         let mut single = vec![0f32; 3 * n];
