@@ -79,6 +79,32 @@ vec3 lobes_normalize(vec3 v) {
 // lobes_log2, lobes_exp2 and lobes_pow the driver's log2, exp2 and pow: faster (SwiftShader, the
 // driver's exp2 and log2 against these: fake fur from 27 to 29 frames/s), to the driver's
 // precision rather than the CPU's (the explorer's browser tests state the difference).
+// x as 2^e m with m in [sqrt(1/2), sqrt(2)), returned as (e, m), for finite x > 0: lobes_log2's
+// range reduction (math.rs log2_reduce).
+vec2 lobes_log2_reduce(float x) {
+    // Subnormal inputs would decode with the wrong exponent: scale them up by 2^23 first.
+    bool sub = x < LOBES_MIN_POSITIVE;
+    float xs = sub ? x * 8388608.0 : x;
+    uint bits = floatBitsToUint(xs);
+    int e = int((bits >> 23u) & 0xffu) - 127;
+    float m = uintBitsToFloat((bits & 0x007fffffu) | 0x3f800000u);
+    // Centre the mantissa on 1 so the series argument of lobes_log2_atanh stays small.
+    if (m > LOBES_SQRT_2) {
+        m *= 0.5;
+        e += 1;
+    }
+    return vec2(float(e) - (sub ? 23.0 : 0.0), m);
+}
+
+// log2(2^e m) given s = (m - 1) / (m + 1), |s| <= 0.1716: ln(m) = 2 atanh(s), five odd terms of
+// its series, which leave < 1e-9 (math.rs log2_atanh). The coefficients are the f32 values of
+// 1/3, 1/5, 1/7 and 1/9.
+float lobes_log2_atanh(float e, float s) {
+    float s2 = s * s;
+    float series = 1.0 + s2 * (0.333333343 + s2 * (0.200000003 + s2 * (0.142857149 + s2 * 0.111111112)));
+    return 2.0 * s * series * LOBES_LOG2_E + e;
+}
+
 float lobes_log2(float x) {
 #ifdef LOBES_NATIVE_MATH
     float r = log2(x);
@@ -86,24 +112,8 @@ float lobes_log2(float x) {
     r = x < 0.0 ? lobes_nan() : r;
     return x == 0.0 ? -lobes_infinity() : r;
 #else
-    // Subnormal inputs would decode with the wrong exponent: scale them up by 2^23 first.
-    bool sub = x < LOBES_MIN_POSITIVE;
-    float xs = sub ? x * 8388608.0 : x;
-    uint bits = floatBitsToUint(xs);
-    int e = int((bits >> 23u) & 0xffu) - 127;
-    float m = uintBitsToFloat((bits & 0x007fffffu) | 0x3f800000u);
-    // Centre the mantissa on 1 (range [sqrt(1/2), sqrt(2))) so the series argument stays small.
-    if (m > LOBES_SQRT_2) {
-        m *= 0.5;
-        e += 1;
-    }
-    // ln(m) = 2 atanh(s) with s = (m - 1) / (m + 1), |s| <= 0.1716; five odd terms leave < 1e-9.
-    // The coefficients are the f32 values of 1/3, 1/5, 1/7 and 1/9.
-    float s = (m - 1.0) / (m + 1.0);
-    float s2 = s * s;
-    float series = 1.0 + s2 * (0.333333343 + s2 * (0.200000003 + s2 * (0.142857149 + s2 * 0.111111112)));
-    float ln_m = 2.0 * s * series;
-    float r = ln_m * LOBES_LOG2_E + float(e) - (sub ? 23.0 : 0.0);
+    vec2 em = lobes_log2_reduce(x);
+    float r = lobes_log2_atanh(em.x, (em.y - 1.0) / (em.y + 1.0));
     // The special cases as selects, in reverse order of precedence (see lobes_pow).
     r = lobes_is_inf(x) ? lobes_infinity() : r;
     r = lobes_is_nan(x) || x < 0.0 ? lobes_nan() : r;
@@ -175,34 +185,22 @@ vec3 lobes_pow3(vec3 x, vec3 y) {
 #endif
 }
 
-// ln(1 - d) for |d| < 1/8 (math.rs ln_1m_small): -(d + d^2/2 + ... + d^9/9), truncation below
-// 1e-9 of the value; formed without 1 - d, whose rounding it avoids (a correction through
-// (1 - d) - 1 would rely on the compiler leaving that expression alone). The coefficients are the
-// float values of 1/9, 1/8, ..., 1/2.
-float lobes_ln_1m_small(float d) {
-    float p = 0.111111112;
-    p = p * d + 0.125;
-    p = p * d + 0.142857149;
-    p = p * d + 0.166666672;
-    p = p * d + 0.200000003;
-    p = p * d + 0.25;
-    p = p * d + 0.333333343;
-    p = p * d + 0.5;
-    p = p * d + 1.0;
-    return -d * p;
-}
-
-// c^y for a cosine c clamped at 0, given also as d = 1 - c computed on its own (math.rs pow_cos):
-// for |d| < 1/8 the logarithm is lobes_ln_1m_small(d), where c itself rounds to float's spacing
-// below 1 and y magnifies that (0.06 at y = 1e6); lobes_log2(c) otherwise. 0^0 = 1 and 0^y = 0
-// for y > 0, as lobes_pow.
+// c^y for a finite cosine c clamped at 0, given also as d = 1 - c computed on its own (math.rs
+// pow_cos): for |d| < 1/8, where c itself rounds to float's spacing below 1 and y magnifies that
+// (0.06 at y = 1e6), the logarithm's series argument (c - 1) / (c + 1) is -d / (2 - d), with
+// exponent 0; otherwise it comes from c's mantissa, as in lobes_log2. One series for both. 0^0 = 1
+// and 0^y = 0 for y > 0, as lobes_pow.
 float lobes_pow_cos(float c, float d, float y) {
 #ifdef LOBES_NATIVE_MATH
     return lobes_pow(max(c, 0.0), y);
 #else
     bool near_one = abs(d) < 0.125;
-    float l = near_one ? lobes_ln_1m_small(d) * LOBES_LOG2_E : lobes_log2(c);
-    float r = lobes_exp2(y * l);
+    vec2 em = lobes_log2_reduce(c);
+    float num = near_one ? -d : em.y - 1.0;
+    float den = near_one ? 2.0 - d : em.y + 1.0;
+    float r = lobes_exp2(y * lobes_log2_atanh(near_one ? 0.0 : em.x, num / den));
+    // The special cases as selects, in reverse order of precedence (see lobes_pow).
+    r = !near_one && lobes_is_nan(c) ? lobes_nan() : r;
     r = !near_one && c <= 0.0 ? 0.0 : r;
     return y == 0.0 ? 1.0 : r;
 #endif

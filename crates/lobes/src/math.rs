@@ -17,24 +17,8 @@ use std::f32::consts::{LN_2, LOG2_E, SQRT_2};
 /// log2(x) for finite x > 0; returns -inf for x = 0 and NaN for x < 0, like `f32::log2`.
 #[inline(always)]
 pub fn log2(x: f32) -> f32 {
-    // Subnormal inputs would decode with the wrong exponent: scale them up by 2^23 first.
-    let sub = x < f32::MIN_POSITIVE;
-    let xs = if sub { x * 8_388_608.0 } else { x };
-    let bits = xs.to_bits();
-    let mut e = ((bits >> 23) & 0xff) as i32 - 127;
-    let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
-    // Centre the mantissa on 1 (range [sqrt(1/2), sqrt(2))) so the series argument stays small.
-    let big = m > SQRT_2;
-    if big {
-        m *= 0.5;
-        e += 1;
-    }
-    // ln(m) = 2 atanh(s) with s = (m - 1) / (m + 1), |s| <= 0.1716; five odd terms leave < 1e-9.
-    let s = (m - 1.0) / (m + 1.0);
-    let s2 = s * s;
-    let series = 1.0 + s2 * (1.0 / 3.0 + s2 * (1.0 / 5.0 + s2 * (1.0 / 7.0 + s2 * (1.0 / 9.0))));
-    let ln_m = 2.0 * s * series;
-    let r = ln_m * LOG2_E + e as f32 - if sub { 23.0 } else { 0.0 };
+    let (e, m) = log2_reduce(x);
+    let r = log2_atanh(e, (m - 1.0) / (m + 1.0));
     if x == 0.0 {
         f32::NEG_INFINITY
     } else if x.is_nan() || x < 0.0 {
@@ -44,6 +28,33 @@ pub fn log2(x: f32) -> f32 {
     } else {
         r
     }
+}
+
+/// x as 2^e m with m in [sqrt(1/2), sqrt(2)), for finite x > 0: log2's range reduction.
+#[inline(always)]
+fn log2_reduce(x: f32) -> (f32, f32) {
+    // Subnormal inputs would decode with the wrong exponent: scale them up by 2^23 first.
+    let sub = x < f32::MIN_POSITIVE;
+    let xs = if sub { x * 8_388_608.0 } else { x };
+    let bits = xs.to_bits();
+    let mut e = ((bits >> 23) & 0xff) as i32 - 127;
+    let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
+    // Centre the mantissa on 1 so the series argument of [`log2_atanh`] stays small.
+    let big = m > SQRT_2;
+    if big {
+        m *= 0.5;
+        e += 1;
+    }
+    (e as f32 - if sub { 23.0 } else { 0.0 }, m)
+}
+
+/// log2(2^e m) given s = (m - 1) / (m + 1), |s| <= 0.1716: ln(m) = 2 atanh(s), five odd terms of
+/// its series, which leave < 1e-9.
+#[inline(always)]
+fn log2_atanh(e: f32, s: f32) -> f32 {
+    let s2 = s * s;
+    let series = 1.0 + s2 * (1.0 / 3.0 + s2 * (1.0 / 5.0 + s2 * (1.0 / 7.0 + s2 * (1.0 / 9.0))));
+    2.0 * s * series * LOG2_E + e
 }
 
 /// 2^x. Results below the smallest normal `f32` flush to 0 (they only ever weight a lobe tail).
@@ -103,16 +114,6 @@ pub fn pow(x: f32, y: f32) -> f32 {
     }
 }
 
-/// ln(1 - d) for |d| < 1/8: -(d + d^2/2 + ... + d^9/9), whose truncation is below 1e-9 of the
-/// value, formed without 1 - d (whose rounding is what it avoids). Multiplications and additions
-/// only, the GLSL library's `lobes_ln_1m_small` operation for operation: the usual correction
-/// through (1 - d) - 1 would rely on shader compilers leaving that expression alone, and they fold
-/// it (docs/glsl.md).
-#[inline(always)]
-fn ln_1m_small(d: f32) -> f32 {
-    -d * horner(d, [1.0, 1.0 / 2.0, 1.0 / 3.0, 1.0 / 4.0, 1.0 / 5.0, 1.0 / 6.0, 1.0 / 7.0, 1.0 / 8.0, 1.0 / 9.0])
-}
-
 /// c[0] + x (c[1] + x (c[2] + ...)), by Horner's rule from the last coefficient: the same
 /// operations, in the same order, as the GLSL library's written-out `p = p * x + c` chains.
 #[inline(always)]
@@ -124,21 +125,28 @@ fn horner<const N: usize>(x: f32, c: [f32; N]) -> f32 {
 /// (as [`pow`]): a cosine lobe `max(0, c)^y`, given c also as `d = 1 - c` computed on its own.
 /// Near the lobe's peak c rounds to f32's spacing below 1 (6e-8), which y magnifies y-fold (0.06
 /// at y = 10^6), while d computed from the components that make it up keeps its relative
-/// precision; near c = 0 it is the other way round. So for |d| < 1/8 the logarithm is
-/// ln(1 - d) by [`ln_1m_small`], and log2(c) otherwise: there c <= 7/8, so c^y is above 1e-6 of
-/// a unit peak only for y < 105, and c's own rounding costs it at most 1.3e-5. (d < 0 is a base
-/// above 1: a Lafortune lobe with |C| > 1.)
+/// precision; near c = 0 it is the other way round. So for |d| < 1/8 the logarithm is taken
+/// from d, and from c otherwise: there c <= 7/8, so c^y is above 1e-6 of a unit peak only for
+/// y < 105, and c's own rounding costs it at most 1.3e-5. (d < 0 is a base above 1: a Lafortune
+/// lobe with |C| > 1.) Both are one series, [`log2_atanh`]: near the peak c = 1 - d lies in
+/// (7/8, 9/8), inside log2's mantissa range with exponent 0, and its series argument
+/// (c - 1) / (c + 1) is -d / (2 - d), which keeps d's precision. The two arguments are selected
+/// before the one division, so that loops calling this vectorise with one logarithm, not two.
+/// For finite c.
 #[inline(always)]
 pub fn pow_cos(c: f32, d: f32, y: f32) -> f32 {
     let near_one = d.abs() < 0.125;
-    // Both logarithms are computed and one selected, like `pow`'s special cases, so that loops
-    // calling this vectorise.
-    let (near, far) = (ln_1m_small(d) * LOG2_E, log2(c));
-    let r = exp2(y * if near_one { near } else { far });
+    let (e, m) = log2_reduce(c);
+    let (num, den, e) = if near_one { (-d, 2.0 - d, 0.0) } else { (m - 1.0, m + 1.0, e) };
+    let r = exp2(y * log2_atanh(e, num / den));
     if y == 0.0 {
         1.0
-    } else if !near_one && c <= 0.0 {
+    } else if near_one {
+        r
+    } else if c <= 0.0 {
         0.0
+    } else if c.is_nan() {
+        f32::NAN
     } else {
         r
     }
