@@ -97,11 +97,12 @@ vec2 lobes_log2_reduce(float x) {
 }
 
 // log2(2^e m) given s = (m - 1) / (m + 1), |s| <= 0.1716: ln(m) = 2 atanh(s), five odd terms of
-// its series, which leave < 1e-9 (math.rs log2_atanh). The coefficients are the f32 values of
+// its series, which leave < 1e-9, by Estrin's scheme (math.rs log2_atanh). The coefficients are the f32 values of
 // 1/3, 1/5, 1/7 and 1/9.
 float lobes_log2_atanh(float e, float s) {
     float s2 = s * s;
-    float series = 1.0 + s2 * (0.333333343 + s2 * (0.200000003 + s2 * (0.142857149 + s2 * 0.111111112)));
+    float s4 = s2 * s2;
+    float series = (1.0 + s2 * 0.333333343) + s4 * ((0.200000003 + s2 * 0.142857149) + s4 * 0.111111112);
     return 2.0 * s * series * LOBES_LOG2_E + e;
 }
 
@@ -132,12 +133,13 @@ float lobes_exp2(float x) {
     float i = floor(xc + 0.5);
     // |f| <= ln(2) / 2
     float f = (xc - i) * LOBES_LN_2;
-    // Taylor series of e^f to degree 7 (truncation error below 6e-9 for |f| <= 0.347); the
-    // coefficients are the f32 values of 1/6, 1/24, 1/120, 1/720 and 1/5040.
-    float p = 1.0
-        + f * (1.0
-            + f * (0.5
-                + f * (0.166666672 + f * (0.0416666679 + f * (0.00833333377 + f * (0.00138888892 + f * 0.000198412701))))));
+    // Taylor series of e^f to degree 7 (truncation error below 6e-9 for |f| <= 0.347), by
+    // Estrin's scheme as math.rs exp2; the coefficients are the f32 values of 1/6, 1/24, 1/120,
+    // 1/720 and 1/5040.
+    float f2 = f * f;
+    float f4 = f * f * (f * f);
+    float p = (1.0 + f) + f2 * (0.5 + f * 0.166666672)
+        + f4 * ((0.0416666679 + f * 0.00833333377) + f2 * (0.00138888892 + f * 0.000198412701));
     int ii = int(i);
     // Split the scale in two factors so that i = 128 (p < 1 there) still yields a finite value.
     int half_ii = ii >> 1;

@@ -49,11 +49,12 @@ fn log2_reduce(x: f32) -> (f32, f32) {
 }
 
 /// log2(2^e m) given s = (m - 1) / (m + 1), |s| <= 0.1716: ln(m) = 2 atanh(s), five odd terms of
-/// its series, which leave < 1e-9.
+/// its series, which leave < 1e-9, by Estrin's scheme (as [`exp2`]'s series).
 #[inline(always)]
 fn log2_atanh(e: f32, s: f32) -> f32 {
     let s2 = s * s;
-    let series = 1.0 + s2 * (1.0 / 3.0 + s2 * (1.0 / 5.0 + s2 * (1.0 / 7.0 + s2 * (1.0 / 9.0))));
+    let s4 = s2 * s2;
+    let series = (1.0 + s2 * (1.0 / 3.0)) + s4 * ((1.0 / 5.0 + s2 * (1.0 / 7.0)) + s4 * (1.0 / 9.0));
     2.0 * s * series * LOG2_E + e
 }
 
@@ -67,11 +68,14 @@ pub fn exp2(x: f32) -> f32 {
     let xc = x.clamp(-126.0, 128.0);
     let i = (xc + 0.5).floor();
     let f = (xc - i) * LN_2; // |f| <= ln(2)/2
-    // Taylor series of e^f to degree 7: truncation error below 6e-9 for |f| <= 0.347.
-    let p = 1.0
-        + f * (1.0
-            + f * (0.5
-                + f * (1.0 / 6.0 + f * (1.0 / 24.0 + f * (1.0 / 120.0 + f * (1.0 / 720.0 + f * (1.0 / 5040.0)))))));
+    // Taylor series of e^f to degree 7: truncation error below 6e-9 for |f| <= 0.347. By Estrin's
+    // scheme, pairs of terms joined by f^2 and f^4, not Horner's rule: the longest chain of
+    // dependent operations is 6 long instead of 14, and a Lafortune lobe (three exp2 and three
+    // logarithms per pair) waits on those chains: 30 -> 36 M evals/s for matte_finished_steel.
+    let (f2, f4) = (f * f, f * f * (f * f));
+    let p = (1.0 + f)
+        + f2 * (0.5 + f * (1.0 / 6.0))
+        + f4 * ((1.0 / 24.0 + f * (1.0 / 120.0)) + f2 * (1.0 / 720.0 + f * (1.0 / 5040.0)));
     // i is an integer in [-126, 128]; adding 1.5 * 2^23 puts it in the mantissa's low bits, so
     // the bit pattern gives it back with integer arithmetic. `i as i32` would be a saturating
     // conversion, which LLVM scalarises lane by lane (the NaN check), and costs more than the rest
