@@ -174,6 +174,28 @@ pub struct Residuals<'a> {
 struct Objective<'a> {
     space: &'a Space,
     res: Residuals<'a>,
+    buffers: Buffers,
+}
+
+/// Residual and Jacobian-column buffers of one length, kept from one evaluation of a fit to the
+/// next: a Jacobian of a 3-lobe Lafortune takes 50 of them (192 KiB each at 16384 pairs), and
+/// fresh ones cost page faults and zeroing, about a tenth of the fit's time.
+struct Buffers {
+    len: usize,
+    free: std::sync::Mutex<Vec<SoaVec>>,
+}
+
+impl Buffers {
+    fn new(len: usize) -> Buffers {
+        Buffers { len, free: std::sync::Mutex::default() }
+    }
+    /// A buffer of `len` entries, its contents those of an earlier use (or zero).
+    fn take(&self) -> SoaVec {
+        self.free.lock().unwrap_or_else(|p| p.into_inner()).pop().unwrap_or_else(|| SoaVec::zeros(self.len))
+    }
+    fn give(&self, v: impl IntoIterator<Item = SoaVec>) {
+        self.free.lock().unwrap_or_else(|p| p.into_inner()).extend(v);
+    }
 }
 
 /// Pairs per parallel block of a residual evaluation.
@@ -225,10 +247,6 @@ impl<'a> Residuals<'a> {
         (sum.is_finite()).then_some(0.5 * sum)
     }
 
-    fn cost_of(&self, m: &Material) -> Option<f64> {
-        self.residuals(m, &mut SoaVec::zeros(self.data.len()))
-    }
-
     /// RMS over all residuals, and per channel, of `m`; `None` when a value is not finite.
     pub fn rms(&self, m: &Material) -> Option<(f64, [f64; 3])> {
         let mut r = SoaVec::zeros(self.data.len());
@@ -262,14 +280,23 @@ fn channel(s: &SoaVec, c: usize) -> &[f32] {
 
 impl lm::Problem for Objective<'_> {
     fn cost(&self, u: &[f64]) -> Option<f64> {
-        self.res.cost_of(&self.space.material(u).ok()?)
+        let m = self.space.material(u).ok()?;
+        let mut r = self.buffers.take();
+        let cost = self.res.residuals(&m, &mut r);
+        self.buffers.give([r]);
+        cost
     }
 
     fn normal_equations(&self, u: &[f64]) -> Option<(f64, DMatrix<f64>, DVector<f64>)> {
         let (space, res) = (self.space, &self.res);
         let n = res.data.len();
-        let mut r = SoaVec::zeros(n);
-        let cost = res.residuals(&space.material(u).ok()?, &mut r)?;
+        let buffers = &self.buffers;
+        let m = space.material(u).ok()?;
+        let mut r = buffers.take();
+        let Some(cost) = res.residuals(&m, &mut r) else {
+            buffers.give([r]);
+            return None;
+        };
         let (lo, hi) = space.bounds();
         // One column per slot, from one pair of evaluations per group.
         let columns: Vec<(usize, SoaVec)> = space
@@ -283,10 +310,15 @@ impl lm::Problem for Objective<'_> {
                     down[i] = (u[i] - h).max(lo[i]);
                 }
                 let eval = |p: &[f64]| {
-                    let mut out = SoaVec::zeros(n);
                     let m = space.material(p).ok()?;
-                    res.residuals(&m, &mut out)?;
-                    Some(out)
+                    let mut out = buffers.take();
+                    match res.residuals(&m, &mut out) {
+                        Some(_) => Some(out),
+                        None => {
+                            buffers.give([out]);
+                            None
+                        }
+                    }
                 };
                 // Where the model refuses one side (a Lafortune lobe past its peak limit), the
                 // difference is one-sided from `u`; where it refuses both, the column is zero
@@ -297,23 +329,27 @@ impl lm::Problem for Objective<'_> {
                     (None, Some(m)) => (r.clone(), m, u.to_vec(), down),
                     (None, None) => (r.clone(), r.clone(), u.to_vec(), u.to_vec()),
                 };
-                group
+                let cols = group
                     .iter()
                     .map(|&i| {
                         let width = up[i] - down[i];
-                        let mut col = SoaVec::zeros(n);
-                        if width > 0.0 {
-                            for c in channels(space.slots[i].channel) {
+                        let mut col = buffers.take();
+                        for c in 0..3 {
+                            let out = [&mut col.x, &mut col.y, &mut col.z][c].as_mut_slice();
+                            if width > 0.0 && channels(space.slots[i].channel).any(|k| k == c) {
                                 let (p, m) = (channel(&plus, c), channel(&minus, c));
-                                let out = [&mut col.x, &mut col.y, &mut col.z][c].as_mut_slice();
                                 for k in 0..n {
                                     out[k] = ((f64::from(p[k]) - f64::from(m[k])) / width) as f32;
                                 }
+                            } else {
+                                out.fill(0.0);
                             }
                         }
                         (i, col)
                     })
-                    .collect::<Vec<_>>()
+                    .collect::<Vec<_>>();
+                buffers.give([plus, minus]);
+                cols
             })
             .collect();
         let dim = space.slots.len();
@@ -345,6 +381,7 @@ impl lm::Problem for Objective<'_> {
             dim,
             (0..dim).map(|i| channels(space.slots[i].channel).map(|c| dot(channel(&cols[i], c), channel(&r, c))).sum()),
         );
+        buffers.give(cols.into_iter().chain([r]));
         Some((cost, a, g))
     }
 }
@@ -409,7 +446,7 @@ pub fn fit(
     if opts.starts == 0 {
         return Err("--starts must be at least 1".into());
     }
-    let objective = Objective { space, res: Residuals::new(data, opts.loss) };
+    let objective = Objective { space, res: Residuals::new(data, opts.loss), buffers: Buffers::new(data.len()) };
     let res = &objective.res;
     let (lo, hi) = space.bounds();
     let mut rng = Rng::new(opts.seed ^ 0x5eed_f17);
