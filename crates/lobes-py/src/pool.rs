@@ -30,6 +30,8 @@ const MAX_WASTE: usize = 2;
 pub trait Pooled: Element + Copy + Default + Send + 'static {
     fn cache() -> &'static Mutex<Vec<Vec<Self>>>;
     fn wrap(a: ArrayD<Self>) -> Buffer;
+    /// The array of a buffer [`Pooled::wrap`] made.
+    fn unwrap(b: &Buffer) -> Option<&ArrayD<Self>>;
 }
 
 static F32_CACHE: Mutex<Vec<Vec<f32>>> = Mutex::new(Vec::new());
@@ -42,6 +44,9 @@ impl Pooled for f32 {
     fn wrap(a: ArrayD<f32>) -> Buffer {
         Buffer::F32(a)
     }
+    fn unwrap(b: &Buffer) -> Option<&ArrayD<f32>> {
+        if let Buffer::F32(a) = b { Some(a) } else { None }
+    }
 }
 
 impl Pooled for f64 {
@@ -50,6 +55,9 @@ impl Pooled for f64 {
     }
     fn wrap(a: ArrayD<f64>) -> Buffer {
         Buffer::F64(a)
+    }
+    fn unwrap(b: &Buffer) -> Option<&ArrayD<f64>> {
+        if let Buffer::F64(a) = b { Some(a) } else { None }
     }
 }
 
@@ -117,12 +125,8 @@ pub fn array<'py, T: Pooled>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound
     let len = shape.iter().product();
     let a = ArrayD::from_shape_vec(IxDyn(shape), take::<T>(len)).expect("the buffer has the shape's length");
     let owner = Bound::new(py, ResultBuffer { data: Some(T::wrap(a)) })?;
-    let array = match owner.get().data.as_ref().expect("a new buffer holds its array") {
-        // SAFETY: the array's memory belongs to `owner`, which numpy keeps alive as the new
-        // array's base; it is neither moved nor reallocated before `owner` is dropped (only its
-        // Drop takes it).
-        Buffer::F32(a) => unsafe { PyArrayDyn::borrow_from_array(a, owner.clone().into_any()) }.into_any(),
-        Buffer::F64(a) => unsafe { PyArrayDyn::borrow_from_array(a, owner.clone().into_any()) }.into_any(),
-    };
-    Ok(array.cast_into::<PyArrayDyn<T>>()?)
+    let a = owner.get().data.as_ref().and_then(T::unwrap).expect("a new buffer holds its array");
+    // SAFETY: the array's memory belongs to `owner`, which numpy keeps alive as the new array's
+    // base; it is neither moved nor reallocated before `owner` is dropped (only its Drop takes it).
+    Ok(unsafe { PyArrayDyn::borrow_from_array(a, owner.clone().into_any()) })
 }
