@@ -179,7 +179,8 @@ struct Objective<'a> {
 
 /// Residual and Jacobian-column buffers of one length, kept from one evaluation of a fit to the
 /// next: a Jacobian of a 3-lobe Lafortune takes 50 of them (192 KiB each at 16384 pairs), and
-/// fresh ones cost page faults and zeroing, about a tenth of the fit's time.
+/// fresh ones cost page faults and zeroing (reusing them took the 3-lobe Lafortune fit of
+/// iris_purple_gem from 9.5 to 7.6 s).
 struct Buffers {
     len: usize,
     free: std::sync::Mutex<Vec<SoaVec>>,
