@@ -591,46 +591,160 @@ impl Pairs for RowPairs<'_> {
         RowPairs { wi: &self.wi[r.clone()], wo: &self.wo[r.clone()], out: &mut self.out[r] }
     }
     fn run<P: PairOp>(self, p: P, cosine: bool) -> bool {
-        let RowPairs { wi, wo, out } = self;
         #[cfg(target_arch = "x86_64")]
         {
             #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2,fma,bmi2")]
-            fn avx512<P: PairOp>(p: P, wi: &[[f32; 3]], wo: &[[f32; 3]], out: &mut [[f32; 3]], cosine: bool) -> bool {
-                row_kernel(p, wi, wo, out, cosine)
+            fn avx512<P: PairOp>(p: P, b: RowPairs, cosine: bool) -> bool {
+                row_kernel::<P, true>(p, b, cosine)
             }
             #[target_feature(enable = "avx2,fma")]
-            fn avx2<P: PairOp>(p: P, wi: &[[f32; 3]], wo: &[[f32; 3]], out: &mut [[f32; 3]], cosine: bool) -> bool {
-                row_kernel(p, wi, wo, out, cosine)
+            fn avx2<P: PairOp>(p: P, b: RowPairs, cosine: bool) -> bool {
+                row_kernel::<P, true>(p, b, cosine)
             }
             match simd_level() {
                 // SAFETY: the CPU supports the features these functions were compiled for.
-                SimdLevel::Avx512 => return unsafe { avx512(p, wi, wo, out, cosine) },
-                SimdLevel::Avx2 => return unsafe { avx2(p, wi, wo, out, cosine) },
+                SimdLevel::Avx512 => return unsafe { avx512(p, self, cosine) },
+                SimdLevel::Avx2 => return unsafe { avx2(p, self, cosine) },
                 SimdLevel::Baseline => {}
             }
         }
-        row_kernel(p, wi, wo, out, cosine)
+        row_kernel::<P, false>(p, self, cosine)
     }
 }
 
-/// [`kernel`] over rows, checking as it goes that every input row is unit length (the check
-/// [`split_unit`] makes; an integer OR of the failures, so that the loop vectorises).
+/// [`kernel`] over rows, eight at a time: each eight rows are transposed into components (in
+/// registers), checked for unit length (the check [`split_unit`] makes; an integer OR of the
+/// failures, so that the loop vectorises), evaluated by [`kernel`] and transposed back. Run on
+/// the rows themselves, LLVM's transposes took as long as the model: on 2^22 float32 GGX pairs,
+/// eval_rows ran at 0.80x of [`eval_batch`] then and at 0.94x to 0.99x this way (a probe
+/// alternating the two, medians of 15 runs). `AVX`: the caller is compiled for AVX2 (and runs
+/// only where the CPU has it), so the transposes are AVX shuffles.
 #[inline(always)]
-fn row_kernel<P: PairOp>(p: P, wi: &[[f32; 3]], wo: &[[f32; 3]], out: &mut [[f32; 3]], cosine: bool) -> bool {
+fn row_kernel<P: PairOp, const AVX: bool>(p: P, b: RowPairs, cosine: bool) -> bool {
+    let RowPairs { wi, wo, out } = b;
     let n = out.len();
-    let (wi, wo) = (&wi[..n], &wo[..n]);
-    let mut off = 0u32;
-    for k in 0..n {
-        off |= !(is_unit_f32(wi[k]) & is_unit_f32(wo[k])) as u32;
-        let (i, o) = (Vec3::from(wi[k]), Vec3::from(wo[k]));
-        let prev = if P::READS_PREV { Vec3::from(out[k]) } else { Vec3::ZERO };
-        let mut f = p.apply(i, o, prev);
-        if cosine {
-            f *= i.z.max(0.0);
-        }
-        out[k] = f.to_array();
+    let (i8, i_rest) = wi[..n].as_chunks::<8>();
+    let (o8, o_rest) = wo[..n].as_chunks::<8>();
+    let (f8, f_rest) = out.as_chunks_mut::<8>();
+    let mut unit = true;
+    for ((i, o), f) in i8.iter().zip(o8).zip(f8) {
+        unit &= rows8::<P, AVX>(p, i, o, f, cosine);
     }
+    if !f_rest.is_empty() {
+        // The last rows, padded to eight with the normal (a unit direction).
+        let pad = |rest: &[[f32; 3]]| {
+            let mut r = [[0.0, 0.0, 1.0]; 8];
+            r[..rest.len()].copy_from_slice(rest);
+            r
+        };
+        let mut f = [[0.0; 3]; 8];
+        f[..f_rest.len()].copy_from_slice(f_rest);
+        unit &= rows8::<P, AVX>(p, &pad(i_rest), &pad(o_rest), &mut f, cosine);
+        f_rest.copy_from_slice(&f[..f_rest.len()]);
+    }
+    unit
+}
+
+/// [`row_kernel`] on eight rows.
+#[inline(always)]
+fn rows8<P: PairOp, const AVX: bool>(
+    p: P,
+    wi: &[[f32; 3]; 8],
+    wo: &[[f32; 3]; 8],
+    out: &mut [[f32; 3]; 8],
+    cosine: bool,
+) -> bool {
+    let [ix, iy, iz] = to_components::<AVX>(wi);
+    let [ox, oy, oz] = to_components::<AVX>(wo);
+    let mut off = 0u32;
+    for l in 0..8 {
+        off |= !(is_unit_f32([ix[l], iy[l], iz[l]]) & is_unit_f32([ox[l], oy[l], oz[l]])) as u32;
+    }
+    let [mut fx, mut fy, mut fz] = if P::READS_PREV { to_components::<AVX>(out) } else { [[0.0; 8]; 3] };
+    let (i, o) = (Soa { x: &ix, y: &iy, z: &iz }, Soa { x: &ox, y: &oy, z: &oz });
+    kernel(p, i, o, SoaMut { x: &mut fx, y: &mut fy, z: &mut fz }, cosine);
+    to_rows::<AVX>([fx, fy, fz], out);
     off == 0
+}
+
+/// Eight rows as x, y and z components.
+#[inline(always)]
+fn to_components<const AVX: bool>(r: &[[f32; 3]; 8]) -> [[f32; 8]; 3] {
+    #[cfg(target_arch = "x86_64")]
+    if AVX {
+        // SAFETY: `AVX` is set only by callers compiled for AVX2, which run only where the CPU
+        // has it.
+        return unsafe { rows8_to_components(r) };
+    }
+    std::array::from_fn(|c| std::array::from_fn(|k| r[k][c]))
+}
+
+/// Eight x, y and z components as rows.
+#[inline(always)]
+fn to_rows<const AVX: bool>(c: [[f32; 8]; 3], r: &mut [[f32; 3]; 8]) {
+    #[cfg(target_arch = "x86_64")]
+    if AVX {
+        // SAFETY: as in `to_components`.
+        return unsafe { components_to_rows8(c, r) };
+    }
+    *r = std::array::from_fn(|k| [c[0][k], c[1][k], c[2][k]]);
+}
+
+// The two transposes of eight rows of three (24 floats; 3 x 8 as components) below are written
+// with AVX shuffles by hand: no SIMD crate on stable Rust offers an interleaved load or store of
+// three, and LLVM's own sequence takes twice as many shuffles. Each 128-bit half holds four rows:
+// the halves of `a`, `b` and `c` are floats 0-3, 4-7 and 8-11 of rows 0-3 (x0 y0 z0 x1 |
+// y1 z1 x2 y2 | z2 x3 y3 z3) and of rows 4-7, and `_mm256_shuffle_ps` works within each half.
+
+/// The immediate of `_mm256_shuffle_ps(a, b)` that gives, in each half, a[a0] a[a1] b[b0] b[b1].
+#[cfg(target_arch = "x86_64")]
+const fn pick(a0: i32, a1: i32, b0: i32, b1: i32) -> i32 {
+    a0 | a1 << 2 | b0 << 4 | b1 << 6
+}
+
+/// Eight rows into eight x, y and z components.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn rows8_to_components(r: &[[f32; 3]; 8]) -> [[f32; 8]; 3] {
+    use std::arch::x86_64::*;
+    let p = r.as_ptr() as *const f32;
+    // SAFETY: each load reads floats p + k .. p + k + 4 with k + 4 <= 24, inside `r`.
+    let (a, b, c) = unsafe {
+        (
+            _mm256_loadu2_m128(p.add(12), p),
+            _mm256_loadu2_m128(p.add(16), p.add(4)),
+            _mm256_loadu2_m128(p.add(20), p.add(8)),
+        )
+    };
+    let xy = _mm256_shuffle_ps::<{ pick(2, 3, 1, 2) }>(b, c); // x2 y2 x3 y3
+    let yz = _mm256_shuffle_ps::<{ pick(1, 2, 0, 1) }>(a, b); // y0 z0 y1 z1
+    let vx = _mm256_shuffle_ps::<{ pick(0, 3, 0, 2) }>(a, xy); // x0 x1 x2 x3
+    let vy = _mm256_shuffle_ps::<{ pick(0, 2, 1, 3) }>(yz, xy); // y0 y1 y2 y3
+    let vz = _mm256_shuffle_ps::<{ pick(1, 3, 0, 3) }>(yz, c); // z0 z1 z2 z3
+    // SAFETY: a vector of eight floats is eight floats.
+    unsafe { std::mem::transmute([vx, vy, vz]) }
+}
+
+/// Eight x, y and z components into eight rows.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn components_to_rows8(c: [[f32; 8]; 3], r: &mut [[f32; 3]; 8]) {
+    use std::arch::x86_64::*;
+    // SAFETY: eight floats are a vector of eight floats.
+    let [vx, vy, vz]: [__m256; 3] = unsafe { std::mem::transmute(c) };
+    let xy = _mm256_shuffle_ps::<{ pick(0, 2, 0, 2) }>(vx, vy); // x0 x2 y0 y2
+    let yz = _mm256_shuffle_ps::<{ pick(1, 3, 1, 3) }>(vy, vz); // y1 y3 z1 z3
+    let zx = _mm256_shuffle_ps::<{ pick(0, 2, 1, 3) }>(vz, vx); // z0 z2 x1 x3
+    let a = _mm256_shuffle_ps::<{ pick(0, 2, 0, 2) }>(xy, zx); // x0 y0 z0 x1
+    let b = _mm256_shuffle_ps::<{ pick(0, 2, 1, 3) }>(yz, xy); // y1 z1 x2 y2
+    let c = _mm256_shuffle_ps::<{ pick(1, 3, 1, 3) }>(zx, yz); // z2 x3 y3 z3
+    let p = r.as_mut_ptr() as *mut f32;
+    // SAFETY: each store writes floats p + k .. p + k + 4 with k + 4 <= 24, inside `r`.
+    unsafe {
+        _mm256_storeu2_m128(p.add(12), p, a);
+        _mm256_storeu2_m128(p.add(16), p.add(4), b);
+        _mm256_storeu2_m128(p.add(20), p.add(8), c);
+    }
 }
 
 /// Evaluates `m` on every pair (`wi[k]`, `wo[k]`) into `out[k]`: f, or f max(0, wi.z) with
@@ -1013,6 +1127,21 @@ mod tests {
 
     /// `eval_rows` gives `eval_batch`'s values on the normalised rows, whatever the strides, and
     /// names the first bad row.
+    #[test]
+    fn the_avx_transposes_equal_the_plain_ones() {
+        let rows: [[f32; 3]; 8] = std::array::from_fn(|k| std::array::from_fn(|c| (10 * k + c) as f32));
+        let plain = to_components::<false>(&rows);
+        assert_eq!(plain[1][6], 61.0);
+        let (mut back, mut plain_back) = ([[0.0; 3]; 8], [[0.0; 3]; 8]);
+        to_rows::<false>(plain, &mut plain_back);
+        assert_eq!(plain_back, rows);
+        if simd_level() != SimdLevel::Baseline {
+            assert_eq!(to_components::<true>(&rows), plain);
+            to_rows::<true>(plain, &mut back);
+            assert_eq!(back, rows);
+        }
+    }
+
     #[test]
     fn rows_equal_the_batch_of_their_directions() {
         let mut rng = Rng::new(9);
