@@ -103,7 +103,30 @@ fn take<T: Pooled>(len: usize) -> Vec<T> {
             return v;
         }
     }
-    vec![T::default(); len]
+    let v = vec![T::default(); len];
+    if want >= MIN_BYTES {
+        advise_huge_pages(&v);
+    }
+    v
+}
+
+/// Asks Linux to back the whole 2 MiB pages inside `v` with huge pages where it can (a hint:
+/// `madvise` may refuse, and nothing changes then), as numpy does for its own large arrays.
+/// Streaming through a result then takes one TLB entry per 2 MiB instead of 512: on 2^22 pairs
+/// numpy's inputs ran at 513 M evals/s with huge pages and 467 without.
+fn advise_huge_pages<T>(v: &[T]) {
+    #[cfg(target_os = "linux")]
+    {
+        const HUGE: usize = 2 << 20;
+        let (start, end) = (v.as_ptr() as usize, v.as_ptr() as usize + size_of_val(v));
+        let first = start.next_multiple_of(HUGE);
+        if end > first + HUGE {
+            let len = (end - first) / HUGE * HUGE;
+            // SAFETY: the range lies inside `v`'s allocation, and MADV_HUGEPAGE changes how its
+            // pages are backed, never their contents.
+            unsafe { libc::madvise(first as *mut libc::c_void, len, libc::MADV_HUGEPAGE) };
+        }
+    }
 }
 
 /// Keeps `v` for a later result; each of the two caches holds at most half of [`MAX_BYTES`].
