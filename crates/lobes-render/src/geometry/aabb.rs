@@ -35,7 +35,7 @@ impl SlabRay {
 /// Widening of a box's exit distance to absorb the rounding of the slab computation
 /// (1 + 2 gamma_3 with gamma_n = n eps / (1 - n eps), Pharr, Jakob and Humphreys, "Physically
 /// Based Rendering", 3rd ed., sec. 3.9.2), so that boxes touched by a ray are never culled.
-const EXIT_WIDEN: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
+pub(crate) const EXIT_WIDEN: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
 impl Aabb {
     pub const EMPTY: Aabb = Aabb { min: Vec3A::splat(f32::INFINITY), max: Vec3A::splat(f32::NEG_INFINITY) };
