@@ -230,9 +230,7 @@ where
             // Float32 rows of three, to float32 values: evaluated where they lie, unless a row
             // is not unit length (the block is then redone below, which normalises or refuses it).
             if let (Some(i), Some(w), Some(out)) = (wi.f32_rows(base, len), wo.f32_rows(base, len), O::as_f32_rows(o))
-                && in_slices(len, ahead, |r| {
-                    eval_chunk(m, RowPairs { wi: &i[r.clone()], wo: &w[r.clone()], out: &mut out[r] }, cosine)
-                })
+                && eval_chunk(m, RowPairs { wi: i, wo: w, out, ahead }, cosine)
             {
                 return Ok(());
             }
@@ -572,11 +570,15 @@ impl Pairs for SoaPairs<'_> {
     }
 }
 
-/// Directions and values as rows of three float32s.
+/// Directions and values as rows of three float32s, and what to prefetch meanwhile (as for
+/// [`in_slices`]; [`row_kernel`] prefetches a share after each of its slices itself, so that the
+/// model is dispatched once per block: per slice, the dispatch and the kernel's setup took 5% of
+/// the time).
 struct RowPairs<'a> {
     wi: &'a [[f32; 3]],
     wo: &'a [[f32; 3]],
     out: &'a mut [[f32; 3]],
+    ahead: [(*const u8, usize); 3],
 }
 
 impl Pairs for RowPairs<'_> {
@@ -588,7 +590,7 @@ impl Pairs for RowPairs<'_> {
         self.out.len()
     }
     fn part(&mut self, r: Range<usize>) -> RowPairs<'_> {
-        RowPairs { wi: &self.wi[r.clone()], wo: &self.wo[r.clone()], out: &mut self.out[r] }
+        RowPairs { wi: &self.wi[r.clone()], wo: &self.wo[r.clone()], out: &mut self.out[r], ahead: self.ahead }
     }
     fn run<P: PairOp>(self, p: P, cosine: bool) -> bool {
         #[cfg(target_arch = "x86_64")]
@@ -621,14 +623,23 @@ impl Pairs for RowPairs<'_> {
 /// only where the CPU has it), so the transposes are AVX shuffles.
 #[inline(always)]
 fn row_kernel<P: PairOp, const AVX: bool>(p: P, b: RowPairs, cosine: bool) -> bool {
-    let RowPairs { wi, wo, out } = b;
+    let RowPairs { wi, wo, out, ahead } = b;
     let n = out.len();
     let (i8, i_rest) = wi[..n].as_chunks::<8>();
     let (o8, o_rest) = wo[..n].as_chunks::<8>();
     let (f8, f_rest) = out.as_chunks_mut::<8>();
-    let mut unit = true;
+    // Eights per slice of the prefetch (see `in_slices`).
+    let slice = f8.len().div_ceil(PREFETCH_SLICES).max(1);
+    let (mut unit, mut left, mut share) = (true, slice, 0);
     for ((i, o), f) in i8.iter().zip(o8).zip(f8) {
         unit &= rows8::<P, AVX>(p, i, o, f, cosine);
+        left -= 1;
+        if left == 0 {
+            for (start, bytes) in ahead {
+                prefetch_part(start, bytes, share);
+            }
+            (left, share) = (slice, share + 1);
+        }
     }
     if !f_rest.is_empty() {
         // The last rows, padded to eight with the normal (a unit direction).
