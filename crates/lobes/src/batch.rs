@@ -253,19 +253,47 @@ where
 const PREFETCH_SLICES: usize = 8;
 
 /// `eval` on the slices of an [`eval_rows`] block of `len` rows, each followed by a prefetch of
-/// its share of `ahead` (the next block's rows and values): they arrive from memory while this
-/// block is evaluated (all at once, the requests would queue up and stall the evaluation
-/// instead). Returns whether every call returned true.
+/// its share of `ahead` (see [`Prefetch`]). Returns whether every call returned true.
 fn in_slices(len: usize, ahead: [(*const u8, usize); 3], mut eval: impl FnMut(Range<usize>) -> bool) -> bool {
     let slice = len.div_ceil(PREFETCH_SLICES).max(1);
+    let mut prefetch = Prefetch::new(ahead, len.div_ceil(slice));
     let mut all = true;
-    for (k, start) in (0..len).step_by(slice).enumerate() {
+    for start in (0..len).step_by(slice) {
         all &= eval(start..(start + slice).min(len));
-        for (start, bytes) in ahead {
-            prefetch_part(start, bytes, k);
-        }
+        prefetch.done();
     }
     all
+}
+
+/// The next [`eval_rows`] block's rows and values (`ahead`: start and bytes of each), brought in
+/// a share at a time while a block is evaluated, so that they arrive from memory meanwhile (all
+/// at once, the requests would queue up and stall the evaluation instead): one share of
+/// [`PREFETCH_SLICES`] after each `per_share` of the block's units of work.
+struct Prefetch {
+    ahead: [(*const u8, usize); 3],
+    per_share: usize,
+    left: usize,
+    share: usize,
+}
+
+impl Prefetch {
+    /// For a block of `units` units of work (slices, or groups of rows).
+    fn new(ahead: [(*const u8, usize); 3], units: usize) -> Prefetch {
+        let per_share = units.div_ceil(PREFETCH_SLICES).max(1);
+        Prefetch { ahead, per_share, left: per_share, share: 0 }
+    }
+
+    /// One unit of work is done.
+    #[inline(always)]
+    fn done(&mut self) {
+        self.left -= 1;
+        if self.left == 0 {
+            for (start, bytes) in self.ahead {
+                prefetch_part(start, bytes, self.share);
+            }
+            (self.left, self.share) = (self.per_share, self.share + 1);
+        }
+    }
 }
 
 /// Asks the CPU to bring share `k` (of [`PREFETCH_SLICES`]) of the `bytes` bytes from `start`
@@ -570,10 +598,10 @@ impl Pairs for SoaPairs<'_> {
     }
 }
 
-/// Directions and values as rows of three float32s, and what to prefetch meanwhile (as for
-/// [`in_slices`]; [`row_kernel`] prefetches a share after each of its slices itself, so that the
-/// model is dispatched once per block: per slice, the dispatch and the kernel's setup took 5% of
-/// the time).
+/// Directions and values as rows of three float32s, and the next block to prefetch meanwhile
+/// ([`Prefetch`]). [`row_kernel`] prefetches it itself, eight rows at a time, so that the model
+/// is dispatched once per block: once per slice, as through [`in_slices`], the dispatch and the
+/// kernel's setup took 5% of the time.
 struct RowPairs<'a> {
     wi: &'a [[f32; 3]],
     wo: &'a [[f32; 3]],
@@ -628,18 +656,11 @@ fn row_kernel<P: PairOp, const AVX: bool>(p: P, b: RowPairs, cosine: bool) -> bo
     let (i8, i_rest) = wi[..n].as_chunks::<8>();
     let (o8, o_rest) = wo[..n].as_chunks::<8>();
     let (f8, f_rest) = out.as_chunks_mut::<8>();
-    // Eights per slice of the prefetch (see `in_slices`).
-    let slice = f8.len().div_ceil(PREFETCH_SLICES).max(1);
-    let (mut unit, mut left, mut share) = (true, slice, 0);
+    let mut prefetch = Prefetch::new(ahead, f8.len());
+    let mut unit = true;
     for ((i, o), f) in i8.iter().zip(o8).zip(f8) {
         unit &= rows8::<P, AVX>(p, i, o, f, cosine);
-        left -= 1;
-        if left == 0 {
-            for (start, bytes) in ahead {
-                prefetch_part(start, bytes, share);
-            }
-            (left, share) = (slice, share + 1);
-        }
+        prefetch.done();
     }
     if !f_rest.is_empty() {
         // The last rows, padded to eight with the normal (a unit direction).
@@ -1136,8 +1157,7 @@ mod tests {
         assert!(!is_unit(&[[f32::NAN, 0.0, 1.0]]) && !is_unit(&[[0.0, f32::INFINITY, 0.0]]));
     }
 
-    /// `eval_rows` gives `eval_batch`'s values on the normalised rows, whatever the strides, and
-    /// names the first bad row.
+    /// The AVX transposes of eight rows and their plain versions agree, both ways.
     #[test]
     fn the_avx_transposes_equal_the_plain_ones() {
         let rows: [[f32; 3]; 8] = std::array::from_fn(|k| std::array::from_fn(|c| (10 * k + c) as f32));
@@ -1153,6 +1173,8 @@ mod tests {
         }
     }
 
+    /// `eval_rows` gives `eval_batch`'s values on the normalised rows, whatever the strides, and
+    /// names the first bad row.
     #[test]
     fn rows_equal_the_batch_of_their_directions() {
         let mut rng = Rng::new(9);
