@@ -5,10 +5,11 @@
 //! (Wald, "On fast construction of SAH-based bounding volume hierarchies", 2007). Nodes are 32
 //! bytes (f32 box, child or primitive offset, primitive count) in one array; the two children
 //! of a node are adjacent. That binary tree is what the GPU renderer traverses. The CPU
-//! traverses it collapsed into a 4-wide tree (each node the binary tree's boxes two levels
-//! down, the larger interior children opened first, as in Wald, Benthin and Boulos, "Getting
-//! rid of packets", 2008), whose four child boxes one visit tests at once in SIMD lanes: no
-//! horizontal reductions per box, and half the visits.
+//! traverses it collapsed into a 4-wide tree, a single ray at a time with the four child boxes
+//! of a node tested at once in SIMD lanes (Wald, Benthin and Boulos, "Getting rid of packets:
+//! efficient SIMD single-ray traversal using multi-branching BVHs", 2008): no horizontal
+//! reduction per box, and fewer, larger visits. Each wide node takes up to four boxes from the
+//! binary levels below it, opening the interior child with the largest box first.
 //!
 //! Why not a crate: the glam-based candidate, `obvhs`, clamps every node's entry distance to an
 //! absolute 1e-4 and quantises child boxes without padding, so geometry within 1e-4 of a ray's
@@ -60,21 +61,15 @@ impl Node4 {
     /// reciprocal is never 0, see [`SlabRay::new`], and origins are finite.)
     const NONE: ([Vec3; 2], u32, u32) = ([Vec3::INFINITY, Vec3::INFINITY], 0, 0);
 
+    /// A node of up to four children, each (box as [min, max], first, count).
     fn new(children: &[([Vec3; 2], u32, u32)]) -> Node4 {
-        let lane = |k: usize| children.get(k).copied().unwrap_or(Node4::NONE);
-        let (lo, hi) = (|k: usize, a: usize| lane(k).0[0][a], |k: usize, a: usize| lane(k).0[1][a]);
-        let v = |f: &dyn Fn(usize) -> f32| Vec4::new(f(0), f(1), f(2), f(3));
+        let lanes: [([Vec3; 2], u32, u32); 4] =
+            std::array::from_fn(|k| children.get(k).copied().unwrap_or(Node4::NONE));
+        let axis = |side: usize, a: usize| Vec4::from_array(lanes.map(|l| l.0[side][a]));
         Node4 {
-            bounds: [
-                v(&|k| lo(k, 0)),
-                v(&|k| lo(k, 1)),
-                v(&|k| lo(k, 2)),
-                v(&|k| hi(k, 0)),
-                v(&|k| hi(k, 1)),
-                v(&|k| hi(k, 2)),
-            ],
-            first: std::array::from_fn(|k| lane(k).1),
-            count: std::array::from_fn(|k| lane(k).2),
+            bounds: [axis(0, 0), axis(0, 1), axis(0, 2), axis(1, 0), axis(1, 1), axis(1, 2)],
+            first: lanes.map(|l| l.1),
+            count: lanes.map(|l| l.2),
         }
     }
 
