@@ -97,8 +97,8 @@ vec2 lobes_log2_reduce(float x) {
 }
 
 // log2(2^e m) given s = (m - 1) / (m + 1), |s| <= 0.1716: ln(m) = 2 atanh(s), five odd terms of
-// its series, which leave < 1e-9, by Estrin's scheme (math.rs log2_atanh). The coefficients are the f32 values of
-// 1/3, 1/5, 1/7 and 1/9.
+// its series, which leave < 1e-9, by Estrin's scheme (math.rs log2_atanh). The coefficients are
+// the f32 values of 1/3, 1/5, 1/7 and 1/9.
 float lobes_log2_atanh(float e, float s) {
     float s2 = s * s;
     float s4 = s2 * s2;
@@ -137,7 +137,7 @@ float lobes_exp2(float x) {
     // Estrin's scheme as math.rs exp2; the coefficients are the f32 values of 1/6, 1/24, 1/120,
     // 1/720 and 1/5040.
     float f2 = f * f;
-    float f4 = f * f * (f * f);
+    float f4 = f2 * f2;
     float p = (1.0 + f) + f2 * (0.5 + f * 0.166666672)
         + f4 * ((0.0416666679 + f * 0.00833333377) + f2 * (0.00138888892 + f * 0.000198412701));
     int ii = int(i);

@@ -72,7 +72,8 @@ pub fn exp2(x: f32) -> f32 {
     // scheme, pairs of terms joined by f^2 and f^4, not Horner's rule: the longest chain of
     // dependent operations is 6 long instead of 14, and a Lafortune lobe (three exp2 and three
     // logarithms per pair) waits on those chains: 30 -> 36 M evals/s for matte_finished_steel.
-    let (f2, f4) = (f * f, f * f * (f * f));
+    let f2 = f * f;
+    let f4 = f2 * f2;
     let p = (1.0 + f)
         + f2 * (0.5 + f * (1.0 / 6.0))
         + f4 * ((1.0 / 24.0 + f * (1.0 / 120.0)) + f2 * (1.0 / 720.0 + f * (1.0 / 5040.0)));
