@@ -26,6 +26,15 @@
 // Most nested hair layers a Fakefur holds.
 const int FAKEFUR_MAX_LAYERS = 4;
 
+// FAKEFUR_LAYERS: a shader may define it, before this file, as the most hair layers any of its
+// materials has (lobes::glsl::material_source and shared_source do); the written-out layer slots
+// past it are then left out, and the loops over layers stop there (SwiftShader runs both sides of
+// every branch, so a slot behind `if (m.layer_count > j)` costs as much as a used one). Without
+// it, all FAKEFUR_MAX_LAYERS.
+#ifndef FAKEFUR_LAYERS
+#define FAKEFUR_LAYERS 4
+#endif
+
 // Values of Skin.model (macros, so that FAKEFUR_SKIN below can name them in #if).
 #define SKIN_LAMBERT 0
 #define SKIN_PHONG 1
@@ -203,10 +212,18 @@ vec3 fakefur_eval(Fakefur m, vec3 wi, vec3 wo) {
     // Written out per layer slot, innermost first, for the reason lafortune_eval is (constant
     // indices: SwiftShader 12 -> 23 frames/s for the fur presets).
     vec3 f = skin_eval(m.skin, wi, wo);
+#if FAKEFUR_LAYERS > 3
     if (m.layer_count > 3) { f = fakefur_over(hair_layer_eval(m.hair[3], wi, wo), f); }
+#endif
+#if FAKEFUR_LAYERS > 2
     if (m.layer_count > 2) { f = fakefur_over(hair_layer_eval(m.hair[2], wi, wo), f); }
+#endif
+#if FAKEFUR_LAYERS > 1
     if (m.layer_count > 1) { f = fakefur_over(hair_layer_eval(m.hair[1], wi, wo), f); }
+#endif
+#if FAKEFUR_LAYERS > 0
     if (m.layer_count > 0) { f = fakefur_over(hair_layer_eval(m.hair[0], wi, wo), f); }
+#endif
     return f;
 }
 
@@ -378,7 +395,7 @@ float fakefur_pdf(Fakefur m, vec3 wo, vec3 wi) {
         return 0.0;
     }
     float p = skin_pdf(m.skin, wo, wi);
-    for (int j = FAKEFUR_MAX_LAYERS - 1; j >= 0; --j) {
+    for (int j = FAKEFUR_LAYERS - 1; j >= 0; --j) {
         if (j < m.layer_count) {
             HairMixture mix = hair_layer_mixture(m.hair[j], wo);
             float under = mix.probs.x > 0.0 ? mix.probs.x * p : 0.0;
@@ -401,7 +418,7 @@ LobesSample fakefur_sample(Fakefur m, vec3 wo, vec3 u) {
     vec3 wi = vec3(0.0);
     bool drawn = false;
     float uz = u.z;
-    for (int j = 0; j < FAKEFUR_MAX_LAYERS; ++j) {
+    for (int j = 0; j < FAKEFUR_LAYERS; ++j) {
         if (drawn || j >= m.layer_count) {
             break;
         }

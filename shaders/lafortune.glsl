@@ -14,6 +14,15 @@
 // Most lobes a material may have (lafortune.rs MAX_LOBES).
 const int LAFORTUNE_MAX_LOBES = 8;
 
+// LAFORTUNE_LOBES: a shader may define it, before this file, as the most lobes any of its
+// Lafortune materials has (lobes::glsl::material_source and shared_source do). The fast form's
+// written-out slots past it are then left out, and the sampling mixture's loops stop there:
+// SwiftShader runs both sides of every branch (masked), so a slot behind `if (m.lobe_count > j)`
+// costs as much as a used one. Without it, all LAFORTUNE_MAX_LOBES.
+#ifndef LAFORTUNE_LOBES
+#define LAFORTUNE_LOBES 8
+#endif
+
 // One lobe, per RGB channel (lafortune.rs Lobe).
 struct LafortuneLobe {
     vec3 cx;
@@ -60,15 +69,32 @@ vec3 lafortune_eval(Lafortune m, vec3 wi, vec3 wo) {
 #ifdef LOBES_NATIVE_MATH
     // The lit view's fast form: written out rather than looped, so that with constant indices a
     // compiler drops the unused slots and keeps the used lobes in registers where a loop over the
-    // array copies it (SwiftShader: 15 -> 20 frames/s for a three-lobe preset at 512 x 512).
+    // array copies it (SwiftShader: 15 -> 20 frames/s for a three-lobe preset at 512 x 512); and
+    // only the LAFORTUNE_LOBES slots a material can use.
+#if LAFORTUNE_LOBES > 0
     if (m.lobe_count > 0) { f += lafortune_lobe_eval(m.lobes[0], wi, wo); }
+#endif
+#if LAFORTUNE_LOBES > 1
     if (m.lobe_count > 1) { f += lafortune_lobe_eval(m.lobes[1], wi, wo); }
+#endif
+#if LAFORTUNE_LOBES > 2
     if (m.lobe_count > 2) { f += lafortune_lobe_eval(m.lobes[2], wi, wo); }
+#endif
+#if LAFORTUNE_LOBES > 3
     if (m.lobe_count > 3) { f += lafortune_lobe_eval(m.lobes[3], wi, wo); }
+#endif
+#if LAFORTUNE_LOBES > 4
     if (m.lobe_count > 4) { f += lafortune_lobe_eval(m.lobes[4], wi, wo); }
+#endif
+#if LAFORTUNE_LOBES > 5
     if (m.lobe_count > 5) { f += lafortune_lobe_eval(m.lobes[5], wi, wo); }
+#endif
+#if LAFORTUNE_LOBES > 6
     if (m.lobe_count > 6) { f += lafortune_lobe_eval(m.lobes[6], wi, wo); }
+#endif
+#if LAFORTUNE_LOBES > 7
     if (m.lobe_count > 7) { f += lafortune_lobe_eval(m.lobes[7], wi, wo); }
+#endif
 #else
     // The exact form keeps the loop: lavapipe's compiler rounds the written-out sum differently
     // (an ulp or two of a lobe's base, which exponents of 3000 magnify past the 1e-4 to which
@@ -100,6 +126,10 @@ const float LAFORTUNE_DEFENSIVE_SHARE = 1e-3;
 // loops unroll, which shader compilers need to keep the arrays in registers.
 struct LafortuneMixture {
     float p_cos;
+    // Slots in use, 3 lobe_count: the loops over the strategies stop there rather than at
+    // LAFORTUNE_MAX_STRATEGIES, since a shader compiler that cannot skip a slot whose test fails
+    // on every pixel (SwiftShader runs both sides of a branch, masked) pays for all 24 otherwise.
+    int slots;
     vec3 axis[LAFORTUNE_MAX_STRATEGIES];
     float n[LAFORTUNE_MAX_STRATEGIES];
     float p[LAFORTUNE_MAX_STRATEGIES];
@@ -136,7 +166,7 @@ LafortuneMixture lafortune_mixture(Lafortune m, vec3 wo) {
     float ln_w[LAFORTUNE_MAX_STRATEGIES];
     int live = 0;
     float cos_weight = lobes_lum(m.diffuse);
-    for (int k = 0; k < LAFORTUNE_MAX_STRATEGIES; ++k) {
+    for (int k = 0; k < 3 * LAFORTUNE_LOBES; ++k) {
         mix.axis[k] = vec3(0.0, 0.0, 1.0);
         mix.n[k] = 0.0;
         mix.p[k] = 0.0;
@@ -144,7 +174,8 @@ LafortuneMixture lafortune_mixture(Lafortune m, vec3 wo) {
     }
     // Loops to lobe_count rather than LAFORTUNE_MAX_LOBES: a compiler that knows the count
     // (a material baked in as a constant) unrolls only the lobes there are.
-    int count = min(m.lobe_count, LAFORTUNE_MAX_LOBES);
+    int count = min(m.lobe_count, LAFORTUNE_LOBES);
+    mix.slots = 3 * count;
     for (int j = 0; j < count; ++j) {
         LafortuneLobe l = m.lobes[j];
         for (int c = 0; c < 3; ++c) {
@@ -209,7 +240,7 @@ LafortuneMixture lafortune_mixture(Lafortune m, vec3 wo) {
 
 float lafortune_mixture_pdf(LafortuneMixture mix, vec3 wi) {
     float p = mix.p_cos * lobes_cosine_pdf(wi);
-    for (int k = 0; k < LAFORTUNE_MAX_STRATEGIES; ++k) {
+    for (int k = 0; k < mix.slots; ++k) {
         if (mix.p[k] > 0.0) {
             p += mix.p[k] * lobes_lobe_pdf(mix.axis[k], mix.n[k], wi);
         }
@@ -237,7 +268,7 @@ LobesSample lafortune_sample(Lafortune m, vec3 wo, vec3 u) {
     float start = mix.p_cos;
     if (!(mix.p_cos > 0.0 && u.z < start)) {
         chosen = -1;
-        for (int k = 0; k < LAFORTUNE_MAX_STRATEGIES; ++k) {
+        for (int k = 0; k < mix.slots; ++k) {
             if (mix.p[k] > 0.0) {
                 chosen = k + 1;
                 if (u.z < start + mix.p[k]) {

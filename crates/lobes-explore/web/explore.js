@@ -748,6 +748,58 @@ bool lit_hit(vec2 xy, out vec3 d, out vec3 p, out LobesFrame frame) {
 }
 `;
 
+// The analytic objects are drawn as a polygon around their outline, not as a full-screen
+// triangle: SwiftShader runs every instruction of a fragment shader on every pixel it covers
+// (it executes both sides of a branch, masked), so a pixel the object misses costs as much as one
+// it hits, and only pixels outside every triangle cost nothing. The polygon circumscribes the
+// object's rim circle in that circle's plane (the sphere's circle of tangency as seen from the
+// camera; the disc's edge), RIM_MARGIN wider, and is projected through the camera: the
+// projection of a planar convex set holding the rim holds the outline, and the margin keeps the
+// studio view's jittered rays (up to half a pixel from the centre) inside it. Pixels outside it
+// are the miss colour: black for the point light (the clear colour), the environment in the
+// studio (the object 'none' program drawn full-screen first).
+const RIM_SIDES = 32;
+const RIM_MARGIN = 1.02;
+const OBJECT_VS = `#version 300 es
+uniform vec3 camera_position;
+uniform vec3 u_camera_right;
+uniform vec3 u_camera_up;
+uniform vec3 u_camera_forward;
+uniform vec3 u_rim_centre;
+uniform vec3 u_rim_u;
+uniform vec3 u_rim_v;
+void main() {
+  // Triangle k of the fan: the centre, corner k and corner k + 1.
+  int k = gl_VertexID / 3, corner = gl_VertexID - 3 * k;
+  vec3 p = u_rim_centre;
+  if (corner > 0) {
+    float a = 6.28318530718 * float(k + corner - 1) / float(${RIM_SIDES});
+    p += cos(a) * u_rim_u + sin(a) * u_rim_v;
+  }
+  // The inverse of lit_hit's ray d = forward + ndc.x right + ndc.y up (right, up perpendicular to
+  // forward), with the depth along forward as w.
+  vec3 d = p - camera_position;
+  gl_Position = vec4(dot(d, u_camera_right) / dot(u_camera_right, u_camera_right),
+    dot(d, u_camera_up) / dot(u_camera_up, u_camera_up), 0.0, dot(d, u_camera_forward));
+}`;
+
+// The rim circle of an analytic object as OBJECT_VS takes it: centre, and two perpendicular radius
+// vectors already scaled to the circumscribing polygon's corners.
+function rim(object, right, up) {
+  const k = RIM_MARGIN / Math.cos(Math.PI / RIM_SIDES);
+  const scale = (a, f) => a.map((x) => x * f);
+  if (object === 'disc') {
+    const n = DISC_NORMAL;
+    const u = normalise(cross(n, [0, 1, 0]));
+    return { centre: [0, 0, 0], u: scale(u, k), v: scale(cross(n, u), k) };
+  }
+  // The unit sphere seen from distance L touches its cone of sight on the circle at 1/L from its
+  // centre toward the camera, of radius sqrt(1 - 1/L^2).
+  const l = Math.hypot(...CAMERA);
+  const r = Math.sqrt(1 - 1 / (l * l)) * k;
+  return { centre: scale(CAMERA, 1 / (l * l)), u: scale(right, r), v: scale(up, r) };
+}
+
 // A shipped mesh, rasterised: the vertex shader places its corners (already in the unit ball,
 // world space) through the lit view's camera, shifted by u_jitter (pixels) for the studio view's
 // box filter; the fragment's hit is the interpolated corner data, as a ray hit's barycentric
@@ -969,6 +1021,9 @@ async function loadEnvironment() {
   };
 }
 
+// The disc's normal: turned 60 degrees about x, toward the camera's top.
+const DISC_NORMAL = [0, Math.sin(60 * deg), Math.cos(60 * deg)];
+
 // The analytic objects' LIT_OBJECT values (LIT_GEOMETRY).
 const OBJECT_IDS = { sphere: 0, disc: 1, none: 2 };
 
@@ -982,7 +1037,7 @@ function litProgram(library, lighting, object) {
     const studio = lighting === 'studio';
     const geometry = mesh ? MESH_GEOMETRY : `#define LIT_OBJECT ${OBJECT_IDS[object]}\n${LIT_GEOMETRY}`;
     const fs = library + (studio ? lit.env.source : '') + geometry + (studio ? IBL_MAIN : LIT_MAIN);
-    p = program(lit.gl, mesh ? MESH_VS : SHOW_VS, fs);
+    p = program(lit.gl, mesh ? MESH_VS : object === 'none' ? SHOW_VS : OBJECT_VS, fs);
     lit.programs.set(key, p);
   }
   return p;
@@ -1148,7 +1203,10 @@ function pass(linear = false) {
     let programs;
     try {
       const lib = s.glsl.library_fast;
-      programs = mesh ? [litProgram(lib, v.lighting, 'none'), litProgram(lib, v.lighting, v.object)] : [litProgram(lib, v.lighting, v.object)];
+      // What lies behind the object first (full-screen: the environment, for a mesh or the studio;
+      // the point light's misses are the clear colour), then the object over it.
+      const behind = (mesh || studio) && v.object !== 'none';
+      programs = behind ? [litProgram(lib, v.lighting, 'none'), litProgram(lib, v.lighting, v.object)] : [litProgram(lib, v.lighting, v.object)];
     } catch (e) {
       errors.push(`material ${i + 1}: ${e.message}`);
       return;
@@ -1156,8 +1214,11 @@ function pass(linear = false) {
     gl.viewport(x, y, w, h);
     // 30 degrees across the width of the viewport.
     const tx = Math.tan((FOV_DEG * deg) / 2), ty = (tx * h) / w;
+    const outline = rim(v.object, right, up);
     programs.forEach((p, k) => {
-      const onMesh = k === 1;
+      const background = k === 0 && programs.length === 2;
+      const onMesh = mesh && !background;
+      const polygon = !mesh && !background && v.object !== 'none';
       gl.useProgram(p);
       const set = (name, f, value) => gl[f](gl.getUniformLocation(p, name), value);
       set('u_viewport_origin', 'uniform2fv', [x, y]);
@@ -1165,8 +1226,7 @@ function pass(linear = false) {
       set('u_camera_right', 'uniform3fv', right.map((c) => c * tx));
       set('u_camera_up', 'uniform3fv', up.map((c) => c * ty));
       set('u_camera_forward', 'uniform3fv', forward);
-      // The disc turned 60 degrees about x, toward the camera's top.
-      set('u_disc_normal', 'uniform3fv', [0, Math.sin(60 * deg), Math.cos(60 * deg)]);
+      set('u_disc_normal', 'uniform3fv', DISC_NORMAL);
       set('u_rotation_cs', 'uniform2fv', [Math.cos(v.rotation * deg), Math.sin(v.rotation * deg)]);
       set('light_position', 'uniform3fv', light);
       set('light_intensity', 'uniform3fv', [LIGHT_INTENSITY, LIGHT_INTENSITY, LIGHT_INTENSITY]);
@@ -1199,6 +1259,12 @@ function pass(linear = false) {
         gl.drawArrays(gl.TRIANGLES, 0, mesh.count);
         gl.disable(gl.CULL_FACE);
         gl.disable(gl.DEPTH_TEST);
+      } else if (polygon) {
+        set('u_rim_centre', 'uniform3fv', outline.centre);
+        set('u_rim_u', 'uniform3fv', outline.u);
+        set('u_rim_v', 'uniform3fv', outline.v);
+        gl.bindVertexArray(lit.vao);
+        gl.drawArrays(gl.TRIANGLES, 0, 3 * RIM_SIDES);
       } else {
         gl.bindVertexArray(lit.vao);
         gl.drawArrays(gl.TRIANGLES, 0, 3);

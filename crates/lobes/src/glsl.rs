@@ -164,26 +164,49 @@ pub fn library_source(model: &str) -> Option<String> {
 
 /// The library for one material: [`library_source`] of its model, and for fake fur a first line
 /// `#define FAKEFUR_SKIN <id>` naming its innermost skin's model (the `SKIN_*` value), so that
-/// the skin's eval, sample and pdf dispatch compiles that model alone (see `fakefur.glsl`).
-/// Every shader built for one material starts its library with this.
+/// the skin's eval, sample and pdf dispatch compiles that model alone (see `fakefur.glsl`); then
+/// [`slot_defines`]. Every shader built for one material starts its library with this.
 pub fn material_source(material: &Material) -> String {
     match material {
         Material::Fakefur(_) => shared_source(&[material]),
-        _ => library_source(material.info().name).unwrap_or_default(),
+        _ => slot_defines(&[material]) + &library_source(material.info().name).unwrap_or_default(),
     }
 }
 
 /// The library for a shader that holds several materials (a scene): every model's file, with
 /// fake fur's skin dispatch narrowed (`#define FAKEFUR_SKIN`) when all the fur among `materials`
-/// lies over skins of one model.
+/// lies over skins of one model, and [`slot_defines`].
 pub fn shared_source(materials: &[&Material]) -> String {
-    let library = library_source("fakefur").unwrap_or_default();
+    let library = slot_defines(materials) + &library_source("fakefur").unwrap_or_default();
     let mut skins = materials.iter().filter(|m| matches!(m, Material::Fakefur(_))).map(|m| fur_layers(m).1.info().name);
     let Some(first) = skins.next() else { return library };
     match SKIN_IDS.iter().position(|(name, _)| *name == first) {
         Some(id) if skins.all(|s| s == first) => format!("#define FAKEFUR_SKIN {id}\n{library}"),
         _ => library,
     }
+}
+
+/// `#define LAFORTUNE_LOBES <n>`, the most lobes of any Lafortune material among `materials` (or
+/// the skin under their fur), and `#define FAKEFUR_LAYERS <n>`, the most hair layers of their fur,
+/// each where there is such a material: the written-out slots past them drop out of the shader
+/// (`lafortune.glsl` and `fakefur.glsl` say why). The counts are capped at the slots there are:
+/// a material with more fails [`check`].
+pub fn slot_defines(materials: &[&Material]) -> String {
+    let mut s = String::new();
+    let lobes = materials
+        .iter()
+        .filter_map(|m| match fur_layers(m).1 {
+            Material::Lafortune(l) => Some(l.lobes.len().min(MAX_LOBES)),
+            _ => None,
+        })
+        .max();
+    if let Some(n) = lobes {
+        let _ = writeln!(s, "#define LAFORTUNE_LOBES {n}");
+    }
+    if let Some(n) = materials.iter().map(|m| fur_layers(m).0.len()).filter(|&n| n > 0).max() {
+        let _ = writeln!(s, "#define FAKEFUR_LAYERS {}", n.min(FAKEFUR_MAX_LAYERS));
+    }
+    s
 }
 
 /// Whether the generators below can express `material` in GLSL: every value finite, at most

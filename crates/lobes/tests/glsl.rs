@@ -290,7 +290,10 @@ fn material_source_narrows_fake_fur_to_its_skin() {
     let over_ward = Material::from_value(&json!({"model": "fakefur", "skin": "brushed_aluminium"}), "test").unwrap();
     assert_eq!(glsl::shared_source(&[&ward]), fur);
     assert_eq!(glsl::shared_source(&[&ward, &over_ward]), glsl::material_source(&over_ward));
-    assert_eq!(glsl::shared_source(&[&brown, &over_ward]), fur);
+    assert_eq!(
+        glsl::shared_source(&[&brown, &over_ward]),
+        format!("#define LAFORTUNE_LOBES 3\n#define FAKEFUR_LAYERS 1\n{fur}")
+    );
     assert!(glsl::shared_source(&[&brown, &sparse, &ward]).starts_with("#define FAKEFUR_SKIN "));
 }
 
@@ -563,6 +566,39 @@ fn the_environment_file_compiles_with_its_accessors_for_every_target() {
         );
         compile(&shader, target, "environment");
     }
+}
+
+#[test]
+fn slot_defines_bound_the_lobes_and_layers_the_materials_use() {
+    let steel = preset("matte_finished_steel");
+    let Material::Lafortune(l) = &steel else { panic!("matte_finished_steel is not Lafortune") };
+    let lobes = l.lobes.len();
+    assert_eq!(glsl::slot_defines(&[&steel]), format!("#define LAFORTUNE_LOBES {lobes}\n"));
+    assert!(glsl::material_source(&steel).starts_with(&format!("#define LAFORTUNE_LOBES {lobes}\n// ")));
+    let one =
+        Material::from_value(&json!({"model": "lafortune", "lobes": [{"cxy": -1.0, "cz": 1.0, "n": 5.0}]}), "test")
+            .unwrap();
+    // The most of all, fur over fur counting both layers and the Lafortune skin under them.
+    let deep = Material::from_value(
+        &json!({"model": "fakefur", "skin": {"model": "fakefur", "skin": "matte_finished_steel"}}),
+        "test",
+    )
+    .unwrap();
+    assert_eq!(
+        glsl::slot_defines(&[&one, &deep, &preset("brushed_aluminium")]),
+        format!("#define LAFORTUNE_LOBES {}\n#define FAKEFUR_LAYERS 2\n", lobes.max(1))
+    );
+    assert_eq!(glsl::slot_defines(&[&one]), "#define LAFORTUNE_LOBES 1\n");
+    assert_eq!(glsl::slot_defines(&[&preset("brushed_aluminium")]), "");
+    // Without the defines the files keep every slot: their defaults are the limits.
+    use lobes::models::lafortune::MAX_LOBES;
+    assert!(
+        file("lafortune.glsl").contains(&format!("#ifndef LAFORTUNE_LOBES\n#define LAFORTUNE_LOBES {MAX_LOBES}\n"))
+    );
+    assert!(
+        file("fakefur.glsl")
+            .contains(&format!("#ifndef FAKEFUR_LAYERS\n#define FAKEFUR_LAYERS {}\n", lobes::glsl::FAKEFUR_MAX_LAYERS))
+    );
 }
 
 #[test]
