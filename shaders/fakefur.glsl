@@ -160,16 +160,21 @@ vec3 skin_eval(Skin s, vec3 wi, vec3 wo) {
     return vec3(0.0);
 }
 
+// -D A_h g(w), the exponent of the layer's transmittance along w, given sin(w, T).
+float hair_layer_exponent(HairLayer l, vec3 w, float sin_t) {
+    return -l.coverage * sin_t / w.z;
+}
+
 // 1 - alpha_f(w) = exp(-D A_h g(w)), computed directly (fakefur.rs HairLayer::transmittance):
 // 1 - opacity would keep only the digits of a nearly opaque layer that survive rounding.
 float hair_layer_transmittance(HairLayer l, vec3 w, float sin_t) {
-    return lobes_exp(-l.coverage * sin_t / w.z);
+    return lobes_exp(hair_layer_exponent(l, w, sin_t));
 }
 
 // Goldman's opacity alpha_f(w) for a direction above the horizon, given sin(w, T), as
 // -expm1(-D A_h g(w)), which keeps a thin layer's digits (fakefur.rs HairLayer::opacity).
 float hair_layer_opacity(HairLayer l, vec3 w, float sin_t) {
-    return -lobes_exp_m1(-l.coverage * sin_t / w.z);
+    return -lobes_exp_m1(hair_layer_exponent(l, w, sin_t));
 }
 
 // The hair layer's part of f (xyz) and the weight (1 - alpha_f(wo)) (1 - alpha_f(wi)) of what lies
@@ -193,8 +198,10 @@ vec4 hair_layer_eval(HairLayer l, vec3 wi, vec3 wo) {
     float f_surface = (1.0 - l.rho_surface) + l.rho_surface * lit;
     vec3 f_hair = (l.kd * si + l.ks * lobes_pow_cos(ft.cone, ft.one_minus_cone, l.exponent)) * (f_dir * f_surface);
     float t_i = hair_layer_transmittance(l, wi, si);
-    float t_o = hair_layer_transmittance(l, wo, so);
-    float a_o = hair_layer_opacity(l, wo, so);
+    // hair_layer_transmittance and hair_layer_opacity of wo, sharing their exponential.
+    float x_o = hair_layer_exponent(l, wo, so);
+    float t_o = lobes_exp(x_o);
+    float a_o = -lobes_exp_m1_from(x_o, t_o);
     // 1 - s alpha_f(wi) as (1 - s) + s (1 - alpha_f(wi)) (fakefur.rs).
     float unshadowed = (1.0 - l.hair_shadow) + l.hair_shadow * t_i;
     return vec4(f_hair * (a_o * unshadowed / wi.z), t_o * t_i);

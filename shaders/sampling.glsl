@@ -107,8 +107,9 @@ float lobes_ln_1p(float x) {
 // e^x - 1, accurate for small |x| (math.rs exp_m1, operation for operation): for |x| < 1/2 the
 // Taylor series to x^10 (truncation below 1e-11) by Horner's rule, else e^x - 1 (at least 0.39
 // in size, no cancellation); both computed and one selected, as lobes_pow does. The coefficients
-// are the float values of 1/10!, 1/9!, ..., 1/2.
-float lobes_exp_m1(float x) {
+// are the float values of 1/10!, 1/9!, ..., 1/2. `lobes_exp_m1_from` takes e^x from a caller
+// that computes it anyway (fake fur's layer needs both of one argument), so that it is computed once.
+float lobes_exp_m1_from(float x, float ex) {
     float p = 2.75573200e-7;
     p = p * x + 2.75573188e-6;
     p = p * x + 2.48015876e-5;
@@ -119,8 +120,12 @@ float lobes_exp_m1(float x) {
     p = p * x + 0.166666672;
     p = p * x + 0.5;
     p = p * x + 1.0;
-    float direct = lobes_exp(x) - 1.0;
+    float direct = ex - 1.0;
     return abs(x) < 0.5 ? x * p : direct;
+}
+
+float lobes_exp_m1(float x) {
+    return lobes_exp_m1_from(x, lobes_exp(x));
 }
 
 // A cosine-distributed direction (bsdf.rs cosine_hemisphere: Malley's method on the concentric

@@ -1,5 +1,6 @@
-//! The explorer's speed: frames per second of the lit sphere (512 x 512, point light) and passes
-//! per second of its studio view (one sample per pixel each) for every analytic preset in headless
+//! The explorer's speed: frames per second of the lit sphere (512 x 512, point light), passes
+//! per second of its studio view (one sample per pixel each) and the time from a change to the
+//! studio's preview on the screen (median of 3 runs of 5) for every analytic preset in headless
 //! Chromium on SwiftShader, and the time an API eval of 65,536 pairs
 //! (the 3D lobe's largest grid) takes to answer, request sent to response read, over loopback.
 //! Medians of repeated runs; `cargo bench -p lobes-explore` (docs/explore.md quotes it), or
@@ -36,9 +37,9 @@ fn main() {
 
     let page = support::open(addr, "");
     println!(
-        "lit sphere, 512 x 512, SwiftShader: point light frames per second (median of 5 runs of 20), studio passes per second (median of 3 runs of 5)"
+        "lit sphere, 512 x 512, SwiftShader: point light frames per second (median of 5 runs of 20), studio passes per second and ms to a studio preview (medians of 3 runs of 5)"
     );
-    let (mut worst, mut worst_studio) = (f64::INFINITY, f64::INFINITY);
+    let (mut worst, mut worst_studio, mut worst_preview) = (f64::INFINITY, f64::INFINITY, 0.0f64);
     // Cargo passes `--bench` (and any option given after `--`); the other arguments name presets.
     let only: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
     for p in lobes::presets::all().iter().filter(|p| only.is_empty() || only.iter().any(|n| *n == p.name)) {
@@ -48,7 +49,8 @@ fn main() {
              l.value = 'point'; l.dispatchEvent(new Event('input')); await x.settled(); const point = []; \
              for (let i = 0; i < 5; i++) point.push(x.frameRate(20)); \
              l.value = 'studio'; l.dispatchEvent(new Event('input')); await x.settled(); const studio = []; \
-             for (let i = 0; i < 3; i++) studio.push(x.passRate(5)); return {{ point, studio }};",
+             for (let i = 0; i < 3; i++) studio.push(x.passRate(5)); \
+             const preview = []; for (let i = 0; i < 3; i++) preview.push(x.previewRate(5)); return {{ point, studio, preview }};",
             p.name
         ));
         let runs = |k: &str| v[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect::<Vec<f64>>();
@@ -56,14 +58,19 @@ fn main() {
         // The fastest run: what the machine does when nothing else takes its cores.
         let best = point.iter().copied().fold(0.0, f64::max);
         let (fps, studio) = (median(point), median(runs("studio")));
+        // Milliseconds from a change to its preview on the screen.
+        let preview = 1e3 / median(runs("preview"));
+        worst_preview = worst_preview.max(preview);
         worst = worst.min(fps);
         worst_studio = worst_studio.min(studio);
         println!(
-            "  {:28} {:16} {fps:6.1} fps (best run {best:5.1}) {studio:6.1} passes/s",
+            "  {:28} {:16} {fps:6.1} fps (best run {best:5.1}) {studio:6.1} passes/s {preview:6.1} ms preview",
             p.name,
             p.value["model"].as_str().unwrap_or("")
         );
     }
-    println!("slowest preset: {worst:.1} fps, {worst_studio:.1} studio passes/s");
+    println!(
+        "slowest preset: {worst:.1} fps, {worst_studio:.1} studio passes/s, {worst_preview:.1} ms to a studio preview"
+    );
     assert!(page.errors().is_empty(), "{:?}", page.errors());
 }

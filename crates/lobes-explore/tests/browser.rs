@@ -299,7 +299,7 @@ fn the_studio_view_converges_to_lobes_render() {
                sum += 0.2126 * p[k] + 0.7152 * p[k + 1] + 0.0722 * p[k + 2]; }} \
              out.push(sum / {BLOCK2}); }} \
            return out; }}; \
-         x.drawLit(); x.accumulate(15); const early = blocks(); const n_early = x.accumulate(0); \
+         x.drawLit(); x.accumulate(16); const early = blocks(); const n_early = x.accumulate(0); \
          x.accumulate(112); const late = blocks(); const n_late = x.accumulate(0); \
          return {{ material: x.state.slots[0].material, early, late, n_early, n_late, \
            label: document.getElementById('samples').textContent }};",
@@ -548,5 +548,51 @@ fn the_object_polygons_cover_every_pixel_their_objects_hit() {
         assert!(hit > 60_000, "{object}: {hit} pixels");
         assert!(wrong.is_empty(), "{object}: {} pixels wrong, e.g. {:?}", wrong.len(), &wrong[..wrong.len().min(5)]);
     }
+    assert_eq!(page.errors(), Vec::<String>::new());
+}
+
+/// After a change the studio view shows a preview at once, one sample per pixel at a quarter of
+/// the resolution each way (explore.js PREVIEW_SHRINK), and starts its full-resolution passes
+/// once the view has been still for REFINE_DELAY_MS. The preview is the same image: its mean
+/// luminance over the sphere (pixel centres within 0.9 of the outline's radius) and over the
+/// background (beyond 1.1 of it) are the converged view's within 5% (one sample per coarse pixel
+/// over about 9,000 and 4,000 of them, a fixed draw: measured 2.7% and 0.0%).
+#[test]
+fn the_studio_view_previews_a_change_then_refines() {
+    let addr = server(&[]);
+    let page = open(addr, "");
+    let v = page.eval(
+        "const x = window.lobesExplore; const sel = document.getElementById('lighting'); sel.value = 'studio'; \
+         sel.dispatchEvent(new Event('input')); await x.settled(); x.drawLit(); \
+         const label = document.getElementById('samples').textContent; const preview = Array.from(x.readLinear(true)); \
+         await new Promise((r) => setTimeout(r, 1500)); const refined = document.getElementById('samples').textContent; \
+         x.accumulate(127); return { label, refined, preview, full: Array.from(x.readLinear()) };",
+    );
+    assert_eq!(v["label"], "preview (1 sample per 4 x 4 pixels)");
+    let refined = v["refined"].as_str().unwrap();
+    assert!(refined.ends_with("per pixel") && !refined.starts_with("0 "), "{refined}");
+    let (preview, full) = (numbers(&v["preview"]), numbers(&v["full"]));
+    assert_eq!((preview.len(), full.len()), (128 * 128 * 4, 512 * 512 * 4));
+    // The outline's radius in pixels of a side of `n` (the studio test's).
+    let means = |p: &[f64], n: usize| {
+        let radius = n as f64 / 2.0 * (1.0 / 15f64.sqrt()) / 15f64.to_radians().tan();
+        let (mut inside, mut outside) = ((0.0, 0), (0.0, 0));
+        for y in 0..n {
+            for x in 0..n {
+                let r = ((x as f64 + 0.5 - n as f64 / 2.0).powi(2) + (y as f64 + 0.5 - n as f64 / 2.0).powi(2)).sqrt();
+                let k = 4 * (y * n + x);
+                let l = 0.2126 * p[k] + 0.7152 * p[k + 1] + 0.0722 * p[k + 2];
+                if r < 0.9 * radius {
+                    inside = (inside.0 + l, inside.1 + 1);
+                } else if r > 1.1 * radius {
+                    outside = (outside.0 + l, outside.1 + 1);
+                }
+            }
+        }
+        (inside.0 / inside.1 as f64, outside.0 / outside.1 as f64)
+    };
+    let ((pi, po), (fi, fo)) = (means(&preview, 128), means(&full, 512));
+    println!("sphere: preview {pi:.5}, converged {fi:.5}; background: preview {po:.5}, converged {fo:.5}");
+    assert!((pi / fi - 1.0).abs() < 0.05 && (po / fo - 1.0).abs() < 0.05, "{pi} {fi} {po} {fo}");
     assert_eq!(page.errors(), Vec::<String>::new());
 }

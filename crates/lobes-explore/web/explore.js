@@ -838,11 +838,19 @@ bool lit_hit(vec2 xy, out vec3 d, out vec3 p, out LobesFrame frame) {
 `;
 
 // Linear radiance to the screen's sRGB, clamped to [0, 1] (the show pass and the point light's
-// main).
+// main). Above the linear segment 1.055 c^(1/2.4) - 0.055 is a fit in c, c^(1/2), c^(1/4) and
+// c^(1/8), this project's (least maximum error on [0.0031308, 1], iteratively reweighted least
+// squares: 4.4e-5, a hundredth of an 8-bit level): three square roots per channel, where pow
+// costs SwiftShader a logarithm and an exponential (point light, 12 alternating runs of each
+// form: 7.5% more frames per second for both fur presets, 9% for white_lambert).
 const SRGB = `
 vec3 srgb(vec3 c) {
   c = clamp(c, 0.0, 1.0);
-  return mix(12.92 * c, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, c));
+  vec3 s1 = sqrt(c);
+  vec3 s2 = sqrt(s1);
+  vec3 s3 = sqrt(s2);
+  vec3 curve = -0.01756499 * c + 0.64237154 * s1 + 0.71210355 * s2 - 0.336867 * s3;
+  return mix(12.92 * c, curve, step(0.0031308, c));
 }
 `;
 
@@ -887,6 +895,8 @@ vec2 env_patch_alias(uint x, uint y) { return texelFetch(u_env_patches, ivec2(x,
 const IBL_MAIN = `
 uniform highp sampler2D u_accum;
 uniform uint u_pass;
+// The first sample of a sum (the preview's only one): nothing to add to.
+uniform bool u_first;
 void main() {
   ivec2 px = ivec2(gl_FragCoord.xy);
   uint state = lobes_pcg_hash(lobes_pcg_hash(u_pass) ^ uint(px.y * 8192 + px.x));
@@ -918,7 +928,7 @@ void main() {
   // A sample that is not a finite number is dropped (counted as no sample), as lobes render
   // drops and counts them.
   bool bad = any(isnan(l)) || any(isinf(l));
-  frag_color = texelFetch(u_accum, px, 0) + (bad ? vec4(0.0) : vec4(l, 1.0));
+  frag_color = (u_first ? vec4(0.0) : texelFetch(u_accum, px, 0)) + (bad ? vec4(0.0) : vec4(l, 1.0));
 }
 `;
 
@@ -932,11 +942,13 @@ const SHOW_FS = `#version 300 es
 precision highp float;
 uniform sampler2D u_image;
 uniform float u_scale;
+// 1, or PREVIEW_SHRINK for the preview (each of its pixels covers that many screen pixels a side).
+uniform int u_shrink;
 out vec4 colour;
 ${SRGB}
 void main() {
   // The sum of the samples over their count (alpha).
-  vec4 sum = texelFetch(u_image, ivec2(gl_FragCoord.xy), 0);
+  vec4 sum = texelFetch(u_image, ivec2(gl_FragCoord.xy) / u_shrink, 0);
   colour = vec4(srgb(sum.rgb / max(sum.a, 1.0) * u_scale), 1.0);
 }`;
 
@@ -944,7 +956,15 @@ void main() {
 // what 8-bit sRGB shows for all but the brightest highlights).
 const IBL_MAX_SAMPLES = 1024;
 
-const lit = { gl: null, programs: new Map(), targets: [], current: 0, show: null, frames: 0, env: null, samples: 0, timer: 0, meshes: new Map() };
+// After a change the studio view first shows a preview: one sample per pixel at 1 / PREVIEW_SHRINK
+// of the resolution each way (a sixteenth of a pass's work: 50 ms for fake fur on SwiftShader,
+// where a full pass takes a second), drawn at once. The full-resolution passes start once nothing
+// has changed for REFINE_DELAY_MS, so that a slider dragged over a slow material is answered at
+// the preview's rate rather than queued behind full passes.
+const PREVIEW_SHRINK = 4;
+const REFINE_DELAY_MS = 150;
+
+const lit = { gl: null, programs: new Map(), targets: [], preview: null, current: 0, show: null, frames: 0, env: null, samples: 0, timer: 0, refine: 0, meshes: new Map() };
 
 // A float texture for the float data of the view or the environment's tables (float textures
 // are not filterable in WebGL 2: with a filtering sampler it would be incomplete and read black).
@@ -967,18 +987,20 @@ function initLit() {
   lit.vao = gl.createVertexArray();
   // Two float targets, sums of linear radiance (alpha: the sample count): the studio view adds
   // a pass to the previous one's target in the other; the show pass exposes and encodes.
-  lit.targets = [0, 1].map(() => {
-    const tex = floatTexture(gl, gl.RGBA32F, c.width, c.height);
+  const target = (w, h) => {
+    const tex = floatTexture(gl, gl.RGBA32F, w, h);
     const fb = gl.createFramebuffer();
     gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
     gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex, 0);
     // Depth for the meshes.
     const depth = gl.createRenderbuffer();
     gl.bindRenderbuffer(gl.RENDERBUFFER, depth);
-    gl.renderbufferStorage(gl.RENDERBUFFER, gl.DEPTH_COMPONENT24, c.width, c.height);
+    gl.renderbufferStorage(gl.RENDERBUFFER, gl.DEPTH_COMPONENT24, w, h);
     gl.framebufferRenderbuffer(gl.FRAMEBUFFER, gl.DEPTH_ATTACHMENT, gl.RENDERBUFFER, depth);
     return { tex, fb };
-  });
+  };
+  lit.targets = [0, 1].map(() => target(c.width, c.height));
+  lit.preview = target(c.width / PREVIEW_SHRINK, c.height / PREVIEW_SHRINK);
   gl.bindFramebuffer(gl.FRAMEBUFFER, null);
   lit.show = program(gl, SHOW_VS, SHOW_FS);
   let dragging = false;
@@ -1136,19 +1158,22 @@ async function showObject() {
   drawLit();
 }
 
-// Draws the view anew: the point light's image, or the studio's first pass (later passes follow
-// on animation frames, `accumulate`).
+// Draws the view anew: the point light's image, or the studio's preview (its full passes follow
+// on animation frames once the view has stayed unchanged for REFINE_DELAY_MS, `progress`).
 function drawLit() {
   lit.samples = 0;
-  if (state.view.lighting === 'studio') {
-    // The first pass adds to these sums.
-    const gl = lit.gl;
-    gl.bindFramebuffer(gl.FRAMEBUFFER, lit.targets[lit.current].fb);
-    gl.clearColor(0, 0, 0, 0);
-    gl.clear(gl.COLOR_BUFFER_BIT);
+  cancelAnimationFrame(lit.timer);
+  clearTimeout(lit.refine);
+  lit.timer = lit.refine = 0;
+  if (state.view.lighting !== 'studio') {
+    pass();
+    return;
   }
-  pass();
-  if (state.view.lighting === 'studio' && !lit.timer) lit.timer = requestAnimationFrame(progress);
+  pass(false, true);
+  lit.refine = setTimeout(() => {
+    lit.refine = 0;
+    lit.timer = requestAnimationFrame(progress);
+  }, REFINE_DELAY_MS);
 }
 
 // One more studio pass per animation frame until IBL_MAX_SAMPLES.
@@ -1162,16 +1187,19 @@ function progress() {
 // `n` studio passes now (the tests' and the benchmark's way to converge without waiting on
 // animation frames).
 function accumulate(n) {
+  clearTimeout(lit.refine);
+  lit.refine = 0;
   for (let i = 0; i < n && lit.samples < IBL_MAX_SAMPLES; i++) pass();
   return lit.samples;
 }
 
 // One pass: every viewport's material drawn straight to the screen (point light), or added to the
-// last pass's sums into the other target (studio) and then shown; with `linear`, the point
-// light's linear radiance into the current target instead of the screen (readLinear). A mesh is
-// drawn over a background pass of the analytic program with no object (black, or the
-// environment).
-function pass(linear = false) {
+// last pass's sums into the other target (studio; the first pass after a change adds to nothing)
+// and then shown; with `linear`, the point light's linear radiance into the current target
+// instead of the screen (readLinear); with `preview`, the studio's first sample into the preview
+// target at 1 / PREVIEW_SHRINK of the resolution, shown enlarged. A mesh is drawn over a
+// background pass of the analytic program with no object (black, or the environment).
+function pass(linear = false, preview = false) {
   const gl = lit.gl;
   const c = $('lit');
   const v = state.view;
@@ -1179,11 +1207,12 @@ function pass(linear = false) {
   const mesh = isMesh(v.object) ? lit.meshes.get(v.object) : null;
   if ((studio && !lit.env) || (isMesh(v.object) && !mesh)) return;
   const from = lit.targets[lit.current];
-  if (studio) lit.current = 1 - lit.current;
-  const to = lit.targets[lit.current];
+  if (studio && !preview) lit.current = 1 - lit.current;
+  const to = preview ? lit.preview : lit.targets[lit.current];
+  const shrink = preview ? PREVIEW_SHRINK : 1;
   const screen = !studio && !linear;
   gl.bindFramebuffer(gl.FRAMEBUFFER, screen ? null : to.fb);
-  gl.viewport(0, 0, c.width, c.height);
+  gl.viewport(0, 0, c.width / shrink, c.height / shrink);
   gl.clearColor(0, 0, 0, studio ? 0 : 1);
   gl.clearDepth(1);
   gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
@@ -1196,7 +1225,7 @@ function pass(linear = false) {
   // The pass's sub-pixel offset for a mesh: a Halton point (the pixel centre for the point light).
   const jitter = studio ? [halton(lit.samples, 2) - 0.5, halton(lit.samples, 3) - 0.5] : [0, 0];
   const errors = [];
-  viewports(state.slots.length, c.width, c.height).forEach(([x, y, w, h], i) => {
+  viewports(state.slots.length, c.width / shrink, c.height / shrink).forEach(([x, y, w, h], i) => {
     const s = state.slots[i];
     if (s.glslError) errors.push(`material ${i + 1} is not drawn: ${s.glslError}`);
     if (!s.glsl) return;
@@ -1248,6 +1277,7 @@ function pass(linear = false) {
         });
         ['u_accum', 'u_env_texels', 'u_env_rows', 'u_env_patches'].forEach((name, unit) => set(name, 'uniform1i', unit));
         set('u_pass', 'uniform1ui', lit.samples);
+        set('u_first', 'uniform1i', lit.samples === 0 ? 1 : 0);
       } else {
         set('u_encode', 'uniform1i', screen ? 1 : 0);
         set('u_scale', 'uniform1f', screen ? Math.pow(2, v.exposure) : 1);
@@ -1271,7 +1301,7 @@ function pass(linear = false) {
       }
     });
   });
-  lit.samples = studio ? lit.samples + 1 : 1;
+  if (!preview) lit.samples = studio ? lit.samples + 1 : 1;
   gl.bindFramebuffer(gl.FRAMEBUFFER, null);
   gl.viewport(0, 0, c.width, c.height);
   if (linear) return;
@@ -1281,24 +1311,28 @@ function pass(linear = false) {
     gl.bindTexture(gl.TEXTURE_2D, to.tex);
     gl.uniform1i(gl.getUniformLocation(lit.show, 'u_image'), 0);
     gl.uniform1f(gl.getUniformLocation(lit.show, 'u_scale'), Math.pow(2, v.exposure));
+    gl.uniform1i(gl.getUniformLocation(lit.show, 'u_shrink'), shrink);
     gl.drawArrays(gl.TRIANGLES, 0, 3);
   }
   lit.frames++;
-  $('samples').textContent = studio ? `${lit.samples} sample${lit.samples === 1 ? '' : 's'} per pixel` : '';
+  const count = `${lit.samples} sample${lit.samples === 1 ? '' : 's'} per pixel`;
+  $('samples').textContent = !studio ? '' : preview ? `preview (1 sample per ${shrink} x ${shrink} pixels)` : count;
   if (errors.length) status(errors.join('; '));
   lit.errors = errors;
 }
 
 // The lit view's linear radiance (before exposure: the mean of its samples), rows bottom to top,
 // RGBA with alpha the sample count.
-function readLinear() {
+// With `preview`, the studio's preview instead (1 / PREVIEW_SHRINK of the size each way).
+function readLinear(preview = false) {
   const gl = lit.gl;
   const c = $('lit');
   // The point light's view is on the screen only: draw its linear radiance first.
   if (state.view.lighting !== 'studio') pass(true);
-  const out = new Float32Array(c.width * c.height * 4);
-  gl.bindFramebuffer(gl.FRAMEBUFFER, lit.targets[lit.current].fb);
-  gl.readPixels(0, 0, c.width, c.height, gl.RGBA, gl.FLOAT, out);
+  const [w, h] = preview ? [c.width / PREVIEW_SHRINK, c.height / PREVIEW_SHRINK] : [c.width, c.height];
+  const out = new Float32Array(w * h * 4);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, (preview ? lit.preview : lit.targets[lit.current]).fb);
+  gl.readPixels(0, 0, w, h, gl.RGBA, gl.FLOAT, out);
   gl.bindFramebuffer(gl.FRAMEBUFFER, null);
   for (let k = 0; k < out.length; k += 4) {
     const n = Math.max(out[k + 3], 1);
@@ -1581,4 +1615,6 @@ window.lobesExplore = {
   frameRate: (frames) => rate(frames, drawLit),
   // Studio passes per second: `passes` passes after a fresh start, waited for as above.
   passRate: (passes) => rate(passes, pass),
+  // Studio previews per second (drawLit after a change draws one).
+  previewRate: (previews) => rate(previews, drawLit),
 };
