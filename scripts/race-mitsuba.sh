@@ -9,7 +9,7 @@
 # variant, alternating ROUNDS times on this machine. Prints each renderer's median time and samples per
 # second and their ratio, the RMSE of each round's image against a high-spp lobes reference (and
 # its mean over the rounds; each round renders another seed), and the mean difference between the
-# two renderers' images (with its noise level).
+# two renderers' images with its standard error (from the pixels' spread).
 # Mitsuba: as ../shared/anchors/README.md installs it ($MITSUBA_PYTHON, default /tmp/mitsuba-venv).
 # Round r costs Mitsuba r + 1 renders (the anchor renders seeds 0 to r and times the last r), so
 # the whole race grows with the square of ROUNDS: 10 rounds take about 2 minutes, 30 about 11.
@@ -84,7 +84,7 @@ echo "RMSE against the $REF_SPP-spp lobes reference, mean over the rounds' image
 echo "  lobes $(mean "${lobes_rmse[@]}")$([ "$have_mitsuba" = 1 ] && echo ", mitsuba $(mean "${mitsuba_rmse[@]}")")"
 if [ "$have_mitsuba" = 1 ]; then
   if cmp -s <("$LOBES" diff scenes/env/bench-sky.exr "$OUT/mitsuba-env.exr" --json) \
-            <(echo '{"mean": [0e0, 0e0, 0e0], "rmse": 0e0, "mean_abs": 0e0, "p999": 0e0}'); then
+            <(echo '{"mean": [0e0, 0e0, 0e0], "se": [0e0, 0e0, 0e0], "rmse": 0e0, "mean_abs": 0e0, "p999": 0e0}'); then
     echo "environment map: Mitsuba's is identical to scenes/env/bench-sky.exr"
   else
     echo "environment map: Mitsuba's DIFFERS from scenes/env/bench-sky.exr"
@@ -97,8 +97,14 @@ if [ "$have_mitsuba" = 1 ]; then
       echo "knot mesh: Mitsuba's OBJ DIFFERS from lobes' knot text ($(cmp "$OUT/lobes-knot.obj" "$OUT/mitsuba-knot.obj" | head -1))"
     fi
   fi
-  echo "mean difference mitsuba - lobes (64 spp each), per channel:"
-  d=$("$LOBES" diff "$OUT/lobes.exr" "$OUT/mitsuba.exr"); echo "${d%%$'\n'*}"
-  echo "noise level: the same for two lobes renders with different seeds:"
-  d=$("$LOBES" diff "$OUT/lobes.exr" "$OUT/lobes-b.exr"); echo "${d%%$'\n'*}"
+  # The mean difference per channel with its standard error (from the pixels' spread: the two
+  # renders are independent), and how many standard errors it is.
+  mean_diff() {
+    "$LOBES" diff "$1" "$2" --json | python3 -c 'import json, sys; d = json.load(sys.stdin)
+print("  ".join("%+.2e +- %.2e (%+.1f se)" % (m, e, m / e if e > 0 else 0.0) for m, e in zip(d["mean"], d["se"])))'
+  }
+  echo "mean difference mitsuba - lobes (64 spp each), per channel, +- its standard error:"
+  echo "  $(mean_diff "$OUT/lobes.exr" "$OUT/mitsuba.exr")"
+  echo "the same for two lobes renders with different seeds (a check on the standard error):"
+  echo "  $(mean_diff "$OUT/lobes.exr" "$OUT/lobes-b.exr")"
 fi
