@@ -27,10 +27,11 @@
 const int FAKEFUR_MAX_LAYERS = 4;
 
 // FAKEFUR_LAYERS: a shader may define it, before this file, as the most hair layers any of its
-// materials has (lobes::glsl::material_source and shared_source do); the written-out layer slots
-// past it are then left out, and the loops over layers stop there (SwiftShader runs both sides of
-// every branch, so a slot behind `if (m.layer_count > j)` costs as much as a used one). Without
-// it, all FAKEFUR_MAX_LAYERS.
+// materials has (lobes::glsl::material_source and shared_source do). The loops over layers then
+// run to it: SwiftShader runs both sides of every branch, so fakefur_pdf's loop, which skips the
+// slots past layer_count by a test, paid for every slot's hair mixture (brown_fur's studio view,
+// one layer: 1.13x the passes per second with the define, median of 8 alternating runs). The
+// written-out slots past it are left out too. Without it, all FAKEFUR_MAX_LAYERS.
 #ifndef FAKEFUR_LAYERS
 #define FAKEFUR_LAYERS 4
 #endif

@@ -15,10 +15,11 @@
 const int LAFORTUNE_MAX_LOBES = 8;
 
 // LAFORTUNE_LOBES: a shader may define it, before this file, as the most lobes any of its
-// Lafortune materials has (lobes::glsl::material_source and shared_source do). The fast form's
-// written-out slots past it are then left out, and the sampling mixture's loops stop there:
-// SwiftShader runs both sides of every branch (masked), so a slot behind `if (m.lobe_count > j)`
-// costs as much as a used one. Without it, all LAFORTUNE_MAX_LOBES.
+// Lafortune materials has (lobes::glsl::material_source and shared_source do). The sampling
+// mixture's loops then run to it rather than to LAFORTUNE_MAX_LOBES (SwiftShader runs a loop's
+// body on every iteration up to its bound, and once more with no lane active), and the fast
+// form's written-out slots past it are left out (a material's lobe_count is a literal, so a
+// compiler drops those anyway). Without it, all LAFORTUNE_MAX_LOBES.
 #ifndef LAFORTUNE_LOBES
 #define LAFORTUNE_LOBES 8
 #endif

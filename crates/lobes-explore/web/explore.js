@@ -957,8 +957,8 @@ void main() {
 const IBL_MAX_SAMPLES = 1024;
 
 // After a change the studio view first shows a preview: one sample per pixel at 1 / PREVIEW_SHRINK
-// of the resolution each way (a sixteenth of a pass's work: 50 ms for fake fur on SwiftShader,
-// where a full pass takes a second), drawn at once. The full-resolution passes start once nothing
+// of the resolution each way (a sixteenth of a pass's work: 70 to 110 ms for fake fur on
+// SwiftShader, where a full pass takes a second), drawn at once. The full-resolution passes start once nothing
 // has changed for REFINE_DELAY_MS, so that a slider dragged over a slow material is answered at
 // the preview's rate rather than queued behind full passes.
 const PREVIEW_SHRINK = 4;

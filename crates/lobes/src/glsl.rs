@@ -188,8 +188,9 @@ pub fn shared_source(materials: &[&Material]) -> String {
 
 /// `#define LAFORTUNE_LOBES <n>`, the most lobes of any Lafortune material among `materials` (or
 /// the skin under their fur), and `#define FAKEFUR_LAYERS <n>`, the most hair layers of their fur,
-/// each where there is such a material: the written-out slots past them drop out of the shader
-/// (`lafortune.glsl` and `fakefur.glsl` say why). The counts are capped at the slots there are:
+/// each where there is such a material: the loops over lobes and layers run to them, and the
+/// written-out slots past them drop out of the shader (`lafortune.glsl` and `fakefur.glsl` say
+/// why). The counts are capped at the slots there are:
 /// a material with more fails [`check`].
 pub fn slot_defines(materials: &[&Material]) -> String {
     let mut s = String::new();
