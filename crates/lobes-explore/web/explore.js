@@ -1243,7 +1243,6 @@ function pass(linear = false, preview = false) {
     gl.viewport(x, y, w, h);
     // 30 degrees across the width of the viewport.
     const tx = Math.tan((FOV_DEG * deg) / 2), ty = (tx * h) / w;
-    const outline = rim(v.object, right, up);
     programs.forEach((p, k) => {
       const background = k === 0 && programs.length === 2;
       const onMesh = mesh && !background;
@@ -1290,6 +1289,7 @@ function pass(linear = false, preview = false) {
         gl.disable(gl.CULL_FACE);
         gl.disable(gl.DEPTH_TEST);
       } else if (polygon) {
+        const outline = rim(v.object, right, up);
         set('u_rim_centre', 'uniform3fv', outline.centre);
         set('u_rim_u', 'uniform3fv', outline.u);
         set('u_rim_v', 'uniform3fv', outline.v);
