@@ -336,6 +336,46 @@ float skin_pdf(Skin s, vec3 wo, vec3 wi) {
     return 0.0;
 }
 
+// What the skin's sampler and density share for one wo: a Lafortune skin's mixture (the other
+// skins' densities cost little to compute again, and go through skin_pdf and skin_sample). Filled
+// only for a Lafortune skin.
+struct SkinMixture {
+    LafortuneMixture lafortune;
+};
+
+SkinMixture skin_mixture(Skin s, vec3 wo) {
+    SkinMixture sm;
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_LAFORTUNE
+    if (s.model == SKIN_LAFORTUNE) {
+        sm.lafortune = lafortune_mixture(s.lafortune, wo);
+    }
+#endif
+    return sm;
+}
+
+// skin_pdf(s, wo, wi) given the skin's mixture for wo.
+float skin_mixture_pdf(Skin s, SkinMixture sm, vec3 wo, vec3 wi) {
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_LAFORTUNE
+    if (s.model == SKIN_LAFORTUNE) {
+        return lobes_above(wi, wo) ? lafortune_mixture_pdf(sm.lafortune, wi) : 0.0;
+    }
+#endif
+    return skin_pdf(s, wo, wi);
+}
+
+// skin_sample(s, wo, u) given the skin's mixture for wo.
+LobesSample skin_mixture_sample(Skin s, SkinMixture sm, vec3 wo, vec3 u) {
+#if !defined(FAKEFUR_SKIN) || FAKEFUR_SKIN == SKIN_LAFORTUNE
+    if (s.model == SKIN_LAFORTUNE) {
+        if (wo.z <= LOBES_MIN_COS) {
+            return LOBES_SAMPLE_LOST;
+        }
+        return lafortune_mixture_sample(s.lafortune, sm.lafortune, wo, u);
+    }
+#endif
+    return skin_sample(s, wo, u);
+}
+
 // One hair layer's sampling mixture for wo above the horizon (fakefur.rs HairLayer::mixture,
 // docs/sampling/fakefur.md): probabilities of [what lies under the layer, the uniform hemisphere,
 // the band about the hair's mirror cone] (the under part's share is 1 - alpha_f(wo); the hair's is
@@ -395,17 +435,32 @@ int fakefur_pick(float u, vec3 probs, out float rescaled) {
     return last;
 }
 
+// The whole sampling mixture for one wo above the horizon: the skin's and each hair layer's
+// (filled for the layers there are).
+struct FakefurMixture {
+    SkinMixture skin;
+    HairMixture hair[FAKEFUR_LAYERS];
+};
+
+FakefurMixture fakefur_mixture(Fakefur m, vec3 wo) {
+    FakefurMixture mix;
+    mix.skin = skin_mixture(m.skin, wo);
+    for (int j = 0; j < FAKEFUR_LAYERS; ++j) {
+        if (j < m.layer_count) {
+            mix.hair[j] = hair_layer_mixture(m.hair[j], wo);
+        }
+    }
+    return mix;
+}
+
 // The mixture density at wi, both above the horizon: from the skin outward, each layer gives
 // p_under pdf_under + p_u / (2 pi) + p_band pdf_band (fakefur.rs FurAt::mixture_pdf, unrolled
 // over the flattened layers).
-float fakefur_pdf(Fakefur m, vec3 wo, vec3 wi) {
-    if (!lobes_above(wi, wo)) {
-        return 0.0;
-    }
-    float p = skin_pdf(m.skin, wo, wi);
+float fakefur_mixture_pdf(Fakefur m, FakefurMixture fm, vec3 wo, vec3 wi) {
+    float p = skin_mixture_pdf(m.skin, fm.skin, wo, wi);
     for (int j = FAKEFUR_LAYERS - 1; j >= 0; --j) {
         if (j < m.layer_count) {
-            HairMixture mix = hair_layer_mixture(m.hair[j], wo);
+            HairMixture mix = fm.hair[j];
             float under = mix.probs.x > 0.0 ? mix.probs.x * p : 0.0;
             float spread = mix.probs.y > 0.0 ? mix.probs.y * lobes_uniform_pdf(wi) : 0.0;
             float band = mix.probs.z > 0.0 && mix.has_band ? mix.probs.z * lobes_cone_band_pdf(mix.band, wi) : 0.0;
@@ -415,14 +470,18 @@ float fakefur_pdf(Fakefur m, vec3 wo, vec3 wi) {
     return p;
 }
 
+float fakefur_pdf(Fakefur m, vec3 wo, vec3 wi) {
+    if (!lobes_above(wi, wo)) {
+        return 0.0;
+    }
+    return fakefur_mixture_pdf(m, fakefur_mixture(m, wo), wo, wi);
+}
+
 // From the outer layer inward, u.z picks what lies under the layer, the uniform hemisphere or the
 // hair's band, and (rescaled) becomes the next pick's number; reaching the skin, its own sampler
 // draws (fakefur.rs FurAt::sample, unrolled). A lost skin sample, or a wi below the horizon, is
-// lost.
-LobesSample fakefur_sample(Fakefur m, vec3 wo, vec3 u) {
-    if (wo.z <= LOBES_MIN_COS) {
-        return LOBES_SAMPLE_LOST;
-    }
+// lost. For wo above the horizon, given its mixture.
+LobesSample fakefur_mixture_sample(Fakefur m, FakefurMixture fm, vec3 wo, vec3 u) {
     vec3 wi = vec3(0.0);
     bool drawn = false;
     float uz = u.z;
@@ -430,7 +489,7 @@ LobesSample fakefur_sample(Fakefur m, vec3 wo, vec3 u) {
         if (drawn || j >= m.layer_count) {
             break;
         }
-        HairMixture mix = hair_layer_mixture(m.hair[j], wo);
+        HairMixture mix = fm.hair[j];
         float rescaled;
         int k = fakefur_pick(uz, mix.probs, rescaled);
         if (k == 2 && mix.has_band) {
@@ -443,7 +502,7 @@ LobesSample fakefur_sample(Fakefur m, vec3 wo, vec3 u) {
         uz = rescaled;
     }
     if (!drawn) {
-        LobesSample s = skin_sample(m.skin, wo, vec3(u.x, u.y, uz));
+        LobesSample s = skin_mixture_sample(m.skin, fm.skin, wo, vec3(u.x, u.y, uz));
         if (!s.valid) {
             return LOBES_SAMPLE_LOST;
         }
@@ -452,7 +511,25 @@ LobesSample fakefur_sample(Fakefur m, vec3 wo, vec3 u) {
     if (!lobes_above(wi, wo)) {
         return LOBES_SAMPLE_LOST;
     }
-    return lobes_finish(fakefur_eval(m, wi, wo), wo, wi, fakefur_pdf(m, wo, wi));
+    return lobes_finish(fakefur_eval(m, wi, wo), wo, wi, fakefur_mixture_pdf(m, fm, wo, wi));
+}
+
+LobesSample fakefur_sample(Fakefur m, vec3 wo, vec3 u) {
+    if (wo.z <= LOBES_MIN_COS) {
+        return LOBES_SAMPLE_LOST;
+    }
+    return fakefur_mixture_sample(m, fakefur_mixture(m, wo), wo, u);
+}
+
+// fakefur_sample(m, wo, u), and in pdf fakefur_pdf(m, wo, wi) of another direction, from one
+// mixture (the sampling contract's fused form, sampling.glsl).
+LobesSample fakefur_sample_pdf(Fakefur m, vec3 wo, vec3 u, vec3 wi, out float pdf) {
+    FakefurMixture fm = fakefur_mixture(m, wo);
+    pdf = lobes_above(wi, wo) ? fakefur_mixture_pdf(m, fm, wo, wi) : 0.0;
+    if (wo.z <= LOBES_MIN_COS) {
+        return LOBES_SAMPLE_LOST;
+    }
+    return fakefur_mixture_sample(m, fm, wo, u);
 }
 
 #endif

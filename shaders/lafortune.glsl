@@ -257,13 +257,10 @@ float lafortune_pdf(Lafortune m, vec3 wo, vec3 wi) {
     return lafortune_mixture_pdf(lafortune_mixture(m, wo), wi);
 }
 
-// Lafortune et al. 1997's lobe mixture (docs/sampling/lafortune.md): u.z picks the cosine strategy
-// or one lobe strategy; lobe samples below the horizon are lost.
-LobesSample lafortune_sample(Lafortune m, vec3 wo, vec3 u) {
-    if (wo.z <= LOBES_MIN_COS) {
-        return LOBES_SAMPLE_LOST;
-    }
-    LafortuneMixture mix = lafortune_mixture(m, wo);
+// Lafortune et al. 1997's lobe mixture (docs/sampling/lafortune.md) for wo above the horizon,
+// given its mixture for wo: u.z picks the cosine strategy or one lobe strategy; lobe samples below
+// the horizon are lost.
+LobesSample lafortune_mixture_sample(Lafortune m, LafortuneMixture mix, vec3 wo, vec3 u) {
     // sampling.rs pick over [p_cos, the live slots in order]; dead slots have probability 0.
     int chosen = 0;
     float start = mix.p_cos;
@@ -287,6 +284,24 @@ LobesSample lafortune_sample(Lafortune m, vec3 wo, vec3 u) {
         return LOBES_SAMPLE_LOST;
     }
     return lobes_finish(lafortune_eval(m, wi, wo), wo, wi, lafortune_mixture_pdf(mix, wi));
+}
+
+LobesSample lafortune_sample(Lafortune m, vec3 wo, vec3 u) {
+    if (wo.z <= LOBES_MIN_COS) {
+        return LOBES_SAMPLE_LOST;
+    }
+    return lafortune_mixture_sample(m, lafortune_mixture(m, wo), wo, u);
+}
+
+// lafortune_sample(m, wo, u), and in pdf lafortune_pdf(m, wo, wi) of another direction, from one
+// mixture (the sampling contract's fused form, sampling.glsl).
+LobesSample lafortune_sample_pdf(Lafortune m, vec3 wo, vec3 u, vec3 wi, out float pdf) {
+    LafortuneMixture mix = lafortune_mixture(m, wo);
+    pdf = lobes_above(wi, wo) ? lafortune_mixture_pdf(mix, wi) : 0.0;
+    if (wo.z <= LOBES_MIN_COS) {
+        return LOBES_SAMPLE_LOST;
+    }
+    return lafortune_mixture_sample(m, mix, wo, u);
 }
 
 #endif

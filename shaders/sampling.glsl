@@ -7,7 +7,12 @@
 // contract: <model>_sample(m, wo, u) takes u in [0, 1)^3 and returns wi, weight = f cos_i / pdf and
 // the solid-angle pdf (1/sr); a sample within LOBES_MIN_COS of either horizon, or with a pdf that
 // is not a positive finite number, is lost (valid = false); <model>_pdf(m, wo, wi) is the same
-// density, 0 below either horizon.
+// density, 0 below either horizon. The models whose sampler and density share work that depends
+// on wo alone (lafortune's and fakefur's mixtures) also have the fused form
+// <model>_sample_pdf(m, wo, u, wi, out pdf): <model>_sample(m, wo, u), and in pdf
+// <model>_pdf(m, wo, wi) of a second direction, with that work done once, which multiple
+// importance sampling wants (a light's direction and a sampled one at the same wo);
+// lobes::glsl's lobes_material_sample_pdf calls it, or the two functions for the other models.
 //
 // The densities are the Rust ones formula for formula, so that the GPU's pdf is the CPU's to
 // float32 rounding (crates/lobes-gpu/tests/sampling.rs checks 1e-4 relative). Logarithms and

@@ -186,3 +186,67 @@ fn gpu_pdf_equals_the_cpu_pdf_on_pairs_from_both_hemispheres() {
     }
     assert!(failures.is_empty(), "GPU and CPU pdfs disagree:\n{}", failures.join("\n"));
 }
+
+/// The fused `<model>_sample_pdf(m, wo, u, wi, out pdf)` of the models that have one (their
+/// mixtures computed once for both) gives what `<model>_sample(m, wo, u)` and
+/// `<model>_pdf(m, wo, wi)` give apart, through the body `lobes::glsl::sample_pdf_body` writes for
+/// the explorer's studio view: on a three-lobe and an anisotropic Lafortune set and on the fur
+/// preset (the other sets of the two models agree as exactly, but each fur shader takes lavapipe
+/// about 40 s to compile), for wo on the whole sphere (so below the horizon too) and a second
+/// direction from the same numbers. Measured: no difference at all.
+#[test]
+fn the_fused_sample_and_pdf_equal_the_two_calls() {
+    let gpu = gpu();
+    let mut rng = Rng::new(0x5a3);
+    let n = 20_000;
+    let mut failures = Vec::new();
+    let mut checked = 0;
+    let picked = ["lafortune matte_finished_steel", "lafortune anisotropic cx=-1.1 cy=-0.6", "fakefur brown_fur"];
+    for set in sets().iter().filter(|s| picked.contains(&s.name.as_str())) {
+        let m = &set.material;
+        let globals = format!(
+            "{}
+const {} M = {};
+LobesSample fused(vec3 wo, vec3 u, vec3 wi, out float pdf) {{
+    {}
+}}
+float rel(float a, float b) {{
+    return a == b ? 0.0 : abs(a - b) / max(max(abs(a), abs(b)), 1e-30);
+}}
+// (validity differs, largest difference of the two samples, relative difference of the pdfs).
+vec3 check(vec3 wo, vec3 u) {{
+    vec3 wi = normalize(vec3(2.0 * u.y - 1.0, 2.0 * u.x - 1.0, u.z - 0.2));
+    float pdf;
+    LobesSample a = fused(wo, u, wi, pdf);
+    LobesSample b = {};
+    float d = 0.0;
+    if (a.valid && b.valid) {{
+        d = max(length(a.wi - b.wi), max(rel(a.pdf, b.pdf), max(rel(a.weight.x, b.weight.x),
+            max(rel(a.weight.y, b.weight.y), rel(a.weight.z, b.weight.z)))));
+    }}
+    return vec3(a.valid == b.valid ? 0.0 : 1.0, d, rel(pdf, {}));
+}}
+",
+            lobes::glsl::material_source(m),
+            lobes::glsl::struct_name(m),
+            lobes::glsl::struct_literal(m),
+            lobes::glsl::sample_pdf_body(m),
+            lobes::glsl::sample_call(m),
+            lobes::glsl::pdf_call(m)
+        );
+        let (wo, u): (Vec<Vec3>, Vec<Vec3>) =
+            (0..n).map(|_| (sphere(&mut rng), Vec3::new(rng.uniform(), rng.uniform(), rng.uniform()))).unzip();
+        // The batch's rows are (wi, wo): the numbers u travel as its wi.
+        let out = gpu
+            .eval_glsl(&set.name, &globals, "check(wo, wi)", &u, &wo)
+            .unwrap_or_else(|e| panic!("{}: {e}", set.name));
+        let worst = out.iter().fold(Vec3::ZERO, |a, &b| a.max(b));
+        println!("{:<44} validity differs {}, sample {:.1e}, pdf {:.1e}", set.name, worst.x, worst.y, worst.z);
+        if worst.x != 0.0 || worst.y > 1e-6 || worst.z > 1e-6 {
+            failures.push(format!("{}: {worst}", set.name));
+        }
+        checked += 1;
+    }
+    assert_eq!(checked, picked.len(), "the picked parameter sets are not all in sets()");
+    assert!(failures.is_empty(), "the fused form differs from the two calls:\n{}", failures.join("\n"));
+}

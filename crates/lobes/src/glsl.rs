@@ -301,6 +301,20 @@ pub fn pdf_call(material: &Material) -> String {
     format!("{}_pdf(M, wo, wi)", material.info().name)
 }
 
+/// The GLSL statements of a function body that return `<model>_sample(M, wo, u)` and set `pdf` to
+/// `<model>_pdf(M, wo, wi)` of a second direction `wi`: through the model's fused
+/// `<model>_sample_pdf`, which does the work its sampler and density share (their mixtures, which
+/// depend on `wo` alone) once, where it has one (`shaders/sampling.glsl` states the contract), or
+/// through the two calls.
+pub fn sample_pdf_body(material: &Material) -> String {
+    match material {
+        Material::Lafortune(_) | Material::Fakefur(_) => {
+            format!("return {}_sample_pdf(M, wo, u, wi, pdf);", material.info().name)
+        }
+        _ => format!("pdf = {};\n    return {};", pdf_call(material), sample_call(material)),
+    }
+}
+
 /// The first part of [`fragment_shader`]: the preamble, the comment block, the library, the
 /// uniforms, `<Struct> lobes_material()` (the material built from its uniforms) and
 /// `vec3 lobes_shade(vec3 position, vec3 normal, vec3 tangent)`: f Li max(0, cos_i) at a
@@ -308,8 +322,9 @@ pub fn pdf_call(material: &Material) -> String {
 /// normal and tangent as `lobes render` builds it (`lobes_shade_in_frame(vec3 position,
 /// LobesFrame frame)` takes a frame the caller built instead). For other lighting it also defines
 /// the material's functions in the local frame: `vec3 lobes_material_eval(vec3 wi, vec3 wo)` (f),
-/// `LobesSample lobes_material_sample(vec3 wo, vec3 u)` and `float lobes_material_pdf(vec3 wo,
-/// vec3 wi)`. A front end that places its own geometry (the explorer ray-casts its sphere)
+/// `LobesSample lobes_material_sample(vec3 wo, vec3 u)`, `float lobes_material_pdf(vec3 wo,
+/// vec3 wi)` and `LobesSample lobes_material_sample_pdf(vec3 wo, vec3 u, vec3 wi, out float pdf)`
+/// (the two at once, [`sample_pdf_body`]). A front end that places its own geometry (the explorer ray-casts its sphere)
 /// appends a `main` that calls them.
 pub fn fragment_library(material: &Material, target: Target) -> String {
     let mut b = Builder::new(Mode::Uniforms);
@@ -363,10 +378,12 @@ pub fn fragment_library(material: &Material, target: Target) -> String {
         s,
         "\n// The material from its uniforms.\n{name} lobes_material() {{\n    return {expr};\n}}\n\n\
          // The material in the local frame (x tangent, y bitangent, z normal): f, a sample of wi\n\
-         // for wo from u in [0, 1)^3, and the density of that sampler.\n\
+         // for wo from u in [0, 1)^3, the density of that sampler, and a sample with the density of\n\
+         // a second direction wi from one setup.\n\
          vec3 lobes_material_eval(vec3 wi, vec3 wo) {{\n    {name} M = lobes_material();\n    return {call};\n}}\n\n\
          LobesSample lobes_material_sample(vec3 wo, vec3 u) {{\n    {name} M = lobes_material();\n    return {sample};\n}}\n\n\
          float lobes_material_pdf(vec3 wo, vec3 wi) {{\n    {name} M = lobes_material();\n    return {pdf};\n}}\n\n\
+         LobesSample lobes_material_sample_pdf(vec3 wo, vec3 u, vec3 wi, out float pdf) {{\n    {name} M = lobes_material();\n    {sample_pdf}\n}}\n\n\
          // f Li max(0, cos_i) at a world-space point with its shading frame, lit by the point light\n\
          // and seen from the camera.\n\
          vec3 lobes_shade_in_frame(vec3 position, LobesFrame frame) {{\n\
@@ -384,7 +401,8 @@ pub fn fragment_library(material: &Material, target: Target) -> String {
         name = struct_name(material),
         call = eval_call(material),
         sample = sample_call(material),
-        pdf = pdf_call(material)
+        pdf = pdf_call(material),
+        sample_pdf = sample_pdf_body(material)
     );
     s
 }
