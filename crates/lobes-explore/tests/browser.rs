@@ -501,52 +501,81 @@ fn a_measured_file_from_the_command_line_is_explored() {
     page.screenshot("explore-fit.png");
 }
 
-/// The sphere and the disc are drawn as a polygon around their outline (explore.js `rim`): under
-/// a point light on the camera's axis behind it, which lights every point the camera sees, a
-/// white Lambert object must be lit on every pixel whose centre's ray (the page's camera, as
-/// `lit_hit` casts it, here in f64) meets it, and black on every other pixel. Rays that pass
-/// within 1e-4 of the outline may go either way (f32 against f64).
+/// The sphere and the disc are drawn as a polygon around their outline, and the sphere under the
+/// point light as one around its lit part (explore.js `objectCorners`): a white Lambert object
+/// must be lit on every pixel whose centre's ray (the page's camera, as `lit_hit` casts it, here
+/// in f64) meets it where the light reaches (cos_i > 0), and black on every other pixel. For the
+/// disc the light is on the camera's axis behind it, which lights every point the camera sees; the
+/// sphere is lit from there, from the default direction (83% of it lit), from the side, from
+/// below and behind (a crescent) and from straight behind (nothing lit). Rays that pass within
+/// 1e-4 of the outline, or meet the sphere within 1e-3 of the terminator (|cos_i| < 1e-3), may go
+/// either way (f32 against f64).
 #[test]
 fn the_object_polygons_cover_every_pixel_their_objects_hit() {
     let addr = server(&[]);
     let page = open(addr, "");
     let (tx, s60, c60) = ((15.0f64).to_radians().tan(), (60.0f64).to_radians().sin(), (60.0f64).to_radians().cos());
-    for object in ["sphere", "disc"] {
+    let norm = |v: [f64; 3]| {
+        let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        [v[0] / l, v[1] / l, v[2] / l]
+    };
+    let cases = [
+        ("disc", [0.0, 0.0, 1.0]),
+        ("sphere", [0.0, 0.0, 1.0]),
+        ("sphere", [-0.45, 0.55, 0.7]),
+        ("sphere", [1.0, 0.0, 0.0]),
+        ("sphere", [0.3, -0.5, -0.81]),
+        ("sphere", [0.0, 0.0, -1.0]),
+    ];
+    for (object, light) in cases {
+        let light = norm(light);
         let v = page.eval(&format!(
             "const x = window.lobesExplore; const p = document.getElementById('preset'); p.value = 'white_lambert'; \
              p.dispatchEvent(new Event('change')); const o = document.getElementById('object'); o.value = {object:?}; \
-             o.dispatchEvent(new Event('input')); await x.settled(); x.state.view.light = [0, 0, 1]; x.drawLit(); \
+             o.dispatchEvent(new Event('input')); await x.settled(); x.state.view.light = {light:?}; x.drawLit(); \
              return Array.from(x.readLinear());"
         ));
         let gpu = numbers(&v);
-        let (mut hit, mut wrong) = (0, Vec::new());
+        // The page's light: the direction at 5 units (explore.js LIGHT_DISTANCE).
+        let lp = light.map(|c| 5.0 * c);
+        let (mut hit, mut lit_count, mut wrong) = (0, 0, Vec::new());
         for y in 0..512 {
             for x in 0..512 {
                 // Page rows run bottom to top, as gl_FragCoord does.
                 let ndc = [2.0 * (x as f64 + 0.5) / 512.0 - 1.0, 2.0 * (y as f64 + 0.5) / 512.0 - 1.0];
-                let d = [ndc[0] * tx, ndc[1] * tx, -1.0];
-                let l = (d[0] * d[0] + d[1] * d[1] + 1.0).sqrt();
-                let d = [d[0] / l, d[1] / l, d[2] / l];
+                let d = norm([ndc[0] * tx, ndc[1] * tx, -1.0]);
                 // The camera at (0, 0, 4): the sphere's discriminant, or the disc's radius at the
-                // ray's crossing of its plane (normal (0, sin 60, cos 60) through the origin).
-                let edge = if object == "sphere" {
+                // ray's crossing of its plane (normal (0, sin 60, cos 60) through the origin); and
+                // the cosine of the light's direction at the hit with the normal.
+                let (edge, cos_i) = if object == "sphere" {
                     let b = 4.0 * d[2];
-                    1.0 - (16.0 - b * b)
+                    let disc = 16.0 - b * b;
+                    let t = -b - (b * b - 15.0).max(0.0).sqrt();
+                    let p = [t * d[0], t * d[1], 4.0 + t * d[2]];
+                    let to = norm([lp[0] - p[0], lp[1] - p[1], lp[2] - p[2]]);
+                    (1.0 - disc, p[0] * to[0] + p[1] * to[1] + p[2] * to[2])
                 } else {
                     let s = -(4.0 * c60) / (d[1] * s60 + d[2] * c60);
                     let p = [s * d[0], s * d[1], 4.0 + s * d[2]];
-                    1.0 - (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt()
+                    (1.0 - (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt(), 1.0)
                 };
                 let lit = gpu[4 * (y * 512 + x)] > 0.0;
+                let want = edge > 0.0 && cos_i > 0.0;
                 hit += usize::from(edge > 0.0);
-                if lit != (edge > 0.0) && edge.abs() > 1e-4 {
-                    wrong.push((x, y, edge));
+                lit_count += usize::from(want);
+                if lit != want && edge.abs() > 1e-4 && cos_i.abs() > 1e-3 {
+                    wrong.push((x, y, edge, cos_i));
                 }
             }
         }
-        println!("{object}: {hit} pixels hit");
+        println!("{object}, light {light:.2?}: {hit} pixels hit, {lit_count} lit");
         assert!(hit > 60_000, "{object}: {hit} pixels");
-        assert!(wrong.is_empty(), "{object}: {} pixels wrong, e.g. {:?}", wrong.len(), &wrong[..wrong.len().min(5)]);
+        assert!(
+            wrong.is_empty(),
+            "{object}, light {light:?}: {} pixels wrong, e.g. {:?}",
+            wrong.len(),
+            &wrong[..wrong.len().min(5)]
+        );
     }
     assert_eq!(page.errors(), Vec::<String>::new());
 }

@@ -757,25 +757,23 @@ bool lit_hit(vec2 xy, out vec3 d, out vec3 p, out LobesFrame frame) {
 // projection of a planar convex set holding the rim holds the outline, and the margin keeps the
 // studio view's jittered rays (up to half a pixel from the centre) inside it. Pixels outside it
 // are the miss colour: black for the point light (the clear colour), the environment in the
-// studio (the object 'none' program drawn full-screen first).
+// studio (the object 'none' program drawn full-screen first). Under the point light the sphere's
+// polygon also leaves out the part the light does not reach (litCorners), which is black.
 const RIM_SIDES = 32;
 const RIM_MARGIN = 1.02;
+// Most corners of an object's polygon: the rim's and the terminator's.
+const MAX_CORNERS = 2 * RIM_SIDES;
 const OBJECT_VS = `#version 300 es
 uniform vec3 camera_position;
 uniform vec3 u_camera_right;
 uniform vec3 u_camera_up;
 uniform vec3 u_camera_forward;
-uniform vec3 u_rim_centre;
-uniform vec3 u_rim_u;
-uniform vec3 u_rim_v;
+// The polygon's corners in world space, in order around it (convex as the camera sees it).
+uniform vec3 u_corners[${MAX_CORNERS}];
 void main() {
-  // Triangle k of the fan: the centre, corner k and corner k + 1.
+  // Triangle k of the fan from corner 0: corners 0, k + 1 and k + 2.
   int k = gl_VertexID / 3, corner = gl_VertexID - 3 * k;
-  vec3 p = u_rim_centre;
-  if (corner > 0) {
-    float a = 6.28318530718 * float(k + corner - 1) / float(${RIM_SIDES});
-    p += cos(a) * u_rim_u + sin(a) * u_rim_v;
-  }
+  vec3 p = u_corners[corner == 0 ? 0 : k + corner];
   // The inverse of lit_hit's ray d = forward + ndc.x right + ndc.y up (right, up perpendicular to
   // forward), with the depth along forward as w.
   vec3 d = p - camera_position;
@@ -783,21 +781,80 @@ void main() {
     dot(d, u_camera_up) / dot(u_camera_up, u_camera_up), 0.0, dot(d, u_camera_forward));
 }`;
 
-// The rim circle of an analytic object as OBJECT_VS takes it: centre, and two perpendicular radius
-// vectors already scaled to the circumscribing polygon's corners.
-function rim(object, right, up) {
-  const k = RIM_MARGIN / Math.cos(Math.PI / RIM_SIDES);
-  const scale = (a, f) => a.map((x) => x * f);
+// The RIM_SIDES corners of the polygon circumscribing a circle (centre c, unit perpendicular
+// axes u and v in its plane, radius r), RIM_MARGIN wider; corner k at angle 2 pi k / RIM_SIDES.
+function circumscribed(c, u, v, r) {
+  const k = (RIM_MARGIN * r) / Math.cos(Math.PI / RIM_SIDES);
+  return Array.from({ length: RIM_SIDES }, (_, i) => {
+    const a = (2 * Math.PI * i) / RIM_SIDES;
+    return c.map((x, j) => x + k * (Math.cos(a) * u[j] + Math.sin(a) * v[j]));
+  });
+}
+
+// The rim circle of an analytic object (centre, unit axes u and v, radius).
+function rimCircle(object, right, up) {
   if (object === 'disc') {
     const n = DISC_NORMAL;
     const u = normalise(cross(n, [0, 1, 0]));
-    return { centre: [0, 0, 0], u: scale(u, k), v: scale(cross(n, u), k) };
+    return { c: [0, 0, 0], u, v: cross(n, u), r: 1 };
   }
   // The unit sphere seen from distance L touches its cone of sight on the circle at 1/L from its
   // centre toward the camera, of radius sqrt(1 - 1/L^2).
   const l = Math.hypot(...CAMERA);
-  const r = Math.sqrt(1 - 1 / (l * l)) * k;
-  return { centre: scale(CAMERA, 1 / (l * l)), u: scale(right, r), v: scale(up, r) };
+  return { c: CAMERA.map((x) => x / (l * l)), u: right, v: up, r: Math.sqrt(1 - 1 / (l * l)) };
+}
+
+// The corners of an object's polygon: the rim's, or for the sphere under the point light at
+// `light`, those of the lit part. The light reaches the points p of the unit sphere with
+// p.light > 1: the cap K of the ball cut off by the terminator's plane. The projection of the
+// convex K holds every lit pixel; its outline is the projection of the terminator circle and of
+// the arc of the rim inside K, so the convex hull of the terminator's circumscribed polygon and of
+// the rim polygon's corners beside that arc holds it (each in its circle's plane, as for the rim).
+function objectCorners(object, right, up, light) {
+  const rim = rimCircle(object, right, up);
+  const corners = circumscribed(rim.c, rim.u, rim.v, rim.r);
+  if (object !== 'sphere' || !light) return corners;
+  const l2 = dot(light, light);
+  const axis = normalise(light);
+  const u = normalise(cross(axis, Math.abs(axis[1]) < 0.9 ? [0, 1, 0] : [1, 0, 0]));
+  const terminator = circumscribed(light.map((x) => x / l2), u, cross(axis, u), Math.sqrt(1 - 1 / l2));
+  // p(a).light along the rim, p(a) = c + r (cos a u + sin a v), is b + A cos(a - phi): its largest
+  // value over the sector between corners k and k + 1 decides whether the arc enters K there.
+  const b = dot(rim.c, light);
+  const cu = rim.r * dot(rim.u, light), cv = rim.r * dot(rim.v, light);
+  const phi = Math.atan2(cv, cu), amp = Math.hypot(cu, cv);
+  const at = (a) => b + amp * Math.cos(a - phi);
+  const step = (2 * Math.PI) / RIM_SIDES;
+  const keep = new Array(RIM_SIDES).fill(false);
+  for (let k = 0; k < RIM_SIDES; k++) {
+    const a0 = k * step, a1 = a0 + step;
+    const peak = (((phi - a0) % (2 * Math.PI)) + 2 * Math.PI) % (2 * Math.PI) <= step ? b + amp : Math.max(at(a0), at(a1));
+    if (peak >= 1) keep[k] = keep[(k + 1) % RIM_SIDES] = true;
+  }
+  return hull([...terminator, ...corners.filter((_, k) => keep[k])], right, up);
+}
+
+// The convex hull of world-space points as the camera sees them (Andrew's monotone chain over
+// their projections), in order around it.
+function hull(points, right, up) {
+  const forward = normalise(sub([0, 0, 0], CAMERA));
+  const flat = points.map((p) => {
+    const d = sub(p, CAMERA);
+    const w = dot(d, forward);
+    return { p, x: dot(d, right) / w, y: dot(d, up) / w };
+  });
+  flat.sort((a, b) => a.x - b.x || a.y - b.y);
+  const turn = (o, a, b) => (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+  const chain = (list) => {
+    const out = [];
+    for (const q of list) {
+      while (out.length >= 2 && turn(out[out.length - 2], out[out.length - 1], q) <= 0) out.pop();
+      out.push(q);
+    }
+    out.pop();
+    return out;
+  };
+  return [...chain(flat), ...chain([...flat].reverse())].map((q) => q.p);
 }
 
 // A shipped mesh, rasterised: the vertex shader places its corners (already in the unit ball,
@@ -1290,12 +1347,10 @@ function pass(linear = false, preview = false) {
         gl.disable(gl.CULL_FACE);
         gl.disable(gl.DEPTH_TEST);
       } else if (polygon) {
-        const outline = rim(v.object, right, up);
-        set('u_rim_centre', 'uniform3fv', outline.centre);
-        set('u_rim_u', 'uniform3fv', outline.u);
-        set('u_rim_v', 'uniform3fv', outline.v);
+        const corners = objectCorners(v.object, right, up, studio ? null : light);
+        set('u_corners', 'uniform3fv', corners.flat());
         gl.bindVertexArray(lit.vao);
-        gl.drawArrays(gl.TRIANGLES, 0, 3 * RIM_SIDES);
+        if (corners.length >= 3) gl.drawArrays(gl.TRIANGLES, 0, 3 * (corners.length - 2));
       } else {
         gl.bindVertexArray(lit.vao);
         gl.drawArrays(gl.TRIANGLES, 0, 3);
