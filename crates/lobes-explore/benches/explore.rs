@@ -37,7 +37,7 @@ fn main() {
 
     let page = support::open(addr, "");
     println!(
-        "lit sphere, 512 x 512, SwiftShader: point light frames per second (median of 5 runs of 20), studio passes per second and ms to a studio preview (medians of 3 runs of 5)"
+        "lit sphere, 512 x 512, SwiftShader: point light frames per second (median of 9 runs of 20), studio passes per second and ms to a studio preview (medians of 3 runs of 5)"
     );
     let (mut worst, mut worst_studio, mut worst_preview) = (f64::INFINITY, f64::INFINITY, 0.0f64);
     // Cargo passes `--bench` (and any option given after `--`); the other arguments name presets.
@@ -47,7 +47,7 @@ fn main() {
             "const x = window.lobesExplore; const l = document.getElementById('lighting'); \
              const p = document.getElementById('preset'); p.value = {:?}; p.dispatchEvent(new Event('change')); \
              l.value = 'point'; l.dispatchEvent(new Event('input')); await x.settled(); const point = []; \
-             for (let i = 0; i < 5; i++) point.push(x.frameRate(20)); \
+             for (let i = 0; i < 9; i++) point.push(x.frameRate(20)); \
              l.value = 'studio'; l.dispatchEvent(new Event('input')); await x.settled(); const studio = []; \
              for (let i = 0; i < 3; i++) studio.push(x.passRate(5)); \
              const preview = []; for (let i = 0; i < 3; i++) preview.push(x.previewRate(5)); return {{ point, studio, preview }};",
