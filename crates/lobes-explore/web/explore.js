@@ -758,7 +758,7 @@ bool lit_hit(vec2 xy, out vec3 d, out vec3 p, out LobesFrame frame) {
 // studio view's jittered rays (up to half a pixel from the centre) inside it. Pixels outside it
 // are the miss colour: black for the point light (the clear colour), the environment in the
 // studio (the object 'none' program drawn full-screen first). Under the point light the sphere's
-// polygon also leaves out the part the light does not reach (litCorners), which is black.
+// polygon also leaves out the part the light does not reach (objectCorners), which is black.
 const RIM_SIDES = 32;
 const RIM_MARGIN = 1.02;
 // Most corners of an object's polygon: the rim's and the terminator's.
@@ -828,7 +828,8 @@ function objectCorners(object, right, up, light) {
   const keep = new Array(RIM_SIDES).fill(false);
   for (let k = 0; k < RIM_SIDES; k++) {
     const a0 = k * step, a1 = a0 + step;
-    const peak = (((phi - a0) % (2 * Math.PI)) + 2 * Math.PI) % (2 * Math.PI) <= step ? b + amp : Math.max(at(a0), at(a1));
+    const inside = (((phi - a0) % (2 * Math.PI)) + 2 * Math.PI) % (2 * Math.PI) <= step;
+    const peak = inside ? b + amp : Math.max(at(a0), at(a1));
     if (peak >= 1) keep[k] = keep[(k + 1) % RIM_SIDES] = true;
   }
   return hull([...terminator, ...corners.filter((_, k) => keep[k])], right, up);
