@@ -1,6 +1,8 @@
 //! `lobes explore`, run as a user would: it prints its URL, serves the page and the API there,
 //! refuses a bad material argument before listening, and stops cleanly on Ctrl-C (SIGINT).
 
+// The shared helpers: this file needs only `lobes` of them.
+#[allow(dead_code)]
 mod common;
 use common::lobes;
 
