@@ -324,8 +324,8 @@ pub fn sample_pdf_body(material: &Material) -> String {
 /// the material's functions in the local frame: `vec3 lobes_material_eval(vec3 wi, vec3 wo)` (f),
 /// `LobesSample lobes_material_sample(vec3 wo, vec3 u)`, `float lobes_material_pdf(vec3 wo,
 /// vec3 wi)` and `LobesSample lobes_material_sample_pdf(vec3 wo, vec3 u, vec3 wi, out float pdf)`
-/// (the two at once, [`sample_pdf_body`]). A front end that places its own geometry (the explorer ray-casts its sphere)
-/// appends a `main` that calls them.
+/// (the two at once, [`sample_pdf_body`]). A front end that places its own geometry (the
+/// explorer ray-casts its sphere) appends a `main` that calls them.
 pub fn fragment_library(material: &Material, target: Target) -> String {
     let mut b = Builder::new(Mode::Uniforms);
     let expr = material_expr(&mut b, material);
