@@ -538,8 +538,9 @@ fn error_text(e: &wgpu::Error) -> String {
 }
 
 /// The model's library and the material as the constant `M`: the globals of every shader that
-/// evaluates or samples it.
-fn material_globals(material: &Material) -> Result<String, GpuError> {
+/// evaluates or samples it (and of [`Gpu::eval_glsl`] shaders that call the model's functions on
+/// `M`). Fails for a material [`lobes::glsl::check`] refuses.
+pub fn material_globals(material: &Material) -> Result<String, GpuError> {
     let model = material.info().name;
     lobes::glsl::check(material).map_err(|e| GpuError::NoShader { model: model.into(), reason: e.to_string() })?;
     let library = lobes::glsl::material_source(material);

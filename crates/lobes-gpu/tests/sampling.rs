@@ -206,7 +206,6 @@ fn the_fused_sample_and_pdf_equal_the_two_calls() {
         let m = &set.material;
         let globals = format!(
             "{}
-const {} M = {};
 LobesSample fused(vec3 wo, vec3 u, vec3 wi, out float pdf) {{
     {}
 }}
@@ -227,9 +226,7 @@ vec3 check(vec3 wo, vec3 u) {{
     return vec3(a.valid == b.valid ? 0.0 : 1.0, d, rel(pdf, {}));
 }}
 ",
-            lobes::glsl::material_source(m),
-            lobes::glsl::struct_name(m),
-            lobes::glsl::struct_literal(m),
+            lobes_gpu::material_globals(m).unwrap_or_else(|e| panic!("{}: {e}", set.name)),
             lobes::glsl::sample_pdf_body(m),
             lobes::glsl::sample_call(m),
             lobes::glsl::pdf_call(m)
