@@ -37,6 +37,11 @@ pub struct Args {
     /// plots, half/difference slices and sphere renders of data, fit and their difference.
     #[arg(long)]
     pub report: Option<PathBuf>,
+    /// Weight of the albedo term: the fit also matches the data's directional albedo at theta_o =
+    /// 0 to 60 degrees (relative errors; 1 weighs them like the pairs' residuals; 0 leaves the
+    /// term out). Samples files have no albedo term.
+    #[arg(long, default_value_t = fit::DEFAULT_ALBEDO_WEIGHT)]
+    pub albedo_weight: f64,
     /// Seed of the fit pairs and of the random starts.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -78,6 +83,7 @@ fn bar(quiet: bool, len: u64) -> ProgressBar {
 /// early jumping to the next.
 fn run_one(data: &FitData, space: &Space, opts: &FitOptions, bar: &ProgressBar, label: &str) -> Result<FitResult> {
     let per_start = opts.settings.max_iterations as u64;
+    let runs = fit::runs(data, opts) as u64;
     let base = bar.position();
     let result = fit::fit(data, space, opts, &|p| {
         bar.set_position(base + (p.start as u64 - 1) * per_start + p.iteration as u64);
@@ -88,7 +94,7 @@ fn run_one(data: &FitData, space: &Space, opts: &FitOptions, bar: &ProgressBar, 
         true
     })
     .map_err(anyhow::Error::msg)?;
-    bar.set_position(base + opts.starts as u64 * per_start);
+    bar.set_position(base + runs * per_start);
     Ok(result)
 }
 
@@ -99,7 +105,9 @@ pub fn run(a: &Args) -> Result<()> {
         starts: a.starts,
         seed: a.seed,
         settings: lm::Settings { max_iterations: a.max_iterations.max(1), ..lm::Settings::default() },
+        albedo_weight: a.albedo_weight,
     };
+    fit::check_albedo_weight(a.albedo_weight).map_err(|e| anyhow::anyhow!("--albedo-weight {e}"))?;
     let data = FitData::from_material(&material, a.pairs, a.seed).map_err(|e| anyhow::anyhow!("{}: {e}", a.data))?;
     let fixes = parse_fixes(&a.fix)?;
     let init = match &a.init {
@@ -110,7 +118,7 @@ pub fn run(a: &Args) -> Result<()> {
     let Some(output) = &a.output else { bail!("--model needs -o FIT.toml for the fitted material") };
     let space_opts = SpaceOptions { fixes, init, lobes: a.lobes, isotropic: data.isotropic };
     let space = Space::new(model, &space_opts).map_err(anyhow::Error::msg)?;
-    let bar = bar(a.quiet, (opts.starts * opts.settings.max_iterations) as u64);
+    let bar = bar(a.quiet, (fit::runs(&data, &opts) * opts.settings.max_iterations) as u64);
     let result = run_one(&data, &space, &opts, &bar, model)?;
     let header = fit::fit_header(&a.data, &data, &space, &opts, &result);
     let text = fit::fit_toml(&result, &header);
@@ -143,7 +151,7 @@ fn all_models(a: &Args, data: &FitData, opts: &FitOptions, fixes: &[(String, Str
     if let Some(dir) = &a.output {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    let bar = bar(a.quiet, (fit::ALL_MODELS.len() * opts.starts * opts.settings.max_iterations) as u64);
+    let bar = bar(a.quiet, (fit::ALL_MODELS.len() * fit::runs(data, opts) * opts.settings.max_iterations) as u64);
     let mut rows = Vec::new();
     for (model, fixes) in fit::ALL_MODELS {
         let label = fit::variant_label(model, fixes);

@@ -41,6 +41,7 @@ fn fits_a_samples_file_into_a_material_file() {
     ok(&run);
     let text = std::fs::read_to_string(&out).unwrap();
     assert!(text.contains("# data: ") && text.contains("the file's 3000 samples"), "{text}");
+    assert!(text.contains("# albedo term: none (the data is known only at its samples)"), "{text}");
     let fitted = Material::from_file(&out).unwrap();
     let Material::Phong(p) = fitted else { panic!("{fitted:?}") };
     assert!((p.exponent - 40.0).abs() < 0.4 && (p.diffuse.x - 0.3).abs() < 3e-3, "{p:?}");
@@ -93,6 +94,10 @@ fn bad_fit_arguments_are_named() {
     assert!(e.contains("did you mean \"ward\""), "{e}");
     let e = stderr(&["fit", "white_lambert", "--model", "ward", "--loss", "l1", "-o", o]);
     assert!(e.contains("unknown loss"), "{e}");
+    let e = stderr(&["fit", "white_lambert", "--model", "ward", "--albedo-weight=-2", "-o", o]);
+    assert!(e.contains("--albedo-weight -2; allowed 0 (no albedo term) to 1000"), "{e}");
+    let e = stderr(&["fit", "white_lambert", "--model", "ward", "--albedo-weight", "nan", "-o", o]);
+    assert!(e.contains("--albedo-weight NaN"), "{e}");
     let empty = dir.join("empty.csv");
     std::fs::write(&empty, "").unwrap();
     let e = stderr(&["fit", empty.to_str().unwrap(), "--model", "ward", "-o", o]);
@@ -123,14 +128,19 @@ fn report_writes_its_page_and_images() {
         report.to_str().unwrap(),
     ]);
     ok(&run);
-    for f in ["polar.png", "slices-theta-h.png", "slices-theta-d.png", "spheres.png"] {
+    for f in ["polar.png", "slices-theta-h.png", "slices-theta-d.png", "albedo.png", "spheres.png"] {
         let bytes = std::fs::read(report.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
         assert!(bytes.starts_with(b"\x89PNG"), "{f}");
     }
     let page = std::fs::read_to_string(report.join("index.md")).unwrap();
-    for needle in
-        ["# ward fitted to satin", "| 0-20 deg |", "| all | 2000 |", "model = \"ward\"", "![polar plots](polar.png)"]
-    {
+    for needle in [
+        "# ward fitted to satin",
+        "| 0-20 deg |",
+        "| all | 2000 |",
+        "model = \"ward\"",
+        "![polar plots](polar.png)",
+        "![albedo](albedo.png)",
+    ] {
         assert!(page.contains(needle), "missing {needle:?} in\n{page}");
     }
 }

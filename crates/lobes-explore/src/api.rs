@@ -11,7 +11,7 @@
 //! | `POST /api/eval` | `{"material", "wi", "wo" or "half_diff", "cosine"}` | `{"n", "f": [r, g, b, ...]}` (the batch evaluator of `lobes eval --dirs`) |
 //! | `POST /api/albedo` | `{"material", "theta_o", "phi_o", "samples", "seed"}` | mean and standard error per angle (`lobes albedo`) |
 //! | `POST /api/glsl` | `{"material", "target"}` | the fragment shader of `lobes export-glsl`, its library part (`glsl::fragment_library`), that part with the driver's `pow` (`glsl::fragment_library_fast`, the lit view's) and its uniforms |
-//! | `POST /api/fit` | `{"data", "model", "lobes", "fix", "loss", "starts", "pairs", "seed"}` | the fitted material (completed), its FIT.toml text and comment lines, loss and per-channel RMS (`lobes fit`) |
+//! | `POST /api/fit` | `{"data", "model", "lobes", "fix", "loss", "starts", "pairs", "seed", "albedo_weight"}` | the fitted material (completed), its FIT.toml text and comment lines, loss, per-channel RMS, objective and largest relative albedo error per channel (`lobes fit`) |
 //! | `GET /api/environment` | | the studio environment's name, size, rotation and scale, and `glsl::ENVIRONMENT` (its lookup and sampler in GLSL) |
 //! | `GET /api/meshes` | | the shipped meshes: name, file, triangles, placement (centre, radius) and tangent source |
 //! | `GET /api/meshes/{name}` | | one mesh's triangles as little-endian `f32`: see [`mesh`] |
@@ -607,6 +607,12 @@ struct FitRequest {
     pairs: usize,
     #[serde(default = "default_seed")]
     seed: u64,
+    #[serde(default = "default_albedo_weight")]
+    albedo_weight: f64,
+}
+
+fn default_albedo_weight() -> f64 {
+    lobes::fit::DEFAULT_ALBEDO_WEIGHT
 }
 
 fn default_loss() -> String {
@@ -637,12 +643,19 @@ pub async fn fit(Shared(state): Shared<Arc<State>>, Body(bytes): Body) -> ApiRes
         return Err(ApiError::bad("pairs", format!("{}; allowed 1 to {MAX_FIT_PAIRS}", req.pairs)));
     }
     let loss = Loss::parse(&req.loss).map_err(|e| ApiError::bad("loss", e))?;
+    lobes::fit::check_albedo_weight(req.albedo_weight).map_err(|e| ApiError::bad("albedo_weight", e))?;
     let fixes: Vec<(String, String)> = req
         .fix
         .iter()
         .map(|(k, v)| (k.clone(), if let Value::String(w) = v { w.clone() } else { v.to_string() }))
         .collect();
-    let opts = FitOptions { loss, starts: req.starts, seed: req.seed, settings: lm::Settings::default() };
+    let opts = FitOptions {
+        loss,
+        starts: req.starts,
+        seed: req.seed,
+        settings: lm::Settings::default(),
+        albedo_weight: req.albedo_weight,
+    };
     let data_name = match &req.data {
         Value::String(s) => s.clone(),
         _ => "the page's material".to_string(),
@@ -665,6 +678,8 @@ pub async fn fit(Shared(state): Shared<Arc<State>>, Body(bytes): Body) -> ApiRes
         "header": header,
         "loss": result.loss,
         "rms": result.rms,
+        "objective": result.objective,
+        "albedo_error": result.albedo_error.map(|e| e.to_array()),
         "seconds": result.seconds,
     }))
 }

@@ -491,6 +491,9 @@ fn fit_is_lobes_fit_and_recovers_a_known_material() {
     let completed = lobes::material::complete_value(&want.value, "the fit").unwrap();
     assert_eq!(v["material"], completed);
     assert_eq!(v["loss"].as_f64(), Some(want.loss));
+    assert_eq!(v["objective"].as_f64(), Some(want.objective));
+    let albedo_error: Vec<f64> = want.albedo_error.unwrap().to_array().iter().map(|&e| f64::from(e)).collect();
+    assert_eq!(v["albedo_error"], json!(albedo_error));
     assert!(v["toml"].as_str().unwrap().starts_with("# lobes "), "{}", v["toml"]);
     assert!(want.loss < 1e-3, "loss {}", want.loss);
     let preset =
@@ -505,6 +508,8 @@ fn fit_is_lobes_fit_and_recovers_a_known_material() {
         (json!({ "data": "brushed_aluminium", "model": "ward", "starts": 0 }), "starts", "allowed 1 to 32"),
         (json!({ "data": "brushed_aluminium", "model": "ward", "pairs": 1 << 20 }), "pairs", "allowed 1 to 65536"),
         (json!({ "data": "brushed_aluminium", "model": "ward", "loss": "l3" }), "loss", "l3"),
+        (json!({ "data": "brushed_aluminium", "model": "ward", "albedo_weight": -1 }), "albedo_weight", "allowed 0"),
+        (json!({ "data": "brushed_aluminium", "model": "ward", "albedo_weight": 1e9 }), "albedo_weight", "to 1000"),
         (
             json!({ "data": "brushed_aluminium", "model": "ward", "fix": { "variant": "sideways" } }),
             "model",

@@ -27,6 +27,8 @@ pub const SPHERE_SIZE: u32 = 192;
 pub const SPHERE_SPP: u32 = 128;
 /// The difference render is |data - fit| times this, so that small errors show.
 pub const DIFFERENCE_GAIN: f32 = 4.0;
+/// Importance samples per point of the albedo chart.
+pub const ALBEDO_CHART_SAMPLES: usize = 1 << 16;
 
 /// What a report is about.
 pub struct Report<'a> {
@@ -40,8 +42,8 @@ pub struct Report<'a> {
     pub fit_toml: &'a str,
 }
 
-/// Writes `DIR/index.md`, `polar.png`, `slices-theta-h.png`, `slices-theta-d.png` and
-/// `spheres.png` (each atomically).
+/// Writes `DIR/index.md`, `polar.png`, `slices-theta-h.png`, `slices-theta-d.png`, `albedo.png`
+/// and `spheres.png` (each atomically).
 pub fn write(dir: &Path, r: &Report, bar: &ProgressBar) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let put = |name: &str, bytes: &[u8]| {
@@ -51,6 +53,7 @@ pub fn write(dir: &Path, r: &Report, bar: &ProgressBar) -> Result<()> {
     put("polar.png", &polar_grid(r)?.png()?)?;
     put("slices-theta-h.png", &slices(r, true)?)?;
     put("slices-theta-d.png", &slices(r, false)?)?;
+    put("albedo.png", &albedo_chart(r)?)?;
     put("spheres.png", &spheres(r, bar)?.png()?)?;
     put("index.md", page(r).as_bytes())
 }
@@ -83,7 +86,7 @@ fn page(r: &Report) -> String {
     );
     let _ = write!(
         s,
-        "\n## The fitted material\n\n```toml\n{}```\n\n## Polar plots\n\nLuminance of f cos theta_i, data solid and fit dashed, in the plane of incidence and across it, at theta_i = {}.\n\n![polar plots](polar.png)\n\n## Half/difference slices\n\nThe cube root of the luminance of f (what the `cbrt` loss compares) along theta_h and along theta_d (Rusinkiewicz 1998 angles, phi_d = 90 deg).\n\n![theta_h slices](slices-theta-h.png) ![theta_d slices](slices-theta-d.png)\n\n## Renders\n\nData, fit, and |data - fit| x {DIFFERENCE_GAIN} (at the data's exposure), spheres under the gallery's studio environment, {SPHERE_SIZE} px, {SPHERE_SPP} spp.\n\n![spheres](spheres.png)\n",
+        "\n## The fitted material\n\n```toml\n{}```\n\n## Polar plots\n\nLuminance of f cos theta_i, data solid and fit dashed, in the plane of incidence and across it, at theta_i = {}.\n\n![polar plots](polar.png)\n\n## Half/difference slices\n\nThe cube root of the luminance of f (what the `cbrt` loss compares) along theta_h and along theta_d (Rusinkiewicz 1998 angles, phi_d = 90 deg).\n\n![theta_h slices](slices-theta-h.png) ![theta_d slices](slices-theta-d.png)\n\n## Directional albedo\n\nE(theta_o) of data and fit per channel, {ALBEDO_CHART_SAMPLES} importance samples per point (phi_o = 0); the albedo term matches them up to theta_o = 60 deg.\n\n![albedo](albedo.png)\n\n## Renders\n\nData, fit, and |data - fit| x {DIFFERENCE_GAIN} (at the data's exposure), spheres under the gallery's studio environment, {SPHERE_SIZE} px, {SPHERE_SPP} spp.\n\n![spheres](spheres.png)\n",
         r.fit_toml.lines().filter(|l| !l.starts_with('#')).map(|l| format!("{l}\n")).collect::<String>(),
         POLAR_THETAS.map(|t| format!("{t} deg")).join(", ")
     );
@@ -188,6 +191,59 @@ fn polar_overlay(area: &Area, data: &Probe, fit: &Probe, wi: Vec3, right: Vec3, 
     )
     .map_err(de)?;
     Ok(())
+}
+
+/// Directional albedo of data and fit per channel over theta_o (phi_o = 0), by importance sampling
+/// of each (`lobes albedo`'s estimate), the albedo term's range marked in the subtitle.
+fn albedo_chart(r: &Report) -> Result<Vec<u8>> {
+    let thetas: Vec<f64> = (0..=17).map(|k| 5.0 * k as f64).collect();
+    let estimate = |m: &Material| -> Vec<lobes::albedo::Albedo> {
+        thetas.iter().map(|&t| lobes::albedo::albedo_at(m, t, 0.0, ALBEDO_CHART_SAMPLES, 1)).collect()
+    };
+    let (data, fit) = (estimate(r.data_material), estimate(&r.result.material));
+    let panels = ["red", "green", "blue"]
+        .iter()
+        .enumerate()
+        .map(|(c, name)| {
+            let curve = |label: &str, e: &[lobes::albedo::Albedo], color| Curve {
+                label: label.into(),
+                color,
+                points: e
+                    .iter()
+                    .zip(&thetas)
+                    .map(|(a, &x)| Point { x, y: f64::from(a.mean[c]), err: 2.0 * f64::from(a.stderr[c]) })
+                    .collect(),
+            };
+            Panel {
+                title: format!("{name} channel"),
+                curves: vec![curve("data", &data, palette(6)), curve("fit", &fit, curves::CHANNELS[c])],
+            }
+        })
+        .collect();
+    let term = match r.result.albedo_error {
+        Some(e) => format!(
+            "the fit's albedo term matched theta_o = 0 to 60°: largest relative error by its quadrature r {:.1}%, g {:.1}%, b {:.1}%",
+            100.0 * e.x,
+            100.0 * e.y,
+            100.0 * e.z
+        ),
+        None => "the fit had no albedo term".into(),
+    };
+    let chart = Chart {
+        title: format!("{} and its {} fit: directional albedo E(θo)", r.data_name, r.result.material.info().name),
+        subtitle: vec![
+            format!(
+                "importance sampling, {ALBEDO_CHART_SAMPLES} samples per point, φo = 0; error bars ±2 standard errors"
+            ),
+            term,
+        ],
+        x_desc: "θo [°]".into(),
+        y_desc: "E".into(),
+        x_range: (0.0, 85.0),
+        reference: None,
+        panels,
+    };
+    curves::render(&chart)
 }
 
 /// The cube root of the luminance of f along theta_h (at theta_d = 0, 30, 60 degrees) or along

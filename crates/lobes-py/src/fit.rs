@@ -26,11 +26,12 @@ fn fixes(fix: Option<&Bound<PyAny>>) -> PyResult<Vec<(String, String)>> {
 }
 
 /// Fits `model` to `data` (a measured file, a samples file, or any material) and returns
-/// (Material, report). The options are those of `lobes fit`; progress(start, starts, iteration,
-/// best_loss) is called after every iteration. An exception it raises, or Ctrl-C, stops the fit.
+/// (Material, report). The options are those of `lobes fit`; progress(run, runs, iteration,
+/// best_objective) is called after every iteration (the runs: the starts, then the polishing). An exception it raises, or Ctrl-C, stops the fit.
 #[pyfunction]
 #[pyo3(signature = (data, model, *, lobes = None, fix = None, init = None, loss = "cbrt", seed = 1,
-    starts = fitting::DEFAULT_STARTS, pairs = fitting::data::DEFAULT_PAIRS, max_iterations = None, progress = None))]
+    starts = fitting::DEFAULT_STARTS, pairs = fitting::data::DEFAULT_PAIRS, max_iterations = None,
+    albedo_weight = fitting::DEFAULT_ALBEDO_WEIGHT, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn fit<'py>(
     py: Python<'py>,
@@ -44,6 +45,7 @@ pub fn fit<'py>(
     starts: usize,
     pairs: usize,
     max_iterations: Option<usize>,
+    albedo_weight: f64,
     progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(PyMaterial, Bound<'py, PyAny>)> {
     let material = material_arg(data)?;
@@ -56,7 +58,9 @@ pub fn fit<'py>(
             max_iterations: max_iterations.unwrap_or(lm::Settings::default().max_iterations).max(1),
             ..lm::Settings::default()
         },
+        albedo_weight,
     };
+    fitting::check_albedo_weight(albedo_weight).map_err(|e| PyValueError::new_err(format!("albedo_weight {e}")))?;
     let init = match init {
         Some(i) => Some(PyMaterial::from_spec(i)?.to_dict_value()),
         None => None,
@@ -68,7 +72,7 @@ pub fn fit<'py>(
     if let Some(p) = progress
         && !p.is_callable()
     {
-        return Err(PyTypeError::new_err("progress is a callable progress(start, starts, iteration, best_loss)"));
+        return Err(PyTypeError::new_err("progress is a callable progress(run, runs, iteration, best_objective)"));
     }
     // The first error a progress callback raised, or Ctrl-C (checked after every iteration, with
     // or without a callback): it stops the fit and is raised here.
@@ -102,9 +106,14 @@ pub fn fit<'py>(
         "loss": result.loss,
         "rms": result.rms,
         "start_loss": result.start_loss,
+        "objective": result.objective,
+        "start_objective": result.start_objective,
+        "albedo_error": result.albedo_error.map(|e| e.to_array()),
+        "albedo_weight": opts.albedo_weight,
         "best_start": result.best_start,
         "starts": result.starts.iter().map(|s| serde_json::json!({
-            "start_loss": s.start_loss, "loss": s.loss, "iterations": s.iterations
+            "start_loss": s.start_loss, "loss": s.loss, "start_objective": s.start_objective,
+            "objective": s.objective, "iterations": s.iterations
         })).collect::<Vec<_>>(),
         "evaluations": result.evaluations,
         "seconds": result.seconds,

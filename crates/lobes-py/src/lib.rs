@@ -85,6 +85,7 @@ fn _lobes(m: &Bound<PyModule>) -> PyResult<()> {
     m.add("SceneError", m.py().get_type::<SceneError>())?;
     m.add("DEFAULT_ALBEDO_SAMPLES", lobes::albedo::DEFAULT_SAMPLES)?;
     m.add("DEFAULT_FIT_PAIRS", lobes::fit::data::DEFAULT_PAIRS)?;
+    m.add("DEFAULT_ALBEDO_WEIGHT", lobes::fit::DEFAULT_ALBEDO_WEIGHT)?;
     m.add_class::<PyMaterial>()?;
     m.add_function(wrap_pyfunction!(models, m)?)?;
     m.add_function(wrap_pyfunction!(presets, m)?)?;

@@ -17,6 +17,9 @@ def test_fitting_ward_to_ward_recovers_its_parameters():
     assert np.allclose(p["specular"], 0.4, rtol=0.03)
     assert report["loss"] < 1e-4 and report["loss"] <= report["start_loss"]
     assert report["pairs"] == 4096 and len(report["starts"]) == 2 and report["seconds"] > 0
+    # The albedo term: on by default, matched within a fraction of a percent for a recovered fit.
+    assert report["albedo_weight"] == lobes.DEFAULT_ALBEDO_WEIGHT
+    assert max(report["albedo_error"]) < 0.005 and report["objective"] <= report["start_objective"]
     toml = tomllib.loads(report["toml"])
     assert lobes.Material(toml) == fitted
 
@@ -32,7 +35,8 @@ def test_fix_lobes_and_progress():
         progress=lambda *a: calls.append(a),
     )
     assert len(fitted.params["lobes"]) == 1
-    assert calls and calls[-1][0] == 1 and calls[-1][1] == 1
+    # One start, then its end polished with the albedo term: two runs.
+    assert calls and calls[-1][0] == 2 and calls[-1][1] == 2
     ct, _ = lobes.fit("brushed_aluminium", "cook_torrance", fix={"distribution": "beckmann"}, pairs=2048, starts=1)
     assert ct.params["distribution"] == "beckmann"
 
@@ -40,6 +44,10 @@ def test_fix_lobes_and_progress():
 def test_a_measured_file_fits(measured_files):
     fitted, report = lobes.fit(measured_files[0], "ward", pairs=2048, starts=1, max_iterations=20)
     assert report["isotropic"] and report["loss"] < report["start_loss"]
+    assert report["objective"] < report["start_objective"] and len(report["albedo_error"]) == 3
+    # Without the term the fit is the loss's alone.
+    _, plain = lobes.fit(measured_files[0], "ward", pairs=2048, starts=1, max_iterations=20, albedo_weight=0)
+    assert plain["albedo_error"] is None and plain["objective"] == pytest.approx(plain["loss"], rel=1e-9)
 
 
 def test_bad_fits():
@@ -47,6 +55,8 @@ def test_bad_fits():
         lobes.fit("ward", "warde", pairs=256, starts=1)
     with pytest.raises(ValueError, match="loss"):
         lobes.fit("ward", "ward", loss="l3", pairs=256, starts=1)
+    with pytest.raises(ValueError, match="albedo_weight -1; allowed 0"):
+        lobes.fit("ward", "ward", albedo_weight=-1, pairs=256, starts=1)
     with pytest.raises(ValueError, match="alpha_q"):
         lobes.fit("ward", "ward", fix={"alpha_q": 0.1}, pairs=256, starts=1)
     with pytest.raises(lobes.MaterialError):

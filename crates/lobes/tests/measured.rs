@@ -369,12 +369,11 @@ fn bad_merl_files_name_the_file_and_field() {
     );
 }
 
-/// Every model fitted to every shared RGL material: no fit ends worse than its start, and for the
-/// best model of each material the luminance of the fit's directional albedo is within 30% of the
-/// data's at theta_o up to 60 degrees. That bound guards what the fits reach today (at most 22%,
-/// cg_sunflower's Ward); the issue asks for 5%, which the best fits meet on two of the seven
-/// materials: `docs/fitting.md` has the figures. (Fewer pairs and starts than `lobes fit`'s
-/// defaults, to keep CI short.)
+/// Every model fitted to every shared RGL material: no fit ends worse than its start (in what it
+/// minimises, the loss with the albedo term), and for the best model of each material (by the
+/// loss) the luminance of the fit's directional albedo is within 5% of the data's at theta_o up
+/// to 60 degrees, by 400,000 importance samples of each (independent of the fit's quadrature).
+/// (Fewer pairs and starts than `lobes fit`'s defaults, to keep CI short.)
 #[test]
 fn every_model_fits_every_shared_material() {
     use lobes::fit::{self, FitData, FitOptions, Space, SpaceOptions};
@@ -392,25 +391,26 @@ fn every_model_fits_every_shared_material() {
             let space =
                 Space::new(model, &SpaceOptions { fixes, isotropic: data.isotropic, ..Default::default() }).unwrap();
             let r = fit::fit(&data, &space, &opts, &|_| true).unwrap_or_else(|e| panic!("{name} {label}: {e}"));
-            if r.loss > r.start_loss * (1.0 + 1e-6) {
-                failures.push(format!("{name} {label}: ended at {} above its start {}", r.loss, r.start_loss));
+            if r.objective > r.start_objective * (1.0 + 1e-6) {
+                failures
+                    .push(format!("{name} {label}: ended at {} above its start {}", r.objective, r.start_objective));
             }
             if best.as_ref().is_none_or(|b| r.loss < b.1.loss) {
                 best = Some((label, r));
             }
         }
         let (label, r) = best.unwrap();
-        for theta in [0.0f32, 30.0, 45.0, 60.0] {
+        for theta in [0.0f32, 15.0, 30.0, 45.0, 60.0] {
             let wo = Vec3::new(theta.to_radians().sin(), 0.0, theta.to_radians().cos());
             let a = lobes::albedo::directional_albedo(&data_material, wo, 400_000, 3).mean;
             let b = lobes::albedo::directional_albedo(&r.material, wo, 400_000, 3).mean;
             let lum = |v: Vec3| lobes::sampling::lum(v);
             let err = ((lum(b) - lum(a)) / lum(a)).abs();
-            if err > 0.3 {
+            if err > 0.05 {
                 failures.push(format!("{name}: best model {label}: albedo at {theta} degrees {b} vs data {a}"));
             }
         }
-        eprintln!("{name}: best {label}, loss {:.5}", r.loss);
+        eprintln!("{name}: best {label}, loss {:.5}, albedo error by the quadrature {:?}", r.loss, r.albedo_error);
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

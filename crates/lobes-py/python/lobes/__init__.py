@@ -14,6 +14,7 @@ Directions are in the local shading frame: z is the normal, x the tangent. See d
 
 from ._lobes import (
     DEFAULT_ALBEDO_SAMPLES,
+    DEFAULT_ALBEDO_WEIGHT,
     DEFAULT_FIT_PAIRS,
     Material,
     MaterialError,
@@ -27,6 +28,7 @@ from . import _lobes
 
 __all__ = [
     "DEFAULT_ALBEDO_SAMPLES",
+    "DEFAULT_ALBEDO_WEIGHT",
     "DEFAULT_FIT_PAIRS",
     "Material",
     "MaterialError",
@@ -90,6 +92,7 @@ def fit(
     starts=8,
     pairs=DEFAULT_FIT_PAIRS,
     max_iterations=None,
+    albedo_weight=DEFAULT_ALBEDO_WEIGHT,
     progress=None,
 ):
     """Fit a model to measured data or to another material, as ``lobes fit`` does.
@@ -101,13 +104,16 @@ def fit(
     fix: {key: value} held fixed, e.g. {"distribution": "beckmann", "alpha_x": 0.1}.
     init: a material of the fitted model to start from.
     loss: "cbrt" (Fores et al. 2012), "ngan" (Ngan et al. 2005), "log" (Low et al. 2012) or "l2".
-    seed, starts, pairs, max_iterations: as ``lobes fit``.
-    progress: a callable progress(start, starts, iteration, best_loss); True shows a tqdm bar.
+    seed, starts, pairs, max_iterations, albedo_weight: as ``lobes fit`` (albedo_weight: the
+        weight of the term that matches the data's directional albedo; 0 leaves it out).
+    progress: a callable progress(run, runs, iteration, best_objective); True shows a tqdm bar.
+        The runs are the starts, then (with the albedo term) the polishing of the best ends.
         An exception it raises stops the fit and is raised from fit; so does Ctrl-C
         (KeyboardInterrupt), with or without a callback.
 
     Returns (Material, report): report is a dict with the loss, per-channel RMS, the loss of the
-    first start, each start's outcome, evaluations, seconds, the pairs and how they were drawn,
+    first start, the objective (the loss with the albedo term) and its start, the largest relative
+    albedo error per channel (None without the term), each start's outcome, evaluations, seconds, the pairs and how they were drawn,
     and "toml", the FIT.toml text ``lobes fit -o`` writes.
     """
     options = dict(
@@ -119,13 +125,14 @@ def fit(
         starts=starts,
         pairs=pairs,
         max_iterations=max_iterations,
+        albedo_weight=albedo_weight,
     )
     if progress is True:
         bar = _tqdm(None, "iterations", f"fit {model}")
         if bar is not None:
 
             def update(start, total_starts, iteration, best):
-                bar.set_postfix_str(f"start {start}/{total_starts}, loss {best:.5f}")
+                bar.set_postfix_str(f"run {start}/{total_starts}, objective {best:.5f}")
                 bar.update(1)
 
             try:

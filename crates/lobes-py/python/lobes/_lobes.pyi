@@ -9,6 +9,7 @@ import numpy.typing as npt
 __version__: str
 DEFAULT_ALBEDO_SAMPLES: int
 DEFAULT_FIT_PAIRS: int
+DEFAULT_ALBEDO_WEIGHT: float
 
 ArrayLike = npt.ArrayLike
 MaterialSpec = Union[str, "os.PathLike[str]", Mapping[str, Any], "Material"]
@@ -81,5 +82,6 @@ def fit(
     starts: int = 8,
     pairs: int = ...,
     max_iterations: Optional[int] = None,
+    albedo_weight: float = ...,
     progress: Optional[Callable[[int, int, int, float], Any]] = None,
 ) -> Tuple[Material, Dict[str, Any]]: ...

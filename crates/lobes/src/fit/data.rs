@@ -10,6 +10,7 @@
 //! not depend on it, and a model with a tangent (Banks, Kajiya-Kay) sees every orientation. As
 //! Ngan et al. 2005 did, pairs with either direction beyond 80 degrees from the normal are dropped.
 
+use super::albedo::AlbedoData;
 use crate::angles::half_diff_to_dirs;
 use crate::batch::{SoaVec, eval_batch};
 use crate::material::Material;
@@ -37,6 +38,9 @@ pub struct FitData {
     pub isotropic: bool,
     /// What the pairs are, for the fit's report.
     pub sampling: String,
+    /// The quadrature of the albedo term, for data that is a material (a samples file's f is
+    /// known only at its rows).
+    pub albedo: Option<AlbedoData>,
 }
 
 impl FitData {
@@ -56,7 +60,8 @@ impl FitData {
         eval_batch(m, wi.view(), wo.view(), f.view_mut(), false);
         let space = if isotropic { "(theta_h, theta_d, phi_d)" } else { "(theta_h, phi_h, theta_d, phi_d)" };
         let sampling = format!("{count} pairs over {space}, seed {seed}");
-        FitData::from_pairs(&to_vecs(&wi), &to_vecs(&wo), &to_vecs(&f), isotropic, sampling)
+        let data = FitData::from_pairs(&to_vecs(&wi), &to_vecs(&wo), &to_vecs(&f), isotropic, sampling)?;
+        Ok(FitData { albedo: Some(AlbedoData::new(m, isotropic, seed)), ..data })
     }
 
     /// Pairs given directly. Every f must be finite and non-negative and every direction above
@@ -93,6 +98,7 @@ impl FitData {
             f: SoaVec::from_vecs(f),
             isotropic,
             sampling,
+            albedo: None,
         })
     }
 

@@ -15,17 +15,20 @@
 //!
 //! The method, its losses and the measured results are described in `docs/fitting.md`.
 
+pub mod albedo;
 pub mod data;
 pub mod lm;
 pub mod space;
 
+pub use albedo::{AlbedoData, DEFAULT_ALBEDO_WEIGHT};
 pub use data::FitData;
 pub use space::{Space, SpaceOptions};
 
-use crate::batch::{Elementwise, SoaVec, eval_batch, zip_map};
+use crate::batch::{Elementwise, SoaMut, SoaVec, eval_batch, zip_map};
 use crate::material::Material;
 use crate::math;
 use crate::rng::Rng;
+use glam::Vec3;
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use serde_json::Value;
@@ -113,6 +116,21 @@ pub struct FitOptions {
     pub starts: usize,
     pub seed: u64,
     pub settings: lm::Settings,
+    /// Weight of the albedo term ([`albedo`]; 0 leaves it out). Data without a quadrature (a
+    /// samples file) has no albedo term.
+    pub albedo_weight: f64,
+}
+
+/// Largest weight of the albedo term: beyond it the term all but ignores the shape.
+pub const MAX_ALBEDO_WEIGHT: f64 = 1000.0;
+
+/// Whether `w` is an albedo weight a fit takes: finite, 0 to [`MAX_ALBEDO_WEIGHT`].
+pub fn check_albedo_weight(w: f64) -> Result<(), String> {
+    if (0.0..=MAX_ALBEDO_WEIGHT).contains(&w) {
+        Ok(())
+    } else {
+        Err(format!("{w}; allowed 0 (no albedo term) to {MAX_ALBEDO_WEIGHT}"))
+    }
 }
 
 /// Starts a fit makes unless told otherwise.
@@ -120,7 +138,13 @@ pub const DEFAULT_STARTS: usize = 8;
 
 impl Default for FitOptions {
     fn default() -> FitOptions {
-        FitOptions { loss: Loss::Cbrt, starts: DEFAULT_STARTS, seed: 1, settings: lm::Settings::default() }
+        FitOptions {
+            loss: Loss::Cbrt,
+            starts: DEFAULT_STARTS,
+            seed: 1,
+            settings: lm::Settings::default(),
+            albedo_weight: DEFAULT_ALBEDO_WEIGHT,
+        }
     }
 }
 
@@ -132,15 +156,17 @@ pub struct Progress {
     pub starts: usize,
     pub iteration: usize,
     pub max_iterations: usize,
-    /// The best loss so far over all starts.
+    /// The best objective so far over all starts ([`FitResult::objective`]).
     pub best: f64,
 }
 
-/// How one start ended.
+/// How one start ended: its loss and objective at the start and at the end.
 #[derive(Debug, Clone, Copy)]
 pub struct StartOutcome {
     pub start_loss: f64,
     pub loss: f64,
+    pub start_objective: f64,
+    pub objective: f64,
     pub iterations: usize,
 }
 
@@ -153,20 +179,33 @@ pub struct FitResult {
     /// The loss of `material` (the rounded table) and its per-channel RMS.
     pub loss: f64,
     pub rms: [f64; 3],
-    /// The loss at the first start (the defaults, or `--init`).
+    /// What the fit minimised, of `material`: the RMS over the pair residuals and the albedo
+    /// term's, on the loss's scale (`sqrt(loss^2 + weight x mean square relative albedo error)`;
+    /// the loss itself without an albedo term).
+    pub objective: f64,
+    /// The largest relative error of `material`'s albedo per channel over the albedo term's
+    /// directions (by its quadrature), when the fit had one.
+    pub albedo_error: Option<Vec3>,
+    /// The loss and the objective at the first start (the defaults, or `--init`).
     pub start_loss: f64,
+    pub start_objective: f64,
     pub best_start: usize,
+    /// The iterations of the winning polish with the albedo term, when there was one.
+    pub polish: Option<usize>,
     pub starts: Vec<StartOutcome>,
     /// BRDF evaluations made, and the wall time of the whole fit.
     pub evaluations: u64,
     pub seconds: f64,
 }
 
-/// The data side of a loss: the targets `T(f_data)` and the residuals of a material.
+/// The data side of a loss: the targets `T(f_data)` and the residuals of a material: one per
+/// pair and channel, then (with an albedo term) one per albedo direction and channel.
 pub struct Residuals<'a> {
     data: &'a FitData,
     loss: Loss,
     target: SoaVec,
+    /// The albedo term and the scale of its residuals ([`albedo`]).
+    albedo: Option<(&'a AlbedoData, f32)>,
     evaluations: AtomicU64,
 }
 
@@ -209,22 +248,41 @@ impl<'a> Residuals<'a> {
         for t in [&mut target.x, &mut target.y, &mut target.z] {
             loss.residuals(t, &data.wi.z, &zero);
         }
-        Residuals { data, loss, target, evaluations: AtomicU64::new(0) }
+        Residuals { data, loss, target, albedo: None, evaluations: AtomicU64::new(0) }
     }
 
-    /// The residuals of `m` into `out` (per channel); half their sum of squares, or `None` when
-    /// one is not finite.
+    /// [`Residuals::new`] with the data's albedo term at `weight` (none if the weight is 0 or the
+    /// data has no quadrature).
+    pub fn with_albedo(data: &'a FitData, loss: Loss, weight: f64) -> Residuals<'a> {
+        let albedo = data.albedo.as_ref().filter(|a| weight > 0.0 && !a.is_empty());
+        let albedo = albedo.map(|a| (a, (weight * data.len() as f64 / a.len() as f64).sqrt() as f32));
+        Residuals { albedo, ..Residuals::new(data, loss) }
+    }
+
+    /// Residuals per channel: the pairs', then the albedo term's.
+    pub fn len(&self) -> usize {
+        self.data.len() + self.albedo.map_or(0, |(a, _)| a.len())
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The residuals of `m` into `out` (per channel, [`Residuals::len`] of them); half their sum
+    /// of squares, or `None` when one is not finite.
     fn residuals(&self, m: &Material, out: &mut SoaVec) -> Option<f64> {
         let d = self.data;
         self.evaluations.fetch_add(d.len() as u64, Ordering::Relaxed);
         let loss = self.loss;
+        let n = d.len();
+        let SoaMut { x, y, z } = out.view_mut();
+        let ((x, ax), (y, ay), (z, az)) = (x.split_at_mut(n), y.split_at_mut(n), z.split_at_mut(n));
         // Blocks in parallel (eval_batch alone would run a fit's 16384 pairs as one chunk on one
         // thread); the sum is over blocks in order, so it does not depend on the thread count.
-        let sums: Vec<f64> = out
-            .x
+        let sums: Vec<f64> = x
             .par_chunks_mut(RESIDUAL_BLOCK)
-            .zip(out.y.par_chunks_mut(RESIDUAL_BLOCK))
-            .zip(out.z.par_chunks_mut(RESIDUAL_BLOCK))
+            .zip(y.par_chunks_mut(RESIDUAL_BLOCK))
+            .zip(z.par_chunks_mut(RESIDUAL_BLOCK))
             .enumerate()
             .map(|(b, ((x, y), z))| {
                 let r = b * RESIDUAL_BLOCK..b * RESIDUAL_BLOCK + x.len();
@@ -244,20 +302,36 @@ impl<'a> Residuals<'a> {
                 sum
             })
             .collect();
-        let sum: f64 = sums.iter().sum();
+        let mut sum: f64 = sums.iter().sum();
+        if let Some((a, scale)) = self.albedo {
+            self.evaluations.fetch_add(a.wi.len() as u64, Ordering::Relaxed);
+            let errors: Vec<Vec3> = (0..a.len()).into_par_iter().map(|k| a.relative_error(m, k)).collect();
+            for (k, e) in errors.iter().enumerate() {
+                let r = *e * scale;
+                (ax[k], ay[k], az[k]) = (r.x, r.y, r.z);
+                sum += f64::from(r.length_squared());
+            }
+        }
         (sum.is_finite()).then_some(0.5 * sum)
     }
 
-    /// RMS over all residuals, and per channel, of `m`; `None` when a value is not finite.
+    /// The loss of `m` (the RMS over the pair residuals) and its per-channel RMS; `None` when a
+    /// value is not finite.
     pub fn rms(&self, m: &Material) -> Option<(f64, [f64; 3])> {
-        let mut r = SoaVec::zeros(self.data.len());
-        let total = self.residuals(m, &mut r)?;
-        let n = self.data.len() as f64;
-        let ch = [&r.x, &r.y, &r.z].map(|c| (dot(c, c) / n).sqrt());
-        Some(((2.0 * total / (3.0 * n)).sqrt(), ch))
+        self.rms_and_objective(m).map(|(loss, rms, _)| (loss, rms))
     }
 
-    fn loss_of_cost(&self, cost: f64) -> f64 {
+    /// [`Residuals::rms`] and the objective ([`FitResult::objective`]).
+    fn rms_and_objective(&self, m: &Material) -> Option<(f64, [f64; 3], f64)> {
+        let mut r = SoaVec::zeros(self.len());
+        let cost = self.residuals(m, &mut r)?;
+        let n = self.data.len();
+        let squares = [&r.x, &r.y, &r.z].map(|c| dot(&c[..n], &c[..n]));
+        let ch = squares.map(|s| (s / n as f64).sqrt());
+        Some(((squares.iter().sum::<f64>() / (3.0 * n as f64)).sqrt(), ch, self.objective_of_cost(cost)))
+    }
+
+    fn objective_of_cost(&self, cost: f64) -> f64 {
         (2.0 * cost / (3.0 * self.data.len() as f64)).sqrt()
     }
 }
@@ -290,7 +364,7 @@ impl lm::Problem for Objective<'_> {
 
     fn normal_equations(&self, u: &[f64]) -> Option<(f64, DMatrix<f64>, DVector<f64>)> {
         let (space, res) = (self.space, &self.res);
-        let n = res.data.len();
+        let n = res.len();
         let buffers = &self.buffers;
         let m = space.material(u).ok()?;
         let mut r = buffers.take();
@@ -435,8 +509,24 @@ pub fn error_table(m: &Material, data: &FitData, loss: Loss) -> Vec<BandError> {
 /// What [`fit`] says when its `progress` callback stopped it.
 pub const STOPPED: &str = "the fit was stopped before it finished";
 
+/// Starts whose ends are polished with the albedo term ([`fit`]).
+pub const POLISHED: usize = 3;
+
+/// Runs of Levenberg-Marquardt a fit makes: its starts, then (with an albedo term) the polishing
+/// of the best [`POLISHED`] ends. What a progress bar counts.
+pub fn runs(data: &FitData, opts: &FitOptions) -> usize {
+    let albedo = Residuals::with_albedo(data, opts.loss, opts.albedo_weight).albedo.is_some();
+    opts.starts + if albedo { POLISHED.min(opts.starts) } else { 0 }
+}
+
 /// Fits `space` to `data`. `progress` is called after every iteration and returns whether to go
 /// on: false stops the fit, which then returns the error [`STOPPED`] (Python's Ctrl-C).
+///
+/// Every start minimises the loss alone. With an albedo term, the [`POLISHED`] best ends are then
+/// minimised again with it, and the best of those wins. The term's pairs make each evaluation
+/// dearer and its problem stiffer (more iterations per start); polishing the best ends costs a
+/// fraction of running every start with it and lands on objectives as low (on cg_sunflower's
+/// 3-lobe Lafortune, 0.403 against 0.401 for every start with the term, in 9.2 s against 21 s).
 pub fn fit(
     data: &FitData,
     space: &Space,
@@ -447,18 +537,46 @@ pub fn fit(
     if opts.starts == 0 {
         return Err("--starts must be at least 1".into());
     }
-    let objective = Objective { space, res: Residuals::new(data, opts.loss), buffers: Buffers::new(data.len()) };
-    let res = &objective.res;
+    check_albedo_weight(opts.albedo_weight).map_err(|e| format!("the albedo weight is {e}"))?;
+    let shape = Objective { space, buffers: Buffers::new(data.len()), res: Residuals::new(data, opts.loss) };
+    let res = Residuals::with_albedo(data, opts.loss, opts.albedo_weight);
+    let full = Objective { space, buffers: Buffers::new(res.len()), res };
+    let res = &full.res;
+    // The loss and the objective at coordinates u.
+    let measure = |u: &[f64]| {
+        let m = space.material(u).ok()?;
+        res.rms_and_objective(&m).map(|(loss, _, objective)| (loss, objective))
+    };
     let (lo, hi) = space.bounds();
+    let total_runs = runs(data, opts);
+    // One run of Levenberg-Marquardt, reporting as run `run` of `total_runs`; `Err` when the
+    // callback stopped it.
+    let run = |objective: &Objective, run: usize, u0: &[f64], best_so_far: f64| {
+        let mut stopped = false;
+        let report = |iteration: usize, cost: f64| {
+            stopped = !progress(&Progress {
+                start: run + 1,
+                starts: total_runs,
+                iteration,
+                max_iterations: opts.settings.max_iterations,
+                best: objective.res.objective_of_cost(best_so_far.min(cost)),
+            });
+            !stopped
+        };
+        let out = lm::minimise(objective, u0, &lo, &hi, opts.settings, report);
+        if stopped { Err(STOPPED.to_string()) } else { Ok(out) }
+    };
     let mut rng = Rng::new(opts.seed ^ 0x5eed_f17);
     let first = space.start();
     let mut starts: Vec<Vec<f64>> = vec![first.clone()];
     starts.extend((1..opts.starts).map(|_| space.random_start(&mut rng)));
-    let mut best: Option<(usize, lm::Outcome)> = None;
+    // Each usable start's end, by the loss.
+    let mut ends: Vec<(usize, lm::Outcome)> = Vec::new();
     let mut outcomes = Vec::new();
     for (s, u0) in starts.iter().enumerate() {
-        let unusable = StartOutcome { start_loss: f64::INFINITY, loss: f64::INFINITY, iterations: 0 };
-        let Some(start_cost) = lm::Problem::cost(&objective, u0) else {
+        let inf = f64::INFINITY;
+        let unusable = StartOutcome { start_loss: inf, loss: inf, start_objective: inf, objective: inf, iterations: 0 };
+        let Some(start_cost) = lm::Problem::cost(&shape, u0) else {
             if s == 0 {
                 return Err(format!(
                     "the {} fit's start gives non-finite values on the data ({})",
@@ -468,49 +586,62 @@ pub fn fit(
             outcomes.push(unusable);
             continue;
         };
-        let best_so_far = best.as_ref().map_or(f64::INFINITY, |b| b.1.cost).min(start_cost);
-        let mut stopped = false;
-        let report = |iteration: usize, cost: f64| {
-            stopped = !progress(&Progress {
-                start: s + 1,
-                starts: opts.starts,
-                iteration,
-                max_iterations: opts.settings.max_iterations,
-                best: res.loss_of_cost(best_so_far.min(cost)),
-            });
-            !stopped
+        let best_so_far = ends.iter().map(|e| e.1.cost).fold(start_cost, f64::min);
+        let Some(out) = run(&shape, s, u0, best_so_far)? else {
+            outcomes.push(unusable);
+            continue;
         };
-        let minimised = lm::minimise(&objective, u0, &lo, &hi, opts.settings, report);
-        if stopped {
-            return Err(STOPPED.into());
-        }
-        let Some(out) = minimised else {
+        let (Some(start), Some(end)) = (measure(u0), measure(&out.u)) else {
             outcomes.push(unusable);
             continue;
         };
         outcomes.push(StartOutcome {
-            start_loss: res.loss_of_cost(start_cost),
-            loss: res.loss_of_cost(out.cost),
+            start_loss: start.0,
+            loss: end.0,
+            start_objective: start.1,
+            objective: end.1,
             iterations: out.iterations,
         });
-        if best.as_ref().is_none_or(|b| out.cost < b.1.cost) {
-            best = Some((s, out));
+        ends.push((s, out));
+    }
+    ends.sort_by(|a, b| a.1.cost.total_cmp(&b.1.cost));
+    let (mut best_start, mut out) = ends.first().cloned().ok_or("no start of the fit could be evaluated")?;
+    let mut polish = None;
+    if res.albedo.is_some() {
+        let mut best: Option<(usize, lm::Outcome)> = None;
+        for (k, (s, end)) in ends.iter().take(POLISHED).enumerate() {
+            let best_so_far = best.as_ref().map_or(f64::INFINITY, |b| b.1.cost);
+            if let Some(p) = run(&full, opts.starts + k, &end.u, best_so_far)?
+                && best.as_ref().is_none_or(|b| p.cost < b.1.cost)
+            {
+                best = Some((*s, p));
+            }
+        }
+        if let Some((s, p)) = best {
+            polish = Some(p.iterations);
+            (best_start, out) = (s, p);
         }
     }
-    let (best_start, out) = best.ok_or("no start of the fit could be evaluated")?;
-    let start_loss = outcomes[0].start_loss;
+    let (start_loss, start_objective) = (outcomes[0].start_loss, outcomes[0].start_objective);
     let value = space.rounded_value(&out.u);
     let material = Material::from_value(&value, "the fitted material").map_err(|e| e.to_string())?;
-    let (loss, rms) = res.rms(&material).ok_or("the fitted material gives non-finite values")?;
+    let (loss, rms, objective) =
+        res.rms_and_objective(&material).ok_or("the fitted material gives non-finite values")?;
+    let albedo_error = res.albedo.map(|(a, _)| a.worst_error(&material));
+    let evaluations = shape.res.evaluations.load(Ordering::Relaxed) + res.evaluations.load(Ordering::Relaxed);
     Ok(FitResult {
         value,
         material,
         loss,
         rms,
+        objective,
+        albedo_error,
         start_loss,
+        start_objective,
         best_start,
+        polish,
         starts: outcomes,
-        evaluations: res.evaluations.load(Ordering::Relaxed),
+        evaluations,
         seconds: clock.elapsed().as_secs_f64(),
     })
 }
@@ -593,12 +724,30 @@ pub fn fit_header(data_name: &str, data: &FitData, space: &Space, opts: &FitOpti
         format!("loss: {} ({})", opts.loss.name(), opts.loss.description()),
         format!("final loss: {:.6} (start {:.6})", r.loss, r.start_loss),
         format!("per-channel RMS: r {:.6}, g {:.6}, b {:.6}", r.rms[0], r.rms[1], r.rms[2]),
+        match (&data.albedo, r.albedo_error) {
+            (Some(a), Some(e)) => format!(
+                "albedo term: weight {}, {} directions up to theta_o = {} degrees, {} quadrature directions each; \
+                 largest relative error r {:.1}%, g {:.1}%, b {:.1}%; objective {:.6} (start {:.6})",
+                opts.albedo_weight,
+                a.len(),
+                albedo::ALBEDO_THETAS[albedo::ALBEDO_THETAS.len() - 1],
+                albedo::ALBEDO_SAMPLES,
+                100.0 * e.x,
+                100.0 * e.y,
+                100.0 * e.z,
+                r.objective,
+                r.start_objective
+            ),
+            (Some(_), None) => "albedo term: none (weight 0)".to_string(),
+            (None, _) => "albedo term: none (the data is known only at its samples)".to_string(),
+        },
         format!(
-            "starts: {} (seed {}), best: start {} after {} iterations",
+            "starts: {} (seed {}), best: start {} after {} iterations{}",
             opts.starts,
             opts.seed,
             r.best_start + 1,
-            r.starts[r.best_start].iterations
+            r.starts[r.best_start].iterations,
+            r.polish.map_or(String::new(), |k| format!(", then {k} with the albedo term"))
         ),
         format!("time: {:.2} s, {:.1} M BRDF evaluations", r.seconds, r.evaluations as f64 / 1e6),
     ]
