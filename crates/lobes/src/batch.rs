@@ -916,7 +916,12 @@ fn lafortune_chunk<B: Pairs>(m: &Lafortune, mut b: B, cosine: bool) -> bool {
         let len = block.len();
         unit &= block.part(0..len).run(Plain(Lambert { albedo: m.diffuse }), false);
         for (k, lobe) in m.lobes.iter().enumerate() {
-            unit &= block.part(0..len).run(AddLobe(*lobe), cosine && k == last);
+            let cos = cosine && k == last;
+            unit &= if lobe.signs_agree() {
+                block.part(0..len).run(AddLobe::<true>(*lobe), cos)
+            } else {
+                block.part(0..len).run(AddLobe::<false>(*lobe), cos)
+            };
         }
     }
     unit
@@ -925,17 +930,18 @@ fn lafortune_chunk<B: Pairs>(m: &Lafortune, mut b: B, cosine: bool) -> bool {
 /// Pairs per block of the Lafortune passes: 1024 pairs of directions and values are 36 KiB.
 const LOBE_BLOCK: usize = 1024;
 
-/// One Lafortune lobe added to the value already in the output.
+/// One Lafortune lobe added to the value already in the output, `AGREE` being its
+/// [`Lobe::signs_agree`].
 #[derive(Clone, Copy)]
-struct AddLobe(Lobe);
+struct AddLobe<const AGREE: bool>(Lobe);
 
-impl PairOp for AddLobe {
+impl<const AGREE: bool> PairOp for AddLobe<AGREE> {
     const READS_PREV: bool = true;
     #[inline(always)]
     fn apply(&self, wi: Vec3, wo: Vec3, prev: Vec3) -> Vec3 {
         // The lobe is evaluated on every pair and then selected: a branch around it would keep
         // the loop scalar.
-        let lobe = self.0.eval(wi, wo);
+        let lobe = self.0.eval_signs::<AGREE>(wi, wo);
         if above(wi, wo) { prev + lobe } else { prev }
     }
 }
@@ -1284,6 +1290,11 @@ mod tests {
         .unwrap();
         let json = serde_json::json!({"model": "measured", "file": merl});
         materials.push(("measured".into(), Material::from_value(&json, "test").unwrap()));
+        // A Lafortune lobe whose channels' signs differ (the general form of its kernel).
+        let mixed = serde_json::json!({"model": "lafortune", "diffuse": 0.1, "lobes": [
+            {"cxy": [-1.0, 0.9, -0.8], "cz": [0.9, 1.0, -0.3], "n": [12.0, 40.0, 3.0]},
+            {"cxy": -1.02, "cz": 1.01, "n": 150.0}]});
+        materials.push(("lafortune, mixed signs".into(), Material::from_value(&mixed, "test").unwrap()));
         for v in ["ward", "duer"] {
             materials.push((
                 format!("ward {v}"),

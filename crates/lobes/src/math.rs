@@ -86,10 +86,9 @@ pub fn exp2(x: f32) -> f32 {
     let half = ii >> 1;
     let s1 = f32::from_bits(((half + 127) as u32) << 23);
     let s2 = f32::from_bits(((ii - half + 127).max(0) as u32) << 23);
+    // A NaN x reaches r through the clamp and the polynomial (NaN times any scale is NaN).
     let r = p * s1 * s2;
-    if x.is_nan() {
-        f32::NAN
-    } else if x < -126.0 {
+    if x < -126.0 {
         0.0
     } else if x >= 128.0 {
         f32::INFINITY
@@ -144,17 +143,11 @@ pub fn pow_cos(c: f32, d: f32, y: f32) -> f32 {
     let (e, m) = log2_reduce(c);
     let (num, den, e) = if near_one { (-d, 2.0 - d, 0.0) } else { (m - 1.0, m + 1.0, e) };
     let r = exp2(y * log2_atanh(e, num / den));
-    if y == 0.0 {
-        1.0
-    } else if near_one {
-        r
-    } else if c <= 0.0 {
-        0.0
-    } else if c.is_nan() {
-        f32::NAN
-    } else {
-        r
-    }
+    // max(0, c)^0 = 1 for every c; y is the same for every pair of a batch pass, so this is one
+    // constant there, and the pair's own choice one select.
+    let clamped = if y == 0.0 { 1.0 } else { 0.0 };
+    let v = if near_one || c > 0.0 { r } else { clamped };
+    if c.is_nan() { f32::NAN } else { v }
 }
 
 /// e^x - 1, accurate for small |x|, where `exp(x) - 1` cancels (a thin hair layer's opacity

@@ -81,6 +81,26 @@ impl Lobe {
     /// The lobe's value per channel (no diffuse).
     #[inline(always)]
     pub fn eval(&self, wi: Vec3, wo: Vec3) -> Vec3 {
+        if self.signs_agree() { self.eval_signs::<true>(wi, wo) } else { self.eval_signs::<false>(wi, wo) }
+    }
+
+    /// Whether every channel's cx has one sign, and so for cy and cz: then the terms (a - s b)^2 of
+    /// [`Lobe::eval_signs`] are one per axis, not one per axis and channel. (So it is for every
+    /// published fit: their channels differ by a few percent.)
+    #[inline(always)]
+    pub fn signs_agree(&self) -> bool {
+        let agree = |c: Vec3| {
+            let neg = c.cmplt(Vec3::ZERO);
+            neg.all() || !neg.any()
+        };
+        agree(self.cx) && agree(self.cy) && agree(self.cz)
+    }
+
+    /// [`Lobe::eval`], with `AGREE` saying that [`Lobe::signs_agree`] holds: the values are the
+    /// same either way (the shared square is the same number as each channel's), only the
+    /// operations fewer. The batch evaluator picks the form once per pass.
+    #[inline(always)]
+    pub fn eval_signs<const AGREE: bool>(&self, wi: Vec3, wo: Vec3) -> Vec3 {
         let (qx, qy, qz) = (wi.x * wo.x, wi.y * wo.y, wi.z * wo.z);
         let base = self.cx * qx + self.cy * qy + self.cz * qz;
         // Near a lobe's peak the base rounds to f32's spacing at 1 (6e-8), which n magnifies
@@ -91,8 +111,14 @@ impl Lobe {
         // is small, where a^2 + b^2 - 2 C a b would cancel. Symmetric in wi and wo, bit for bit.
         let term = |c: Vec3, a: f32, b: f32, q: f32| {
             let s = Vec3::select(c.cmplt(Vec3::ZERO), Vec3::NEG_ONE, Vec3::ONE);
-            let t = Vec3::splat(a) - s * b;
-            t * t + 2.0 * (Vec3::ONE - c.abs()) * s * q
+            let square = if AGREE {
+                let t = a - s.x * b;
+                Vec3::splat(t * t)
+            } else {
+                let t = Vec3::splat(a) - s * b;
+                t * t
+            };
+            square + 2.0 * (Vec3::ONE - c.abs()) * s * q
         };
         let d = 0.5 * (term(self.cx, wi.x, wo.x, qx) + term(self.cy, wi.y, wo.y, qy) + term(self.cz, wi.z, wo.z, qz));
         Vec3::new(pow_cos(base.x, d.x, self.n.x), pow_cos(base.y, d.y, self.n.y), pow_cos(base.z, d.z, self.n.z))
@@ -317,5 +343,35 @@ impl Bsdf for Lafortune {
             return 0.0;
         }
         self.mixture(wo).pdf(wi)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    /// The shared-square form of a lobe whose signs agree gives the general form's values, bit for
+    /// bit (so the batch evaluator's choice of form cannot change a result).
+    #[test]
+    fn both_forms_of_a_lobe_agree() {
+        let lobe = Lobe {
+            cx: Vec3::new(-1.11854, -1.11845, -1.11999),
+            cy: Vec3::new(-1.05, -1.06, -1.08),
+            cz: Vec3::new(1.01272, 1.01469, 1.01942),
+            n: Vec3::new(15.87, 111.3, 0.0),
+        };
+        assert!(lobe.signs_agree());
+        assert!(!Lobe { cz: Vec3::new(1.0, -0.5, 1.0), ..lobe }.signs_agree());
+        let mut rng = Rng::new(5);
+        for _ in 0..20_000 {
+            let (wi, wo) = (rng.hemisphere(), rng.hemisphere());
+            let (a, b) = (lobe.eval_signs::<true>(wi, wo), lobe.eval_signs::<false>(wi, wo));
+            assert_eq!(a.to_array().map(f32::to_bits), b.to_array().map(f32::to_bits), "{wi} {wo}");
+            // Near the mirror direction too, where the squares decide.
+            let m = Vec3::new(-wo.x, -wo.y, wo.z);
+            let (a, b) = (lobe.eval_signs::<true>(m, wo), lobe.eval_signs::<false>(m, wo));
+            assert_eq!(a.to_array().map(f32::to_bits), b.to_array().map(f32::to_bits), "{m} {wo}");
+        }
     }
 }
