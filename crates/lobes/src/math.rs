@@ -58,6 +58,15 @@ fn log2_atanh(e: f32, s: f32) -> f32 {
     2.0 * s * series * LOG2_E + e
 }
 
+/// Coefficients of f^1 to f^5 of `exp2`'s polynomial for e^f.
+const EXP_POLY: [f32; 5] = [
+    0.999_999_707_185_489_4,
+    0.499_991_495_269_232_87,
+    0.166_676_362_067_281_98,
+    0.041_897_929_658_090_42,
+    0.008_290_313_969_624_374,
+];
+
 /// 2^x. Results below the smallest normal `f32` flush to 0 (they only ever weight a lobe tail).
 #[inline(always)]
 pub fn exp2(x: f32) -> f32 {
@@ -68,15 +77,16 @@ pub fn exp2(x: f32) -> f32 {
     let xc = x.clamp(-126.0, 128.0);
     let i = (xc + 0.5).floor();
     let f = (xc - i) * LN_2; // |f| <= ln(2)/2
-    // Taylor series of e^f to degree 7: truncation error below 6e-9 for |f| <= 0.347. By Estrin's
-    // scheme, pairs of terms joined by f^2 and f^4, not Horner's rule: the longest chain of
-    // dependent operations is 6 long instead of 14, and a Lafortune lobe (three exp2 and three
-    // logarithms per pair) waits on those chains: 30 -> 36 M evals/s for matte_finished_steel.
+    // e^f by a degree-5 polynomial with constant term 1 (so that exp2(0) = 1 exactly), this
+    // project's fit (iteratively reweighted least squares for the relative error, on 20001
+    // Chebyshev nodes of [-ln(2)/2, ln(2)/2], in f64): 9.2e-8 relative, under one f32 ulp. It
+    // replaced the Taylor series to degree 7 (6e-9, two more multiplications and additions and
+    // two more constants to hold in registers). By Estrin's scheme, pairs of terms joined by f^2
+    // and f^4, not Horner's rule: a Lafortune lobe (three exp2 and three logarithms per pair) waits
+    // on those chains of dependent operations.
     let f2 = f * f;
     let f4 = f2 * f2;
-    let p = (1.0 + f)
-        + f2 * (0.5 + f * (1.0 / 6.0))
-        + f4 * ((1.0 / 24.0 + f * (1.0 / 120.0)) + f2 * (1.0 / 720.0 + f * (1.0 / 5040.0)));
+    let p = (1.0 + f * EXP_POLY[0]) + f2 * (EXP_POLY[1] + f * EXP_POLY[2]) + f4 * (EXP_POLY[3] + f * EXP_POLY[4]);
     // i is an integer in [-126, 128]; adding 1.5 * 2^23 puts it in the mantissa's low bits, so
     // the bit pattern gives it back with integer arithmetic. `i as i32` would be a saturating
     // conversion, which LLVM scalarises lane by lane (the NaN check), and costs more than the rest
