@@ -26,5 +26,5 @@ for f in "$data"/*.bsdf; do
   esac
   "$lobes" fit "$f" --model "$model" "${fixes[@]}" -q -o "$out/$name-best.toml" --report "$out/$name-report" > /dev/null
   mkdir -p "docs/img/fitting/$name"
-  cp "$out/$name-report/polar.png" "$out/$name-report/spheres.png" "docs/img/fitting/$name/"
+  cp "$out/$name-report/polar.png" "$out/$name-report/albedo.png" "$out/$name-report/spheres.png" "docs/img/fitting/$name/"
 done
