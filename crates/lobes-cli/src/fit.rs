@@ -88,7 +88,7 @@ fn run_one(data: &FitData, space: &Space, opts: &FitOptions, bar: &ProgressBar, 
     let result = fit::fit(data, space, opts, &|p| {
         bar.set_position(base + (p.start as u64 - 1) * per_start + p.iteration as u64);
         bar.set_message(format!(
-            "{label}: start {}/{}, iteration {}, loss {:.5}",
+            "{label}: run {}/{}, iteration {}, objective {:.5}",
             p.start, p.starts, p.iteration, p.best
         ));
         true

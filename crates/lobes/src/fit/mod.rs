@@ -151,7 +151,7 @@ impl Default for FitOptions {
 /// Where a running fit is.
 #[derive(Debug, Clone, Copy)]
 pub struct Progress {
-    /// The start being run, from 1.
+    /// The run, from 1: the starts, then the polishing runs ([`runs`] in all, `starts`).
     pub start: usize,
     pub starts: usize,
     pub iteration: usize,
@@ -254,8 +254,8 @@ impl<'a> Residuals<'a> {
     /// [`Residuals::new`] with the data's albedo term at `weight` (none if the weight is 0 or the
     /// data has no quadrature).
     pub fn with_albedo(data: &'a FitData, loss: Loss, weight: f64) -> Residuals<'a> {
-        let albedo = data.albedo.as_ref().filter(|a| weight > 0.0 && !a.is_empty());
-        let albedo = albedo.map(|a| (a, (weight * data.len() as f64 / a.len() as f64).sqrt() as f32));
+        let albedo =
+            albedo_term(data, weight).map(|a| (a, (weight * data.len() as f64 / a.len() as f64).sqrt() as f32));
         Residuals { albedo, ..Residuals::new(data, loss) }
     }
 
@@ -515,18 +515,22 @@ pub const POLISHED: usize = 3;
 /// Runs of Levenberg-Marquardt a fit makes: its starts, then (with an albedo term) the polishing
 /// of the best [`POLISHED`] ends. What a progress bar counts.
 pub fn runs(data: &FitData, opts: &FitOptions) -> usize {
-    let albedo = Residuals::with_albedo(data, opts.loss, opts.albedo_weight).albedo.is_some();
-    opts.starts + if albedo { POLISHED.min(opts.starts) } else { 0 }
+    opts.starts + if albedo_term(data, opts.albedo_weight).is_some() { POLISHED.min(opts.starts) } else { 0 }
+}
+
+/// The albedo term a fit to `data` at `weight` has: none at weight 0 or without a quadrature.
+fn albedo_term(data: &FitData, weight: f64) -> Option<&AlbedoData> {
+    data.albedo.as_ref().filter(|a| weight > 0.0 && !a.is_empty())
 }
 
 /// Fits `space` to `data`. `progress` is called after every iteration and returns whether to go
 /// on: false stops the fit, which then returns the error [`STOPPED`] (Python's Ctrl-C).
 ///
 /// Every start minimises the loss alone. With an albedo term, the [`POLISHED`] best ends are then
-/// minimised again with it, and the best of those wins. The term's pairs make each evaluation
-/// dearer and its problem stiffer (more iterations per start); polishing the best ends costs a
-/// fraction of running every start with it and lands on objectives as low (on cg_sunflower's
-/// 3-lobe Lafortune, 0.403 against 0.401 for every start with the term, in 9.2 s against 21 s).
+/// minimised again with it, and the best of those wins. With the term from the first iteration,
+/// the stiffer problem left the starts in poorer minima: for the 3-lobe Lafortune at weight 10,
+/// objectives of 0.468 (cg_sunflower, 8.7 s) and 0.229 (iris_purple_gem, 9.0 s), against 0.449
+/// (5.6 s) and 0.181 (13.2 s) polished.
 pub fn fit(
     data: &FitData,
     space: &Space,
