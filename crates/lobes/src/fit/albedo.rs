@@ -4,7 +4,7 @@
 //! The shape losses compare f at pairs drawn below the 80-degree cut and weight every pair alike,
 //! so a model that cannot follow the data's shape is free to trade energy for shape, and its
 //! behaviour at grazing wi (which the albedo integrates) is unconstrained. This term adds, for
-//! each direction wo_k of [`ALBEDO_DIRECTIONS`] and each channel, one residual
+//! each direction wo_k of [`albedo_directions`] and each channel, one residual
 //! `s (E_fit(wo_k) - E_data(wo_k)) / E_data(wo_k)`: the relative error of the albedo.
 //!
 //! Both albedos are one fixed quadrature: [`ALBEDO_SAMPLES`] directions wi per wo, half drawn from
@@ -17,6 +17,7 @@
 //! `s = sqrt(weight N / K)` (N pairs, K directions): with weight 1, the mean square of the albedo
 //! residuals counts as much in the objective as the mean square of the pair residuals.
 
+use crate::angles::spherical;
 use crate::batch::{Soa, SoaVec, eval_batch};
 use crate::bsdf::{Bsdf, cosine_hemisphere, cosine_pdf};
 use crate::material::Material;
@@ -71,8 +72,7 @@ impl AlbedoData {
         let mut rng = Rng::new(seed ^ 0x00a1_bed0);
         let (mut wi, mut wo, mut weight) = (Vec::new(), Vec::new(), Vec::new());
         for &(theta, phi) in &directions {
-            let (t, p) = (theta.to_radians(), phi.to_radians());
-            let o = Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos());
+            let o = spherical(theta.to_radians(), phi.to_radians());
             // The sampler's third number (which lobe a mixture draws from) is stratified too, in a
             // shuffled order (a Latin hypercube over the grid's cells): drawn at random, it made
             // phong_plastic's albedo at the normal vary by 2% from seed to seed.
@@ -155,7 +155,7 @@ fn quadrature(f: Soa, weight: &[f32]) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::albedo::directional_albedo;
+    use crate::albedo::albedo_at;
 
     fn material(s: &str) -> Material {
         Material::from_source(s).unwrap()
@@ -186,9 +186,7 @@ mod tests {
             let a = AlbedoData::new(&m, isotropic, 1);
             assert_eq!(a.len(), if isotropic { 7 } else { 14 }, "{name}");
             for (k, &(theta, phi)) in a.directions.iter().enumerate() {
-                let (t, p) = (theta.to_radians(), phi.to_radians());
-                let wo = Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos());
-                let want = directional_albedo(&m, wo, 400_000, 9);
+                let want = albedo_at(&m, f64::from(theta), f64::from(phi), 400_000, 9);
                 // The quadrature's own spread: phong_plastic's green albedo at theta_o = 30 degrees
                 // ranges over 0.338 to 0.344 for seeds 1 to 7 (0.340 by 400,000 samples).
                 let tol = 4.0 * want.stderr + 0.02 * want.mean;
