@@ -138,11 +138,6 @@ impl AlbedoData {
         eval_batch(m, self.wi.part(r.clone()), self.wo.part(r.clone()), f.view_mut(), false);
         (quadrature(f.view(), &self.weight[r]) - self.target[k]) * self.inv_scale[k]
     }
-
-    /// The largest relative albedo error of `m` per channel over the directions.
-    pub fn worst_error(&self, m: &Material) -> Vec3 {
-        (0..self.len()).fold(Vec3::ZERO, |a, k| a.max(self.relative_error(m, k).abs()))
-    }
 }
 
 /// An albedo by the quadrature: the weighted sum of the values `f` of one direction's pairs, in
@@ -161,6 +156,11 @@ mod tests {
         Material::from_source(s).unwrap()
     }
 
+    /// The largest relative albedo error of `m` per channel over `a`'s directions.
+    fn worst_error(a: &AlbedoData, m: &Material) -> Vec3 {
+        (0..a.len()).fold(Vec3::ZERO, |w, k| w.max(a.relative_error(m, k).abs()))
+    }
+
     #[test]
     fn the_quadrature_of_a_lambertian_is_its_albedo() {
         // f = rho / pi sampled by its own cosine sampler: both strategies have p = cos / pi, every
@@ -171,9 +171,9 @@ mod tests {
         for t in &a.target {
             assert!((*t - Vec3::new(0.2, 0.5, 0.8)).abs().max_element() < 1e-5, "{t}");
         }
-        assert_eq!(a.worst_error(&m), Vec3::ZERO);
+        assert_eq!(worst_error(&a, &m), Vec3::ZERO);
         let brighter = material(r#"{"model": "lambert", "albedo": [0.22, 0.5, 0.4]}"#);
-        let e = a.worst_error(&brighter);
+        let e = worst_error(&a, &brighter);
         assert!((e - Vec3::new(0.1, 0.0, 0.5)).abs().max_element() < 1e-4, "{e}");
     }
 
@@ -202,6 +202,6 @@ mod tests {
         let a = AlbedoData::new(&m, true, 1);
         let off = material(r#"{"model": "lambert", "albedo": [0.5, 0.5, 0.002]}"#);
         // 0.001 off in blue, against 2% of 0.5.
-        assert!((a.worst_error(&off).z - 0.1).abs() < 1e-3, "{}", a.worst_error(&off));
+        assert!((worst_error(&a, &off).z - 0.1).abs() < 1e-3, "{}", worst_error(&a, &off));
     }
 }

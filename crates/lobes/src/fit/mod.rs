@@ -216,6 +216,15 @@ struct Objective<'a> {
     buffers: Buffers,
 }
 
+/// A material's loss, per-channel RMS, objective and largest relative albedo error per channel
+/// (with an albedo term), as [`FitResult`] reports them.
+struct Measure {
+    loss: f64,
+    rms: [f64; 3],
+    objective: f64,
+    albedo_error: Option<Vec3>,
+}
+
 /// Residual and Jacobian-column buffers of one length, kept from one evaluation of a fit to the
 /// next: a Jacobian of a 3-lobe Lafortune takes 50 of them (192 KiB each at 16384 pairs), and
 /// fresh ones cost page faults and zeroing (reusing them took the 3-lobe Lafortune fit of
@@ -318,17 +327,24 @@ impl<'a> Residuals<'a> {
     /// The loss of `m` (the RMS over the pair residuals) and its per-channel RMS; `None` when a
     /// value is not finite.
     pub fn rms(&self, m: &Material) -> Option<(f64, [f64; 3])> {
-        self.rms_and_objective(m).map(|(loss, rms, _)| (loss, rms))
+        self.measure(m).map(|e| (e.loss, e.rms))
     }
 
-    /// [`Residuals::rms`] and the objective ([`FitResult::objective`]).
-    fn rms_and_objective(&self, m: &Material) -> Option<(f64, [f64; 3], f64)> {
+    /// Everything a fit reports of `m`, from one evaluation of its residuals.
+    fn measure(&self, m: &Material) -> Option<Measure> {
         let mut r = SoaVec::zeros(self.len());
         let cost = self.residuals(m, &mut r)?;
         let n = self.data.len();
         let squares = [&r.x, &r.y, &r.z].map(|c| dot(&c[..n], &c[..n]));
-        let ch = squares.map(|s| (s / n as f64).sqrt());
-        Some(((squares.iter().sum::<f64>() / (3.0 * n as f64)).sqrt(), ch, self.objective_of_cost(cost)))
+        // The albedo residuals are the relative errors times the term's scale.
+        let albedo_error =
+            self.albedo.map(|(_, scale)| (n..r.len()).fold(Vec3::ZERO, |worst, k| worst.max(r.get(k).abs() / scale)));
+        Some(Measure {
+            loss: (squares.iter().sum::<f64>() / (3.0 * n as f64)).sqrt(),
+            rms: squares.map(|s| (s / n as f64).sqrt()),
+            objective: self.objective_of_cost(cost),
+            albedo_error,
+        })
     }
 
     fn objective_of_cost(&self, cost: f64) -> f64 {
@@ -549,7 +565,7 @@ pub fn fit(
     // The loss and the objective at coordinates u.
     let measure = |u: &[f64]| {
         let m = space.material(u).ok()?;
-        res.rms_and_objective(&m).map(|(loss, _, objective)| (loss, objective))
+        res.measure(&m).map(|e| (e.loss, e.objective))
     };
     let (lo, hi) = space.bounds();
     let total_runs = runs(data, opts);
@@ -629,9 +645,8 @@ pub fn fit(
     let (start_loss, start_objective) = (outcomes[0].start_loss, outcomes[0].start_objective);
     let value = space.rounded_value(&out.u);
     let material = Material::from_value(&value, "the fitted material").map_err(|e| e.to_string())?;
-    let (loss, rms, objective) =
-        res.rms_and_objective(&material).ok_or("the fitted material gives non-finite values")?;
-    let albedo_error = res.albedo.map(|(a, _)| a.worst_error(&material));
+    let Measure { loss, rms, objective, albedo_error } =
+        res.measure(&material).ok_or("the fitted material gives non-finite values")?;
     let evaluations = shape.res.evaluations.load(Ordering::Relaxed) + res.evaluations.load(Ordering::Relaxed);
     Ok(FitResult {
         value,
