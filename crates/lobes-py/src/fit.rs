@@ -27,7 +27,8 @@ fn fixes(fix: Option<&Bound<PyAny>>) -> PyResult<Vec<(String, String)>> {
 
 /// Fits `model` to `data` (a measured file, a samples file, or any material) and returns
 /// (Material, report). The options are those of `lobes fit`; progress(run, runs, iteration,
-/// best_objective) is called after every iteration (the runs: the starts, then the polishing). An exception it raises, or Ctrl-C, stops the fit.
+/// best_objective) is called after every iteration (the runs: the starts, then the polishing).
+/// An exception it raises, or Ctrl-C, stops the fit.
 #[pyfunction]
 #[pyo3(signature = (data, model, *, lobes = None, fix = None, init = None, loss = "cbrt", seed = 1,
     starts = fitting::DEFAULT_STARTS, pairs = fitting::data::DEFAULT_PAIRS, max_iterations = None,
