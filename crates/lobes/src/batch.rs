@@ -1060,6 +1060,43 @@ pub trait Elementwise: Copy {
     fn apply(&self, a: f32, b: f32, c: f32) -> f32;
 }
 
+/// The two factors of a Lafortune lobe's derivatives ([`Lobe::gradient`]) on every pair (`wi[k]`,
+/// `wo[k]`): `per_base` and `by_n`, zero where either direction is below the horizon (where f is
+/// 0). Two passes of the kernels (which return one RGB value per pair), on one thread: a fit's
+/// Jacobian runs it on blocks in parallel.
+///
+/// # Panics
+/// If the slices differ in length (a caller bug).
+pub fn lobe_gradient_batch(lobe: Lobe, wi: Soa, wo: Soa, per_base: SoaMut, by_n: SoaMut) {
+    let n = wi.len();
+    for s in [wi.y, wi.z, wo.x, wo.y, wo.z] {
+        assert_eq!(s.len(), n, "lobe_gradient_batch: input slices differ in length");
+    }
+    for o in [&per_base, &by_n] {
+        assert!(
+            o.x.len() == n && o.y.len() == n && o.z.len() == n,
+            "lobe_gradient_batch: output slices differ in length"
+        );
+    }
+    dispatch(LobeFactor::<false>(lobe), wi, wo, per_base, false);
+    dispatch(LobeFactor::<true>(lobe), wi, wo, by_n, false);
+}
+
+/// One factor of [`Lobe::gradient`]: `by_n` if `BY_N`, else `per_base`.
+#[derive(Clone, Copy)]
+struct LobeFactor<const BY_N: bool>(Lobe);
+
+impl<const BY_N: bool> PairOp for LobeFactor<BY_N> {
+    const READS_PREV: bool = false;
+    #[inline(always)]
+    fn apply(&self, wi: Vec3, wo: Vec3, _prev: Vec3) -> Vec3 {
+        let g = self.0.gradient(wi, wo);
+        // Computed on every pair and then selected, as in the other kernels.
+        let v = if BY_N { g.by_n } else { g.per_base };
+        if above(wi, wo) { v } else { Vec3::ZERO }
+    }
+}
+
 /// `a[k] = op(a[k], b[k], c[k])` for every k, compiled for the same SIMD levels as the kernels
 /// (an elementwise pass after [`eval_batch`], such as a fit's residuals).
 ///

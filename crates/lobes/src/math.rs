@@ -150,14 +150,23 @@ fn horner<const N: usize>(x: f32, c: [f32; N]) -> f32 {
 #[inline(always)]
 pub fn pow_cos(c: f32, d: f32, y: f32) -> f32 {
     let near_one = d.abs() < 0.125;
-    let (e, m) = log2_reduce(c);
-    let (num, den, e) = if near_one { (-d, 2.0 - d, 0.0) } else { (m - 1.0, m + 1.0, e) };
-    let r = exp2(y * log2_atanh(e, num / den));
+    let r = exp2(y * log2_cos(c, d));
     // max(0, c)^0 = 1 for every c; y is the same for every pair of a batch pass, so this is one
     // constant there, and the pair's own choice one select.
     let clamped = if y == 0.0 { 1.0 } else { 0.0 };
     let v = if near_one || c > 0.0 { r } else { clamped };
     if c.is_nan() { f32::NAN } else { v }
+}
+
+/// log2(c) for a cosine c > 0 given also as `d = 1 - c`, with [`pow_cos`]'s choice of argument
+/// (from d for |d| < 1/8, else from c): the logarithm that `pow_cos` raises to its power, also
+/// what a lobe's derivative by its exponent needs. Not meaningful for c <= 0 (callers select).
+#[inline(always)]
+pub fn log2_cos(c: f32, d: f32) -> f32 {
+    let near_one = d.abs() < 0.125;
+    let (e, m) = log2_reduce(c);
+    let (num, den, e) = if near_one { (-d, 2.0 - d, 0.0) } else { (m - 1.0, m + 1.0, e) };
+    log2_atanh(e, num / den)
 }
 
 /// e^x - 1, accurate for small |x|, where `exp(x) - 1` cancels (a thin hair layer's opacity

@@ -5,18 +5,18 @@
 //! bounded Levenberg-Marquardt ([`lm`]) from several starts and keeps the best. Every residual
 //! evaluation goes through the batch SIMD evaluator ([`crate::batch::eval_batch`]).
 //!
-//! Derivatives are central differences in the space's coordinates. Forward-mode dual numbers
-//! would need every model written over a generic number type; the models are written over `f32`
-//! lanes so that one source serves the SIMD batch path, the renderer and the GLSL cross-check, so
-//! the fitter differentiates numerically instead. It exploits the Jacobian's structure: an RGB
-//! component of a parameter changes only its own channel of f (a property every model has, tested
-//! in `tests/fit.rs`), so the three components of one parameter are perturbed in one evaluation,
-//! and `J^T J` is assembled from per-channel blocks.
+//! Derivatives ([`jacobian`]): Lafortune's from its lobes' analytic derivatives, every other
+//! model's by central differences in the space's coordinates. Forward-mode dual numbers would
+//! need every model written over a generic number type; the models are written over `f32` lanes
+//! so that one source serves the SIMD batch path, the renderer and the GLSL cross-check. Either
+//! way the Jacobian's structure is used: an RGB component of a parameter changes only its own
+//! channel of f, so `J^T J` is assembled from per-channel blocks.
 //!
 //! The method, its losses and the measured results are described in `docs/fitting.md`.
 
 pub mod albedo;
 pub mod data;
+mod jacobian;
 pub mod lm;
 pub mod space;
 
@@ -88,6 +88,18 @@ impl Loss {
             Loss::L2 => zip_map(Compress::<3>, f, cos, t),
         }
     }
+
+    /// `g[k]` (a tangent of f) becomes T's secant along it at `f[k]` ([`Secant`]), for steps
+    /// `ahead` and `behind` with a positive sum.
+    fn secants(self, g: &mut [f32], f: &[f32], cos: &[f32], ahead: f32, behind: f32) {
+        let inv_width = 1.0 / (ahead + behind);
+        match self {
+            Loss::Cbrt => zip_map(Secant::<0> { ahead, behind, inv_width }, g, f, cos),
+            Loss::Ngan => zip_map(Secant::<1> { ahead, behind, inv_width }, g, f, cos),
+            Loss::Log => zip_map(Secant::<2> { ahead, behind, inv_width }, g, f, cos),
+            Loss::L2 => zip_map(Secant::<3> { ahead, behind, inv_width }, g, f, cos),
+        }
+    }
 }
 
 /// The residual `T(f, cos) - t` of the loss [`Loss::ALL`]`[L]`, as a SIMD elementwise op.
@@ -97,14 +109,34 @@ struct Compress<const L: u8>;
 impl<const L: u8> Elementwise for Compress<L> {
     #[inline(always)]
     fn apply(&self, f: f32, cos: f32, t: f32) -> f32 {
-        let fc = f * cos;
-        let compressed = match L {
-            0 => math::cbrt(fc),
-            1 => fc,
-            2 => math::log2(1.0 + fc) * std::f32::consts::LN_2,
-            _ => f,
-        };
-        compressed - t
+        compress::<L>(f, cos) - t
+    }
+}
+
+/// `T(f, cos)` of the loss [`Loss::ALL`]`[L]`.
+#[inline(always)]
+fn compress<const L: u8>(f: f32, cos: f32) -> f32 {
+    let fc = f * cos;
+    match L {
+        0 => math::cbrt(fc),
+        1 => fc,
+        2 => math::log2(1.0 + fc) * std::f32::consts::LN_2,
+        _ => f,
+    }
+}
+
+/// T's secant along a tangent g of f: `(T(f + a g) - T(f - b g)) / (a + b)` ([`jacobian`]).
+#[derive(Clone, Copy)]
+struct Secant<const L: u8> {
+    ahead: f32,
+    behind: f32,
+    inv_width: f32,
+}
+
+impl<const L: u8> Elementwise for Secant<L> {
+    #[inline(always)]
+    fn apply(&self, g: f32, f: f32, cos: f32) -> f32 {
+        (compress::<L>(f + self.ahead * g, cos) - compress::<L>(f - self.behind * g, cos)) * self.inv_width
     }
 }
 
@@ -214,6 +246,14 @@ struct Objective<'a> {
     space: &'a Space,
     res: Residuals<'a>,
     buffers: Buffers,
+    /// For a Lafortune space: what its analytic Jacobian needs ([`jacobian`]).
+    tangents: Option<jacobian::Tangents>,
+}
+
+impl<'a> Objective<'a> {
+    fn new(space: &'a Space, res: Residuals<'a>) -> Objective<'a> {
+        Objective { space, buffers: Buffers::new(res.len()), tangents: jacobian::Tangents::new(space, &res), res }
+    }
 }
 
 /// A material's loss, per-channel RMS, objective and largest relative albedo error per channel
@@ -226,9 +266,9 @@ struct Measure {
 }
 
 /// Residual and Jacobian-column buffers of one length, kept from one evaluation of a fit to the
-/// next: a Jacobian of a 3-lobe Lafortune takes 50 of them (192 KiB each at 16384 pairs), and
+/// next: a Jacobian of a 3-lobe Lafortune takes 30 columns (192 KiB each at 16384 pairs), and
 /// fresh ones cost page faults and zeroing (reusing them took the 3-lobe Lafortune fit of
-/// iris_purple_gem from 9.5 to 7.6 s).
+/// iris_purple_gem from 9.5 to 7.6 s, when its Jacobian was differences).
 struct Buffers {
     len: usize,
     free: std::sync::Mutex<Vec<SoaVec>>,
@@ -380,7 +420,6 @@ impl lm::Problem for Objective<'_> {
 
     fn normal_equations(&self, u: &[f64]) -> Option<(f64, DMatrix<f64>, DVector<f64>)> {
         let (space, res) = (self.space, &self.res);
-        let n = res.len();
         let buffers = &self.buffers;
         let m = space.material(u).ok()?;
         let mut r = buffers.take();
@@ -388,67 +427,8 @@ impl lm::Problem for Objective<'_> {
             buffers.give([r]);
             return None;
         };
-        let (lo, hi) = space.bounds();
-        // One column per slot, from one pair of evaluations per group.
-        let columns: Vec<(usize, SoaVec)> = space
-            .groups
-            .par_iter()
-            .flat_map_iter(|group| {
-                let (mut up, mut down) = (u.to_vec(), u.to_vec());
-                for &i in group {
-                    let h = space.difference_step(i, u);
-                    up[i] = (u[i] + h).min(hi[i]);
-                    down[i] = (u[i] - h).max(lo[i]);
-                }
-                let eval = |p: &[f64]| {
-                    let m = space.material(p).ok()?;
-                    let mut out = buffers.take();
-                    match res.residuals(&m, &mut out) {
-                        Some(_) => Some(out),
-                        None => {
-                            buffers.give([out]);
-                            None
-                        }
-                    }
-                };
-                // Where the model refuses one side (a Lafortune lobe past its peak limit), the
-                // difference is one-sided from `u`; where it refuses both, the column is zero
-                // and the step leaves those parameters alone.
-                let (plus, minus, up, down) = match (eval(&up), eval(&down)) {
-                    (Some(p), Some(m)) => (p, m, up, down),
-                    (Some(p), None) => (p, r.clone(), up, u.to_vec()),
-                    (None, Some(m)) => (r.clone(), m, u.to_vec(), down),
-                    (None, None) => (r.clone(), r.clone(), u.to_vec(), u.to_vec()),
-                };
-                let cols = group
-                    .iter()
-                    .map(|&i| {
-                        let width = up[i] - down[i];
-                        let mut col = buffers.take();
-                        for c in 0..3 {
-                            let out = [&mut col.x, &mut col.y, &mut col.z][c].as_mut_slice();
-                            if width > 0.0 && channels(space.slots[i].channel).any(|k| k == c) {
-                                let (p, m) = (channel(&plus, c), channel(&minus, c));
-                                for k in 0..n {
-                                    out[k] = ((f64::from(p[k]) - f64::from(m[k])) / width) as f32;
-                                }
-                            } else {
-                                out.fill(0.0);
-                            }
-                        }
-                        (i, col)
-                    })
-                    .collect::<Vec<_>>();
-                buffers.give([plus, minus]);
-                cols
-            })
-            .collect();
+        let cols = jacobian::columns(self, u, &m, &r);
         let dim = space.slots.len();
-        let mut cols: Vec<Option<SoaVec>> = vec![None; dim];
-        for (i, c) in columns {
-            cols[i] = Some(c);
-        }
-        let cols: Vec<SoaVec> = cols.into_iter().map(|c| c.expect("every slot is in one group")).collect();
         let entries: Vec<(usize, usize, f64)> = (0..dim)
             .into_par_iter()
             .flat_map_iter(|i| {
@@ -545,8 +525,8 @@ fn albedo_term(data: &FitData, weight: f64) -> Option<&AlbedoData> {
 /// Every start minimises the loss alone. With an albedo term, the [`POLISHED`] best ends are then
 /// minimised again with it, and the best of those wins. With the term from the first iteration,
 /// the stiffer problem left the starts in poorer minima: for the 3-lobe Lafortune at weight 10,
-/// objectives of 0.468 (cg_sunflower, 8.7 s) and 0.229 (iris_purple_gem, 9.0 s), against 0.449
-/// (5.6 s) and 0.181 (13.2 s) polished.
+/// objectives of 0.468 (cg_sunflower) and 0.229 (iris_purple_gem), against 0.449 and 0.181
+/// polished (measured with the Jacobian by differences).
 pub fn fit(
     data: &FitData,
     space: &Space,
@@ -558,9 +538,8 @@ pub fn fit(
         return Err("--starts must be at least 1".into());
     }
     check_albedo_weight(opts.albedo_weight).map_err(|e| format!("the albedo weight is {e}"))?;
-    let shape = Objective { space, buffers: Buffers::new(data.len()), res: Residuals::new(data, opts.loss) };
-    let res = Residuals::with_albedo(data, opts.loss, opts.albedo_weight);
-    let full = Objective { space, buffers: Buffers::new(res.len()), res };
+    let shape = Objective::new(space, Residuals::new(data, opts.loss));
+    let full = Objective::new(space, Residuals::with_albedo(data, opts.loss, opts.albedo_weight));
     let res = &full.res;
     // The loss and the objective at coordinates u.
     let measure = |u: &[f64]| {

@@ -75,6 +75,15 @@ impl Coordinate {
         }
     }
 
+    /// dx/du at u: how fast the parameter moves with its coordinate.
+    pub fn dx_du(self, u: f64) -> f64 {
+        match self {
+            Coordinate::Linear => 1.0,
+            Coordinate::Log => u.exp(),
+            Coordinate::Log1p => u.exp(),
+        }
+    }
+
     pub fn to_x(self, u: f64) -> f64 {
         match self {
             Coordinate::Linear => u,
@@ -82,6 +91,25 @@ impl Coordinate {
             Coordinate::Log1p => u.exp_m1(),
         }
     }
+}
+
+/// What a slot of a Lafortune space is, for the fit's analytic derivatives
+/// ([`Space::lafortune_roles`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LafortuneRole {
+    Diffuse,
+    /// A coefficient or the exponent of lobe `.0`.
+    Lobe(usize, LobeKey),
+}
+
+/// Which number of a Lafortune lobe; `Cxy` is the isotropic lobe's shared cx = cy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LobeKey {
+    Cx,
+    Cy,
+    Cxy,
+    Cz,
+    N,
 }
 
 /// One step of a path into a material table.
@@ -340,6 +368,36 @@ impl Space {
             }
             None => 1e-3 * u[i].abs().max(1.0),
         }
+    }
+
+    /// For a Lafortune space, each slot's role and colour channel (a Lafortune slot is always one
+    /// RGB component); `None` for every other model.
+    pub fn lafortune_roles(&self) -> Option<Vec<(LafortuneRole, usize)>> {
+        if self.model.name != "lafortune" {
+            return None;
+        }
+        self.slots
+            .iter()
+            .map(|s| {
+                let [(path, Some(c))] = s.writes.as_slice() else { return None };
+                let role = match path.as_slice() {
+                    [Step::Key("diffuse")] => LafortuneRole::Diffuse,
+                    [Step::Key("lobes"), Step::Index(l), Step::Key(k)] => LafortuneRole::Lobe(
+                        *l,
+                        match *k {
+                            "cx" => LobeKey::Cx,
+                            "cy" => LobeKey::Cy,
+                            "cxy" => LobeKey::Cxy,
+                            "cz" => LobeKey::Cz,
+                            "n" => LobeKey::N,
+                            _ => return None,
+                        },
+                    ),
+                    _ => return None,
+                };
+                Some((role, *c))
+            })
+            .collect()
     }
 
     /// The table with every tie written (so the start is consistent) and `u` applied.

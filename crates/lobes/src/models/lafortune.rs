@@ -8,12 +8,12 @@
 //! (2 pi))^(1/n)`: the lobe's scale lives inside the C's.
 
 use crate::bsdf::{Bsdf, MIN_COS, Sample, above, cosine_hemisphere, cosine_pdf};
-use crate::math::pow_cos;
+use crate::math::{log2_cos, pow_cos};
 use crate::models::phong::MAX_EXPONENT;
 use crate::params::{Default, Fields, Kind, MaterialError, ModelInfo, Param, Reciprocity};
 use crate::sampling::{LUMINANCE, finish, lobe_pdf, lobe_sample, lum, pick};
 use glam::Vec3;
-use std::f32::consts::{FRAC_1_PI, PI, TAU};
+use std::f32::consts::{FRAC_1_PI, LN_2, PI, TAU};
 
 /// Largest |C| accepted. Published fits stay below 3; a larger value makes lobes whose peak
 /// overflows f32 for moderate exponents.
@@ -101,6 +101,14 @@ impl Lobe {
     /// operations fewer. The batch evaluator picks the form once per pass.
     #[inline(always)]
     pub fn eval_signs<const AGREE: bool>(&self, wi: Vec3, wo: Vec3) -> Vec3 {
+        let (base, d) = self.base::<AGREE>(wi, wo);
+        Vec3::new(pow_cos(base.x, d.x, self.n.x), pow_cos(base.y, d.y, self.n.y), pow_cos(base.z, d.z, self.n.z))
+    }
+
+    /// The lobe's base `Cx wi.x wo.x + Cy wi.y wo.y + Cz wi.z wo.z` per channel, and `1 - base`
+    /// computed on its own (see below), `AGREE` as in [`Lobe::eval_signs`].
+    #[inline(always)]
+    fn base<const AGREE: bool>(&self, wi: Vec3, wo: Vec3) -> (Vec3, Vec3) {
         let (qx, qy, qz) = (wi.x * wo.x, wi.y * wo.y, wi.z * wo.z);
         let base = self.cx * qx + self.cy * qy + self.cz * qz;
         // Near a lobe's peak the base rounds to f32's spacing at 1 (6e-8), which n magnifies
@@ -121,8 +129,40 @@ impl Lobe {
             square + 2.0 * (Vec3::ONE - c.abs()) * s * q
         };
         let d = 0.5 * (term(self.cx, wi.x, wo.x, qx) + term(self.cy, wi.y, wo.y, qy) + term(self.cz, wi.z, wo.z, qz));
-        Vec3::new(pow_cos(base.x, d.x, self.n.x), pow_cos(base.y, d.y, self.n.y), pow_cos(base.z, d.z, self.n.z))
+        (base, d)
     }
+
+    /// The derivatives of the lobe's value L = max(0, base)^n (no diffuse, no horizon test) by
+    /// its parameters, per channel, as two factors: `dL/dC_k = per_base wi.k wo.k` with
+    /// `per_base = n L / base`, and `dL/dn = L ln(base)`; both 0 where base <= 0 (the clamped
+    /// lobe is constant). A fit's Jacobian takes them in place of differences of [`Lobe::eval`]
+    /// (`crate::fit`; a test ties the two).
+    #[inline(always)]
+    pub fn gradient(&self, wi: Vec3, wo: Vec3) -> LobeGradient {
+        let (base, d) = self.base::<false>(wi, wo);
+        let channel = |b: f32, d: f32, n: f32| {
+            let value = pow_cos(b, d, n);
+            // A base below the smallest normal f32 takes derivative 0: its value L is at most
+            // base^n there, and for n >= 1 n L / base is below n base^(n-1) <= n 2^-126; for
+            // n < 1 the true derivative grows without bound as the base goes to 0, and dividing
+            // by a subnormal would overflow.
+            let lit = b >= f32::MIN_POSITIVE;
+            // Both computed on every pair and then selected, so that loops calling this vectorise.
+            let (per_base, by_n) = (n * value / b, value * log2_cos(b, d) * LN_2);
+            (if lit { per_base } else { 0.0 }, if lit { by_n } else { 0.0 })
+        };
+        let (x, y, z) =
+            (channel(base.x, d.x, self.n.x), channel(base.y, d.y, self.n.y), channel(base.z, d.z, self.n.z));
+        LobeGradient { per_base: Vec3::new(x.0, y.0, z.0), by_n: Vec3::new(x.1, y.1, z.1) }
+    }
+}
+
+/// A lobe's derivatives by its parameters ([`Lobe::gradient`]), per channel: by `C_k`,
+/// `per_base wi.k wo.k`; by n, `by_n`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LobeGradient {
+    pub per_base: Vec3,
+    pub by_n: Vec3,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -373,5 +413,90 @@ mod tests {
             let (a, b) = (lobe.eval_signs::<true>(m, wo), lobe.eval_signs::<false>(m, wo));
             assert_eq!(a.to_array().map(f32::to_bits), b.to_array().map(f32::to_bits), "{m} {wo}");
         }
+    }
+    /// The analytic derivatives agree with central differences of the lobe's value, by every
+    /// parameter and channel, for isotropic, anisotropic, mixed-sign and |C| > 1 lobes, at random
+    /// pairs and near the mirror direction.
+    #[test]
+    fn the_gradient_is_the_derivative_of_the_value() {
+        let lobes = [
+            Lobe {
+                cx: Vec3::splat(-1.118),
+                cy: Vec3::splat(-1.118),
+                cz: Vec3::new(1.013, 1.015, 1.019),
+                n: Vec3::new(15.87, 111.3, 0.0),
+            },
+            Lobe {
+                cx: Vec3::new(-0.4, 0.3, -0.9),
+                cy: Vec3::new(-1.3, -0.2, 0.5),
+                cz: Vec3::new(0.8, 1.2, 0.6),
+                n: Vec3::new(0.6, 3.0, 40.0),
+            },
+        ];
+        type Get = fn(&mut Lobe) -> &mut Vec3;
+        type Of = fn(&LobeGradient, Vec3, Vec3) -> Vec3;
+        let params: [(&str, Get, Of); 4] = [
+            ("cx", |l| &mut l.cx, |g, i, o| g.per_base * i.x * o.x),
+            ("cy", |l| &mut l.cy, |g, i, o| g.per_base * i.y * o.y),
+            ("cz", |l| &mut l.cz, |g, i, o| g.per_base * i.z * o.z),
+            ("n", |l| &mut l.n, |g, _, _| g.by_n),
+        ];
+        let mut rng = Rng::new(8);
+        let mut checked = 0;
+        for lobe in lobes {
+            for k in 0..4000 {
+                let wo = rng.hemisphere();
+                let wi = if k % 2 == 0 {
+                    rng.hemisphere()
+                } else {
+                    (Vec3::new(-wo.x, -wo.y, wo.z) + 0.05 * rng.hemisphere()).normalize()
+                };
+                let g = lobe.gradient(wi, wo);
+                let value = lobe.eval(wi, wo);
+                for (name, get, of) in params {
+                    for c in 0..3 {
+                        let x = get(&mut lobe.clone())[c];
+                        // Steps that change the value by about 1%: smaller drown in f32 rounding,
+                        // larger in the difference's own error.
+                        let q = match name {
+                            "cx" => wi.x * wo.x,
+                            "cy" => wi.y * wo.y,
+                            _ => wi.z * wo.z,
+                        };
+                        let base = lobe.cx[c] * wi.x * wo.x + lobe.cy[c] * wi.y * wo.y + lobe.cz[c] * wi.z * wo.z;
+                        let h = if name == "n" {
+                            1e-2 / base.abs().ln().abs().max(1e-2)
+                        } else {
+                            (1e-2 * base / (lobe.n[c].max(1.0) * q.abs().max(1e-3))).min(0.1 * x.abs().max(0.1))
+                        };
+                        let at = |dx: f32| {
+                            let mut l = lobe;
+                            get(&mut l)[c] = x + dx;
+                            f64::from(l.eval(wi, wo)[c])
+                        };
+                        // A clamped lobe at n = 0 jumps from 0^0 = 1 to 0: no derivative there.
+                        if name == "n" && x == 0.0 && at(h) == 0.0 {
+                            continue;
+                        }
+                        // At n = 0 the derivative by n is one-sided (n >= 0), here to second order.
+                        let numeric = if name == "n" && x == 0.0 {
+                            (4.0 * at(h) - 3.0 * at(0.0) - at(2.0 * h)) / (2.0 * f64::from(h))
+                        } else {
+                            (at(h) - at(-h)) / (2.0 * f64::from(h))
+                        };
+                        let analytic = f64::from(of(&g, wi, wo)[c]);
+                        let tol =
+                            2e-3 * numeric.abs() + 1e-5 * (1.0 + f64::from(value[c]) * f64::from(1.0 + lobe.n[c]));
+                        assert!(
+                            (analytic - numeric).abs() <= tol,
+                            "d/d{name}[{c}] at {wi} {wo}: {analytic} against {numeric} (value {})",
+                            value[c]
+                        );
+                        checked += usize::from(numeric.abs() > 1e-3);
+                    }
+                }
+            }
+        }
+        assert!(checked > 20_000, "only {checked} derivatives were large enough to test");
     }
 }
