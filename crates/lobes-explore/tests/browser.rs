@@ -1,5 +1,5 @@
 //! The explorer page in a real browser: Debian's headless Chromium with WebGL 2 on SwiftShader,
-//! driven through the DevTools protocol (headless_chrome). The page must load with no console
+//! driven through the DevTools protocol (`support`'s client). The page must load with no console
 //! error, compile every preset's shader, show the library's numbers in its plots, keep working
 //! after a bad material, and draw the lit sphere as `lobes render` does. The screenshots of
 //! docs/explore.md are written here (`LOBES_EXPLORE_SHOTS=DIR`).

@@ -400,10 +400,9 @@ fn every_model_fits_every_shared_material() {
             }
         }
         let (label, r) = best.unwrap();
-        for theta in [0.0f32, 15.0, 30.0, 45.0, 60.0] {
-            let wo = Vec3::new(theta.to_radians().sin(), 0.0, theta.to_radians().cos());
-            let a = lobes::albedo::directional_albedo(&data_material, wo, 400_000, 3).mean;
-            let b = lobes::albedo::directional_albedo(&r.material, wo, 400_000, 3).mean;
+        for theta in [0.0, 15.0, 30.0, 45.0, 60.0] {
+            let a = lobes::albedo::albedo_at(&data_material, theta, 0.0, 400_000, 3).mean;
+            let b = lobes::albedo::albedo_at(&r.material, theta, 0.0, 400_000, 3).mean;
             let lum = |v: Vec3| lobes::sampling::lum(v);
             let err = ((lum(b) - lum(a)) / lum(a)).abs();
             if err > 0.05 {

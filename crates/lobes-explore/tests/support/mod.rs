@@ -1,17 +1,23 @@
 //! What the browser tests and the page benchmark share: a server on a free port and a page of the
 //! explorer in headless Chromium (WebGL 2 on SwiftShader), driven through the DevTools protocol.
 //! Each test binary that includes it uses a part.
+//!
+//! The DevTools client is the few commands the tests send (`Runtime.evaluate`,
+//! `Page.navigate`, `Page.captureScreenshot`) as JSON over a WebSocket (tungstenite), written
+//! here rather than taken from the headless_chrome crate: that crate and the TLS stack its build
+//! pulls in took about 250 s of a cold build's 1600 s of compile time, over a sixth of what CI
+//! spends compiling, for these three commands.
 #![allow(dead_code)]
 
-use headless_chrome::protocol::cdp::Page::CaptureScreenshotFormatOption;
-use headless_chrome::protocol::cdp::Runtime;
-use headless_chrome::{Browser, LaunchOptions, Tab};
-use serde_json::Value;
-use std::ffi::OsStr;
-use std::io::{Read, Write};
+use base64::Engine;
+use serde_json::{Value, json};
+use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{SocketAddr, TcpStream};
+use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
+use tungstenite::protocol::WebSocketConfig;
+use tungstenite::{Message, WebSocket};
 
 /// A server for `materials` on a free port, serving from a thread of its own for the rest of the
 /// process.
@@ -42,105 +48,224 @@ fn chromium() -> std::path::PathBuf {
     panic!("no chromium found: scripts/setup.sh installs Debian's chromium (or set LOBES_BROWSER)");
 }
 
-/// A page of the explorer at `addr` (with `hash` as its URL state), its console errors and
-/// uncaught exceptions collected.
+/// The longest any one DevTools command may take (a fit run from the page takes seconds on
+/// SwiftShader; the first shader compilation longer).
+const COMMAND_TIMEOUT: Duration = Duration::from_secs(300);
+
+/// The largest DevTools message taken: a page's answers are tens of megabytes at most.
+const MAX_MESSAGE: usize = 256 << 20;
+
+/// The connection to one page: the socket, the next command id, and what its events reported.
+struct Connection {
+    ws: WebSocket<TcpStream>,
+    next_id: u64,
+    /// Console errors and uncaught exceptions, in order.
+    errors: Vec<String>,
+    /// Whether `Page.loadEventFired` came since the last navigation began.
+    loaded: bool,
+}
+
+impl Connection {
+    /// Reads one message: a command's answer (returned with its id), or an event (recorded).
+    fn read(&mut self) -> Option<(u64, Value)> {
+        let msg = self.ws.read().unwrap_or_else(|e| panic!("the DevTools connection failed: {e}"));
+        let Message::Text(text) = msg else { return None };
+        let v: Value = serde_json::from_str(text.as_str()).unwrap();
+        if let Some(id) = v.get("id").and_then(Value::as_u64) {
+            return Some((id, v));
+        }
+        let params = &v["params"];
+        match v["method"].as_str() {
+            Some("Runtime.consoleAPICalled") if params["type"] == "error" => {
+                let args: Vec<String> = params["args"]
+                    .as_array()
+                    .into_iter()
+                    .flatten()
+                    .map(|a| a.get("value").or(a.get("description")).map_or_else(|| a.to_string(), Value::to_string))
+                    .collect();
+                self.errors.push(format!("console.error: {}", args.join(" ")));
+            }
+            Some("Runtime.exceptionThrown") => {
+                let d = &params["exceptionDetails"];
+                let what = d["exception"]["description"].as_str().or(d["text"].as_str()).unwrap_or("?");
+                self.errors.push(format!("exception: {what}"));
+            }
+            Some("Page.loadEventFired") => self.loaded = true,
+            _ => {}
+        }
+        None
+    }
+
+    /// Sends `method` with `params` and returns its result, recording the events that come first.
+    fn call(&mut self, method: &str, params: Value) -> Value {
+        self.next_id += 1;
+        let id = self.next_id;
+        let text = json!({ "id": id, "method": method, "params": params }).to_string();
+        self.ws.send(Message::text(text)).unwrap_or_else(|e| panic!("sending {method}: {e}"));
+        loop {
+            if let Some((got, v)) = self.read()
+                && got == id
+            {
+                if let Some(e) = v.get("error") {
+                    panic!("{method} failed: {e}");
+                }
+                return v["result"].clone();
+            }
+        }
+    }
+}
+
+/// A page of the explorer at `addr` (with `hash` as its URL state) in a Chromium of its own, its
+/// console errors and uncaught exceptions collected.
 pub struct Page {
-    _browser: Browser,
-    tab: Arc<Tab>,
-    errors: Arc<Mutex<Vec<String>>>,
+    browser: Child,
+    profile: std::path::PathBuf,
+    conn: Mutex<Connection>,
+}
+
+impl Drop for Page {
+    fn drop(&mut self) {
+        let _ = self.browser.kill();
+        let _ = self.browser.wait();
+        let _ = std::fs::remove_dir_all(&self.profile);
+    }
 }
 
 pub fn open(addr: SocketAddr, hash: &str) -> Page {
-    let args: Vec<&OsStr> = [
-        "--use-angle=swiftshader",
-        "--enable-unsafe-swiftshader",
-        "--ignore-gpu-blocklist",
-        "--no-first-run",
-        "--disable-extensions",
-    ]
-    .iter()
-    .map(OsStr::new)
-    .collect();
-    let opts = LaunchOptions::default_builder()
-        .path(Some(chromium()))
-        .sandbox(false)
-        .window_size(Some((1400, 1200)))
-        .idle_browser_timeout(Duration::from_secs(900))
-        .args(args)
-        .build()
-        .unwrap();
-    let browser = Browser::new(opts).unwrap_or_else(|e| panic!("chromium did not start: {e}"));
-    let tab = browser.new_tab().unwrap();
-    tab.set_default_timeout(Duration::from_secs(300));
-    let errors = Arc::new(Mutex::new(Vec::new()));
-    let sink = errors.clone();
-    tab.enable_runtime().unwrap();
-    tab.add_event_listener(Arc::new(move |e: &headless_chrome::protocol::cdp::types::Event| {
-        use headless_chrome::protocol::cdp::types::Event;
-        match e {
-            Event::RuntimeConsoleAPICalled(c) if c.params.Type == Runtime::ConsoleAPICalledEventTypeOption::Error => {
-                let text: Vec<String> = c.params.args.iter().map(|a| format!("{:?}", a.value)).collect();
-                sink.lock().unwrap().push(format!("console.error: {}", text.join(" ")));
-            }
-            Event::RuntimeExceptionThrown(x) => {
-                let d = &x.params.exception_details;
-                let what = d.exception.as_ref().and_then(|o| o.description.clone()).unwrap_or_else(|| d.text.clone());
-                sink.lock().unwrap().push(format!("exception: {what}"));
-            }
-            _ => {}
+    static PROFILES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = PROFILES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let profile = std::env::temp_dir().join(format!("lobes-browser-test-{}-{n}", std::process::id()));
+    let mut browser = Command::new(chromium())
+        .args([
+            "--headless",
+            // A free port, which Chromium prints on stderr.
+            "--remote-debugging-port=0",
+            &format!("--user-data-dir={}", profile.display()),
+            // Containers run as root without the kernel features of Chromium's sandbox.
+            "--no-sandbox",
+            "--window-size=1400,1200",
+            "--use-angle=swiftshader",
+            "--enable-unsafe-swiftshader",
+            "--ignore-gpu-blocklist",
+            // Screenshots in sRGB whatever the machine's display profile.
+            "--force-color-profile=srgb",
+            // Docker's /dev/shm is 64 MB; the renderer's shared memory goes to /tmp instead.
+            "--disable-dev-shm-usage",
+            // The page's timers and frames at full rate though no window is visible.
+            "--disable-background-timer-throttling",
+            "--disable-renderer-backgrounding",
+            "--disable-backgrounding-occluded-windows",
+            "--no-first-run",
+            "--no-default-browser-check",
+            "--disable-extensions",
+            "--disable-background-networking",
+            "--disable-sync",
+            "about:blank",
+        ])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("chromium did not start: {e}"));
+    // "DevTools listening on ws://127.0.0.1:PORT/devtools/browser/ID"
+    let mut stderr = BufReader::new(browser.stderr.take().unwrap());
+    let port = loop {
+        let mut line = String::new();
+        if stderr.read_line(&mut line).unwrap() == 0 {
+            panic!("chromium exited before it opened its DevTools port");
         }
-    }))
-    .unwrap();
-    tab.navigate_to(&format!("http://{addr}/{hash}")).unwrap();
-    tab.wait_until_navigated().unwrap();
-    let page = Page { _browser: browser, tab, errors };
+        if let Some(rest) = line.trim().strip_prefix("DevTools listening on ws://127.0.0.1:") {
+            break rest.split('/').next().unwrap().parse::<u16>().unwrap();
+        }
+    };
+    // Keep draining stderr so that Chromium never blocks writing to it.
+    std::thread::spawn(move || std::io::copy(&mut stderr, &mut std::io::sink()));
+    let devtools = SocketAddr::from(([127, 0, 0, 1], port));
+    // The tab Chromium opened on about:blank.
+    let targets = devtools_json(devtools, "/json/list");
+    let page = targets.as_array().into_iter().flatten().find(|t| t["type"] == "page").expect("Chromium opened a page");
+    let url = page["webSocketDebuggerUrl"].as_str().unwrap().to_string();
+    let stream = TcpStream::connect(devtools).unwrap();
+    stream.set_read_timeout(Some(COMMAND_TIMEOUT)).unwrap();
+    // Chromium sends a large result as one frame: a studio view's pixels passed back as JSON
+    // come to 18 MB, over tungstenite's default 16 MiB frame.
+    let config = WebSocketConfig::default().max_frame_size(Some(MAX_MESSAGE)).max_message_size(Some(MAX_MESSAGE));
+    let (ws, _) = tungstenite::client::client_with_config(url.as_str(), stream, Some(config))
+        .unwrap_or_else(|e| panic!("DevTools WebSocket: {e}"));
+    let mut conn = Connection { ws, next_id: 0, errors: Vec::new(), loaded: false };
+    conn.call("Runtime.enable", json!({}));
+    conn.call("Page.enable", json!({}));
+    conn.loaded = false;
+    let nav = conn.call("Page.navigate", json!({ "url": format!("http://{addr}/{hash}") }));
+    assert!(nav.get("errorText").is_none(), "navigating to the page: {nav}");
+    while !conn.loaded {
+        conn.read();
+    }
+    let page = Page { browser, profile, conn: Mutex::new(conn) };
     page.eval("await window.lobesExplore.ready; await window.lobesExplore.settled(); return null;");
     page
 }
 
+/// GET `path` from Chromium's DevTools HTTP endpoint, as JSON. Chromium keeps the connection
+/// open after answering, so the body is read by its Content-Length rather than to the end.
+fn devtools_json(devtools: SocketAddr, path: &str) -> Value {
+    let mut s = TcpStream::connect(devtools).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+    write!(s, "GET {path} HTTP/1.1\r\nHost: {devtools}\r\n\r\n").unwrap();
+    let mut r = BufReader::new(s);
+    let mut length = None;
+    loop {
+        let mut line = String::new();
+        r.read_line(&mut line).unwrap();
+        let line = line.trim_end();
+        if line.is_empty() {
+            break;
+        }
+        if let Some((k, v)) = line.split_once(':')
+            && k.eq_ignore_ascii_case("content-length")
+        {
+            length = v.trim().parse::<usize>().ok();
+        }
+    }
+    let mut body = vec![0; length.unwrap_or_else(|| panic!("DevTools {path}: no Content-Length"))];
+    r.read_exact(&mut body).unwrap();
+    serde_json::from_slice(&body).unwrap_or_else(|e| panic!("DevTools {path}: {e}"))
+}
+
 impl Page {
+    fn conn(&self) -> std::sync::MutexGuard<'_, Connection> {
+        self.conn.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
     /// Runs `body` (the statements of an async function) in the page and returns its value,
     /// passed through JSON.
     pub fn eval(&self, body: &str) -> Value {
         let expr = format!("(async () => JSON.stringify(await (async () => {{ {body} }})()))()");
         let r = self
-            .tab
-            .call_method(Runtime::Evaluate {
-                expression: expr,
-                return_by_value: Some(true),
-                await_promise: Some(true),
-                generate_preview: None,
-                silent: None,
-                include_command_line_api: None,
-                user_gesture: None,
-                object_group: None,
-                context_id: None,
-                throw_on_side_effect: None,
-                timeout: None,
-                disable_breaks: None,
-                repl_mode: None,
-                allow_unsafe_eval_blocked_by_csp: None,
-                unique_context_id: None,
-                serialization_options: None,
-            })
-            .unwrap_or_else(|e| panic!("evaluating {body:?}: {e}"));
-        if let Some(d) = r.exception_details {
-            let what = d.exception.and_then(|o| o.description).unwrap_or(d.text);
+            .conn()
+            .call("Runtime.evaluate", json!({ "expression": expr, "returnByValue": true, "awaitPromise": true }));
+        if let Some(d) = r.get("exceptionDetails") {
+            let what = d["exception"]["description"].as_str().or(d["text"].as_str()).unwrap_or("?").to_string();
             panic!("evaluating {body:?} threw: {what}; page errors {:?}", self.errors());
         }
-        match r.result.value {
-            Some(Value::String(s)) => serde_json::from_str(&s).unwrap(),
+        match &r["result"]["value"] {
+            Value::String(s) => serde_json::from_str(s).unwrap(),
             other => panic!("evaluating {body:?}: no value ({other:?}); page errors {:?}", self.errors()),
         }
     }
 
+    /// The console errors and exceptions so far (after a round trip, so that every event the
+    /// page sent before it has been read).
     pub fn errors(&self) -> Vec<String> {
-        self.errors.lock().unwrap().clone()
+        let mut conn = self.conn();
+        conn.call("Runtime.evaluate", json!({ "expression": "0" }));
+        conn.errors.clone()
     }
 
     pub fn screenshot(&self, name: &str) {
         let Some(dir) = std::env::var_os("LOBES_EXPLORE_SHOTS") else { return };
-        let png = self.tab.capture_screenshot(CaptureScreenshotFormatOption::Png, None, None, true).unwrap();
+        let r = self.conn().call("Page.captureScreenshot", json!({ "format": "png", "captureBeyondViewport": true }));
+        let png = base64::engine::general_purpose::STANDARD.decode(r["data"].as_str().unwrap()).unwrap();
         let path = std::path::Path::new(&dir).join(name);
         lobes::io::write_bytes_atomic(&path, &png).unwrap();
     }

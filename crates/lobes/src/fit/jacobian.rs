@@ -19,7 +19,7 @@
 use super::albedo::ALBEDO_SAMPLES;
 use super::space::{LafortuneRole, LobeKey};
 use super::{Buffers, Objective, RESIDUAL_BLOCK, Residuals, Space, channel, dot};
-use crate::batch::{SoaMut, SoaVec, eval_batch, lobe_gradient_batch};
+use crate::batch::{SoaMut, SoaVec, lobe_gradient_batch};
 use crate::bsdf::above;
 use crate::material::Material;
 use crate::models::lafortune::{Lafortune, Lobe};
@@ -72,10 +72,11 @@ impl Tangents {
     }
 }
 
-/// The Jacobian's columns at `u` (the material `m`, residuals `r`), in slot order.
-pub(super) fn columns(obj: &Objective, u: &[f64], m: &Material, r: &SoaVec) -> Vec<SoaVec> {
-    match (m, &obj.tangents) {
-        (Material::Lafortune(l), Some(t)) => lafortune_columns(obj, t, u, m, l),
+/// The Jacobian's columns at `u` (the material `m`, residuals `r`, and for Lafortune f at the
+/// data's pairs), in slot order.
+pub(super) fn columns(obj: &Objective, u: &[f64], m: &Material, r: &SoaVec, f: Option<&SoaVec>) -> Vec<SoaVec> {
+    match (m, &obj.tangents, f) {
+        (Material::Lafortune(l), Some(t), Some(f)) => lafortune_columns(obj, t, u, f, l),
         _ => difference_columns(obj, u, r, 1.0),
     }
 }
@@ -183,25 +184,11 @@ fn split_soa(s: SoaMut<'_>, k: usize) -> (SoaMut<'_>, SoaMut<'_>) {
 }
 
 /// The analytic columns of a Lafortune fit (see the module's text).
-fn lafortune_columns(obj: &Objective, t: &Tangents, u: &[f64], material: &Material, m: &Lafortune) -> Vec<SoaVec> {
+fn lafortune_columns(obj: &Objective, t: &Tangents, u: &[f64], f: &SoaVec, m: &Lafortune) -> Vec<SoaVec> {
     let (space, res) = (obj.space, &obj.res);
     let d = res.data;
     let n = d.len();
     res.evaluations.fetch_add(t.wi.len() as u64, Ordering::Relaxed);
-    // f at the data's pairs, in blocks in parallel.
-    let mut f = obj.buffers.take();
-    {
-        let [x, y, z] = channels_mut(&mut f);
-        let ((x, _), (y, _), (z, _)) = (x.split_at_mut(n), y.split_at_mut(n), z.split_at_mut(n));
-        x.par_chunks_mut(RESIDUAL_BLOCK)
-            .zip(y.par_chunks_mut(RESIDUAL_BLOCK))
-            .zip(z.par_chunks_mut(RESIDUAL_BLOCK))
-            .enumerate()
-            .for_each(|(b, ((x, y), z))| {
-                let r = b * RESIDUAL_BLOCK..b * RESIDUAL_BLOCK + x.len();
-                eval_batch(material, d.wi.part(r.clone()), d.wo.part(r), SoaMut { x, y, z }, false);
-            });
-    }
     // Each lobe's derivatives at every pair, lobe and block in parallel.
     let mut grads: Vec<[SoaVec; 2]> = m.lobes.iter().map(|_| [t.buffers.take(), t.buffers.take()]).collect();
     let tasks: Vec<(Lobe, usize, [SoaMut; 2])> = grads
@@ -245,7 +232,7 @@ fn lafortune_columns(obj: &Objective, t: &Tangents, u: &[f64], material: &Materi
             let out = &mut out[c];
             if ahead + behind > 0.0 {
                 out[..n].copy_from_slice(&tangent[..n]);
-                res.loss.secants(&mut out[..n], &channel(&f, c)[..n], &d.wi.z, ahead as f32, behind as f32);
+                res.loss.secants(&mut out[..n], &channel(f, c)[..n], &d.wi.z, ahead as f32, behind as f32);
                 if let Some((a, s)) = res.albedo {
                     for k in 0..a.len() {
                         let r = k * ALBEDO_SAMPLES..(k + 1) * ALBEDO_SAMPLES;
@@ -259,7 +246,6 @@ fn lafortune_columns(obj: &Objective, t: &Tangents, u: &[f64], material: &Materi
             col
         })
         .collect();
-    obj.buffers.give([f]);
     t.buffers.give(grads.into_iter().flatten());
     cols
 }
@@ -267,6 +253,7 @@ fn lafortune_columns(obj: &Objective, t: &Tangents, u: &[f64], material: &Materi
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::batch::eval_batch;
     use crate::fit::{FitData, Loss, SpaceOptions};
     use crate::rng::Rng;
 
@@ -292,9 +279,9 @@ mod tests {
                     assert!(obj.tangents.is_some());
                     for u in &points {
                         let material = space.material(u).unwrap();
-                        let mut r = obj.buffers.take();
-                        obj.res.residuals(&material, &mut r).unwrap();
-                        let analytic = columns(&obj, u, &material, &r);
+                        let (mut r, mut kept) = (obj.buffers.take(), obj.buffers.take());
+                        obj.res.residuals_keeping(&material, &mut r, Some(&mut kept)).unwrap();
+                        let analytic = columns(&obj, u, &material, &r, Some(&kept));
                         // Steps 5 and 10 times a fit's, combined by Richardson's extrapolation
                         // (to O(h^4) for central differences, O(h^2) for one-sided ones at a
                         // bound): the rounding error is then several times smaller than at a

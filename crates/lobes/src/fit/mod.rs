@@ -320,20 +320,36 @@ impl<'a> Residuals<'a> {
     /// The residuals of `m` into `out` (per channel, [`Residuals::len`] of them); half their sum
     /// of squares, or `None` when one is not finite.
     fn residuals(&self, m: &Material, out: &mut SoaVec) -> Option<f64> {
+        self.residuals_keeping(m, out, None)
+    }
+
+    /// [`Residuals::residuals`], writing also f at the data's pairs into the first
+    /// `data.len()` entries of `f` when given (the analytic Jacobian needs f itself).
+    fn residuals_keeping(&self, m: &Material, out: &mut SoaVec, f: Option<&mut SoaVec>) -> Option<f64> {
         let d = self.data;
         self.evaluations.fetch_add(d.len() as u64, Ordering::Relaxed);
         let loss = self.loss;
         let n = d.len();
         let SoaMut { x, y, z } = out.view_mut();
         let ((x, ax), (y, ay), (z, az)) = (x.split_at_mut(n), y.split_at_mut(n), z.split_at_mut(n));
+        // Where f is kept, block by block.
+        let mut kept: Vec<Option<[&mut [f32]; 3]>> = match f {
+            Some(f) => {
+                let SoaMut { x, y, z } = f.view_mut();
+                let (x, y, z) = (blocks_of(x, n), blocks_of(y, n), blocks_of(z, n));
+                x.into_iter().zip(y).zip(z).map(|((x, y), z)| Some([x, y, z])).collect()
+            }
+            None => (0..n.div_ceil(RESIDUAL_BLOCK)).map(|_| None).collect(),
+        };
         // Blocks in parallel (eval_batch alone would run a fit's 16384 pairs as one chunk on one
         // thread); the sum is over blocks in order, so it does not depend on the thread count.
         let sums: Vec<f64> = x
             .par_chunks_mut(RESIDUAL_BLOCK)
             .zip(y.par_chunks_mut(RESIDUAL_BLOCK))
             .zip(z.par_chunks_mut(RESIDUAL_BLOCK))
+            .zip(kept.par_iter_mut())
             .enumerate()
-            .map(|(b, ((x, y), z))| {
+            .map(|(b, (((x, y), z), keep))| {
                 let r = b * RESIDUAL_BLOCK..b * RESIDUAL_BLOCK + x.len();
                 eval_batch(
                     m,
@@ -342,6 +358,11 @@ impl<'a> Residuals<'a> {
                     crate::batch::SoaMut { x: &mut *x, y: &mut *y, z: &mut *z },
                     false,
                 );
+                if let Some([kx, ky, kz]) = keep {
+                    kx.copy_from_slice(x);
+                    ky.copy_from_slice(y);
+                    kz.copy_from_slice(z);
+                }
                 let t = &self.target;
                 let mut sum = 0.0;
                 for (out, t) in [(x, &t.x[r.clone()]), (y, &t.y[r.clone()]), (z, &t.z[r.clone()])] {
@@ -392,6 +413,11 @@ impl<'a> Residuals<'a> {
     }
 }
 
+/// The first `n` entries of `c` in blocks of [`RESIDUAL_BLOCK`].
+fn blocks_of(c: &mut [f32], n: usize) -> Vec<&mut [f32]> {
+    c[..n].chunks_mut(RESIDUAL_BLOCK).collect()
+}
+
 /// The dot product in f64, in eight partial sums so the loop vectorises.
 fn dot(a: &[f32], b: &[f32]) -> f64 {
     let mut acc = [0.0f64; 8];
@@ -423,11 +449,14 @@ impl lm::Problem for Objective<'_> {
         let buffers = &self.buffers;
         let m = space.material(u).ok()?;
         let mut r = buffers.take();
-        let Some(cost) = res.residuals(&m, &mut r) else {
-            buffers.give([r]);
+        // f itself, for the analytic Jacobian.
+        let mut f = self.tangents.as_ref().map(|_| buffers.take());
+        let Some(cost) = res.residuals_keeping(&m, &mut r, f.as_mut()) else {
+            buffers.give([r].into_iter().chain(f));
             return None;
         };
-        let cols = jacobian::columns(self, u, &m, &r);
+        let cols = jacobian::columns(self, u, &m, &r, f.as_ref());
+        buffers.give(f);
         let dim = space.slots.len();
         let entries: Vec<(usize, usize, f64)> = (0..dim)
             .into_par_iter()
