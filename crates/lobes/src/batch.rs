@@ -37,6 +37,17 @@ pub struct SoaMut<'a> {
     pub z: &'a mut [f32],
 }
 
+impl<'a> SoaMut<'a> {
+    /// The first `k` entries and the rest, as two views.
+    ///
+    /// # Panics
+    /// If `k` is beyond the length.
+    pub fn split_at(self, k: usize) -> (SoaMut<'a>, SoaMut<'a>) {
+        let ((hx, tx), (hy, ty), (hz, tz)) = (self.x.split_at_mut(k), self.y.split_at_mut(k), self.z.split_at_mut(k));
+        (SoaMut { x: hx, y: hy, z: hz }, SoaMut { x: tx, y: ty, z: tz })
+    }
+}
+
 /// Owned structure-of-arrays storage.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct SoaVec {

@@ -130,8 +130,7 @@ fn difference_columns(obj: &Objective, u: &[f64], r: &SoaVec, step_scale: f64) -
                 .map(|&i| {
                     let width = up[i] - down[i];
                     let mut col = buffers.take();
-                    for c in 0..3 {
-                        let out = [&mut col.x, &mut col.y, &mut col.z][c].as_mut_slice();
+                    for (c, out) in channels_mut(&mut col).into_iter().enumerate() {
                         if width > 0.0 && super::channels(space.slots[i].channel).any(|k| k == c) {
                             let (p, m) = (channel(&plus, c), channel(&minus, c));
                             for k in 0..n {
@@ -169,18 +168,12 @@ fn blocks(out: &mut [SoaVec; 2], block: usize) -> Vec<(usize, [SoaMut<'_>; 2])> 
     let mut start = 0;
     while !a.x.is_empty() {
         let k = block.min(a.x.len());
-        let ((ha, ta), (hb, tb)) = (split_soa(a, k), split_soa(b, k));
+        let ((ha, ta), (hb, tb)) = (a.split_at(k), b.split_at(k));
         blocks.push((start, [ha, hb]));
         (a, b) = (ta, tb);
         start += k;
     }
     blocks
-}
-
-/// `s` split at pair `k`.
-fn split_soa(s: SoaMut<'_>, k: usize) -> (SoaMut<'_>, SoaMut<'_>) {
-    let ((hx, tx), (hy, ty), (hz, tz)) = (s.x.split_at_mut(k), s.y.split_at_mut(k), s.z.split_at_mut(k));
-    (SoaMut { x: hx, y: hy, z: hz }, SoaMut { x: tx, y: ty, z: tz })
 }
 
 /// The analytic columns of a Lafortune fit (see the module's text).
