@@ -11,7 +11,6 @@ use crate::material::Material;
 use crate::models::cook_torrance::{CookTorrance, Distribution, Fresnel, Shadowing};
 use crate::models::fakefur::HairLayer;
 use crate::models::lafortune::{Lafortune, Lobe};
-use crate::models::lambert::Lambert;
 use crate::models::measured::Measured;
 use crate::models::ward::{Ward, WardVariant};
 use glam::Vec3;
@@ -918,6 +917,8 @@ fn ct_fresnel<const D: u8, const S: u8, B: Pairs>(m: &CookTorrance, b: B, cosine
 /// results are identical.
 fn lafortune_chunk<B: Pairs>(m: &Lafortune, mut b: B, cosine: bool) -> bool {
     let (last, n) = (m.lobes.len() - 1, b.len());
+    // The first pass adds its lobe to the diffuse term rather than to a pass of its own.
+    let diffuse = m.diffuse * std::f32::consts::FRAC_1_PI;
     let mut unit = true;
     // The passes run block by block, so that a block's directions and values stay in the L1/L2
     // cache from one lobe's pass to the next instead of streaming the whole chunk from memory
@@ -925,13 +926,13 @@ fn lafortune_chunk<B: Pairs>(m: &Lafortune, mut b: B, cosine: bool) -> bool {
     for start in (0..n).step_by(LOBE_BLOCK) {
         let mut block = b.part(start..(start + LOBE_BLOCK).min(n));
         let len = block.len();
-        unit &= block.part(0..len).run(Plain(Lambert { albedo: m.diffuse }), false);
         for (k, lobe) in m.lobes.iter().enumerate() {
-            let cos = cosine && k == last;
-            unit &= if lobe.signs_agree() {
-                block.part(0..len).run(AddLobe::<true>(*lobe), cos)
-            } else {
-                block.part(0..len).run(AddLobe::<false>(*lobe), cos)
+            let (cos, part) = (cosine && k == last, block.part(0..len));
+            unit &= match (lobe.signs_agree(), k == 0) {
+                (true, true) => part.run(AddLobe::<true, true>(*lobe, diffuse), cos),
+                (true, false) => part.run(AddLobe::<true, false>(*lobe, diffuse), cos),
+                (false, true) => part.run(AddLobe::<false, true>(*lobe, diffuse), cos),
+                (false, false) => part.run(AddLobe::<false, false>(*lobe, diffuse), cos),
             };
         }
     }
@@ -941,19 +942,20 @@ fn lafortune_chunk<B: Pairs>(m: &Lafortune, mut b: B, cosine: bool) -> bool {
 /// Pairs per block of the Lafortune passes: 1024 pairs of directions and values are 36 KiB.
 const LOBE_BLOCK: usize = 1024;
 
-/// One Lafortune lobe added to the value already in the output, `AGREE` being its
-/// [`Lobe::signs_agree`].
+/// One Lafortune lobe (`.0`, `AGREE` being its [`Lobe::signs_agree`]) added to the value
+/// already in the output, or, for the `FIRST` lobe, to the diffuse term rho_d / pi (`.1`).
 #[derive(Clone, Copy)]
-struct AddLobe<const AGREE: bool>(Lobe);
+struct AddLobe<const AGREE: bool, const FIRST: bool>(Lobe, Vec3);
 
-impl<const AGREE: bool> PairOp for AddLobe<AGREE> {
-    const READS_PREV: bool = true;
+impl<const AGREE: bool, const FIRST: bool> PairOp for AddLobe<AGREE, FIRST> {
+    const READS_PREV: bool = !FIRST;
     #[inline(always)]
     fn apply(&self, wi: Vec3, wo: Vec3, prev: Vec3) -> Vec3 {
         // The lobe is evaluated on every pair and then selected: a branch around it would keep
-        // the loop scalar.
+        // the loop scalar. Below the horizon f is 0, as the diffuse term's own eval gives.
         let lobe = self.0.eval_signs::<AGREE>(wi, wo);
-        if above(wi, wo) { prev + lobe } else { prev }
+        let (below, under) = if FIRST { (Vec3::ZERO, self.1) } else { (prev, prev) };
+        if above(wi, wo) { under + lobe } else { below }
     }
 }
 
@@ -1062,6 +1064,23 @@ fn dispatch<P: PairOp>(b: P, wi: Soa, wo: Soa, out: SoaMut, cosine: bool) {
         SimdLevel::Baseline => {}
     }
     kernel(b, wi, wo, out, cosine)
+}
+
+/// The dot product of `a` and `b` (of one length) in f64, compiled for the kernels' SIMD levels,
+/// in eight partial sums so that the loop vectorises (and so gives the same sum at every level):
+/// a fit's residual sums and the products of its Jacobian's columns.
+pub fn dot(a: &[f32], b: &[f32]) -> f64 {
+    simd_versions!(dot(a: &[f32], b: &[f32]) -> f64 {
+        let mut acc = [0.0f64; 8];
+        let (ca, cb) = (a.as_chunks::<8>(), b.as_chunks::<8>());
+        let rest: f64 = ca.1.iter().zip(cb.1).map(|(&x, &y)| f64::from(x) * f64::from(y)).sum();
+        for (x, y) in ca.0.iter().zip(cb.0) {
+            for j in 0..8 {
+                acc[j] += f64::from(x[j]) * f64::from(y[j]);
+            }
+        }
+        acc.iter().sum::<f64>() + rest
+    })
 }
 
 /// An elementwise operation for [`zip_map`]. Like [`PairOp`], `apply` is `#[inline(always)]` in

@@ -12,13 +12,15 @@
 //! (iteratively reweighted least squares on 20001 Chebyshev nodes, in `f64`): `atan` on [0, 1] to
 //! 1.5e-8 relative, `sin(2 pi t)` and `cos(2 pi t)` on [-1/8, 1/8] to 4e-9 and 5e-11.
 
-use std::f32::consts::{LN_2, LOG2_E, SQRT_2};
+use std::f32::consts::LOG2_E;
 
 /// log2(x) for finite x > 0; returns -inf for x = 0 and NaN for x < 0, like `f32::log2`.
 #[inline(always)]
 pub fn log2(x: f32) -> f32 {
-    let (e, m) = log2_reduce(x);
-    let r = log2_atanh(e, (m - 1.0) / (m + 1.0));
+    // Subnormal inputs would decode with the wrong exponent: scale them up by 2^23 first.
+    let sub = x < f32::MIN_POSITIVE;
+    let (e, m) = log2_reduce(if sub { x * 8_388_608.0 } else { x });
+    let r = log2_atanh(e - if sub { 23.0 } else { 0.0 }, (m - 1.0) / (m + 1.0));
     if x == 0.0 {
         f32::NEG_INFINITY
     } else if x.is_nan() || x < 0.0 {
@@ -30,74 +32,84 @@ pub fn log2(x: f32) -> f32 {
     }
 }
 
-/// x as 2^e m with m in [sqrt(1/2), sqrt(2)), for finite x > 0: log2's range reduction.
+/// x as 2^e m with m in [sqrt(1/2), sqrt(2)), for a finite normal x > 0: log2's range
+/// reduction. For other x, e is meaningless but m still lies in that range (no lane that a
+/// caller selects away computes with a subnormal).
 #[inline(always)]
 fn log2_reduce(x: f32) -> (f32, f32) {
-    // Subnormal inputs would decode with the wrong exponent: scale them up by 2^23 first.
-    let sub = x < f32::MIN_POSITIVE;
-    let xs = if sub { x * 8_388_608.0 } else { x };
-    let bits = xs.to_bits();
-    let mut e = ((bits >> 23) & 0xff) as i32 - 127;
-    let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
-    // Centre the mantissa on 1 so the series argument of [`log2_atanh`] stays small.
-    let big = m > SQRT_2;
-    if big {
-        m *= 0.5;
-        e += 1;
-    }
-    (e as f32 - if sub { 23.0 } else { 0.0 }, m)
+    // Offset by the bits of sqrt(1/2) before the exponent is taken, the exponent is that of m
+    // centred on 1 (so the series argument of [`log2_atanh`] stays small), and subtracting it
+    // from the bits leaves m in [sqrt(1/2), sqrt(2)): two integer operations where a compare, a
+    // halving and two selects did the centring. Wrapping, so that m lands in that range for
+    // every x.
+    let bits = x.to_bits() as i32;
+    let e = bits.wrapping_sub(0x3f35_04f3) >> 23;
+    let m = f32::from_bits(bits.wrapping_sub(e << 23) as u32);
+    (e as f32, m)
 }
 
 /// log2(2^e m) given s = (m - 1) / (m + 1), |s| <= 0.1716: ln(m) = 2 atanh(s), five odd terms of
 /// its series, which leave < 1e-9, by Estrin's scheme (as [`exp2`]'s series).
 #[inline(always)]
 fn log2_atanh(e: f32, s: f32) -> f32 {
+    // The series' coefficients carry the factor 2 log2(e), which saves two multiplications.
+    const K: f32 = 2.0 * LOG2_E;
     let s2 = s * s;
     let s4 = s2 * s2;
-    let series = (1.0 + s2 * (1.0 / 3.0)) + s4 * ((1.0 / 5.0 + s2 * (1.0 / 7.0)) + s4 * (1.0 / 9.0));
-    2.0 * s * series * LOG2_E + e
+    let series = (K + s2 * (K / 3.0)) + s4 * ((K / 5.0 + s2 * (K / 7.0)) + s4 * (K / 9.0));
+    s * series + e
 }
 
-/// Coefficients of f^1 to f^5 of `exp2`'s polynomial for e^f.
-const EXP_POLY: [f32; 5] = [
-    0.999_999_707_185_489_4,
-    0.499_991_495_269_232_87,
-    0.166_676_362_067_281_98,
-    0.041_897_929_658_090_42,
-    0.008_290_313_969_624_374,
+/// Coefficients of f^1 to f^5 of `exp2`'s polynomial for 2^f on [-1/2, 1/2]: this project's fit
+/// of e^g on [-ln(2)/2, ln(2)/2] (iteratively reweighted least squares for the relative error, on
+/// 20001 Chebyshev nodes, in f64; 9.2e-8 relative, under one f32 ulp), its k-th coefficient times
+/// ln(2)^k (in f64) so that f needs no scaling. Degree 5 with constant term 1 (so that
+/// exp2(0) = 1 exactly); it replaced the Taylor series to degree 7 (6e-9, two more
+/// multiplications and additions and two more constants to hold in registers).
+const EXP2_POLY: [f32; 5] = [
+    0.693_146_977_596_392_8,
+    0.240_222_420_835_571_05,
+    0.055_507_337_472_237_385,
+    0.009_671_512_723_052_398,
+    0.001_326_472_600_393_615,
 ];
 
 /// 2^x. Results below the smallest normal `f32` flush to 0 (they only ever weight a lobe tail).
 #[inline(always)]
 pub fn exp2(x: f32) -> f32 {
+    if x.is_nan() { f32::NAN } else { exp2_not_nan(x) }
+}
+
+/// [`exp2`] for x that is not NaN (a NaN gives 2^-126): for callers that select their own NaN.
+#[inline(always)]
+fn exp2_not_nan(x: f32) -> f32 {
     // Clamp so that the integer part fits the exponent field; 2^128 overflows to +inf below. The
-    // floor of -126 keeps every intermediate product a normal float (results below 2^-126 are
-    // flushed by the select below anyway): some CPUs take a slow microcode path for subnormal
-    // results, and a clamped Lafortune lobe, 0^n, comes here on most pairs.
-    let xc = x.clamp(-126.0, 128.0);
-    let i = (xc + 0.5).floor();
-    let f = (xc - i) * LN_2; // |f| <= ln(2)/2
-    // e^f by a degree-5 polynomial with constant term 1 (so that exp2(0) = 1 exactly), this
-    // project's fit (iteratively reweighted least squares for the relative error, on 20001
-    // Chebyshev nodes of [-ln(2)/2, ln(2)/2], in f64): 9.2e-8 relative, under one f32 ulp. It
-    // replaced the Taylor series to degree 7 (6e-9, two more multiplications and additions and
-    // two more constants to hold in registers). By Estrin's scheme, pairs of terms joined by f^2
-    // and f^4, not Horner's rule: a Lafortune lobe (three exp2 and three logarithms per pair) waits
-    // on those chains of dependent operations.
+    // floor of -126 keeps every lane's result a normal float (results below 2^-126 are flushed
+    // by the select below anyway): CPUs take a slow microcode path for subnormal results, and a
+    // clamped or narrow Lafortune lobe, 0^n or c^180, comes here on most pairs. `max` and `min`,
+    // not `clamp`: `clamp` is a pair of selects, and LLVM drops its lower one because the select
+    // below already returns 0 wherever it would act; the lanes it flushes then computed
+    // subnormal products, which made c^180 over a lobe's pairs 2.5x slower (AMD EPYC, AVX2).
+    // `max` maps NaN to -126, so LLVM cannot prove it a no-op.
+    let xc = x.max(-126.0).min(128.0);
+    // Adding 1.5 * 2^23 rounds xc to the nearest integer i, held in the sum's low mantissa bits
+    // (exact: |xc| <= 128), so that the bit pattern gives i back with integer arithmetic, and
+    // `i as i32`, a saturating conversion that LLVM scalarises lane by lane, is not needed.
+    let t = xc + 12_582_912.0;
+    let i = t - 12_582_912.0;
+    let f = xc - i; // |f| <= 1/2, exact
+    // By Estrin's scheme, pairs of terms joined by f^2 and f^4, not Horner's rule: a Lafortune
+    // lobe (three exp2 and three logarithms per pair) waits on those chains of dependent
+    // operations.
     let f2 = f * f;
     let f4 = f2 * f2;
-    let p = (1.0 + f * EXP_POLY[0]) + f2 * (EXP_POLY[1] + f * EXP_POLY[2]) + f4 * (EXP_POLY[3] + f * EXP_POLY[4]);
-    // i is an integer in [-126, 128]; adding 1.5 * 2^23 puts it in the mantissa's low bits, so
-    // the bit pattern gives it back with integer arithmetic. `i as i32` would be a saturating
-    // conversion, which LLVM scalarises lane by lane (the NaN check), and costs more than the rest
-    // of exp2 together.
-    let ii = (i + 12_582_912.0).to_bits() as i32 - 0x4b40_0000;
-    // Split the scale in two factors so that i = 128 (p < 1 there) still yields a finite value.
-    let half = ii >> 1;
-    let s1 = f32::from_bits(((half + 127) as u32) << 23);
-    let s2 = f32::from_bits(((ii - half + 127).max(0) as u32) << 23);
-    // A NaN x reaches r through the clamp and the polynomial (NaN times any scale is NaN).
-    let r = p * s1 * s2;
+    let p = (1.0 + f * EXP2_POLY[0]) + f2 * (EXP2_POLY[1] + f * EXP2_POLY[2]) + f4 * (EXP2_POLY[3] + f * EXP2_POLY[4]);
+    // 2^i p by adding i to p's exponent field, an integer addition in place of scale factors.
+    // p lies in [2^-1/2, 2^1/2] with exponent -1 or 0, and the sum stays a normal exponent:
+    // i >= -126, and at i = -126 f >= 0 so p >= 1; at i = 128 f < 0, so p < 1 (where p rounds
+    // up to 1 the result, 2^128 (1 - 2^-25) at most, rounds to +inf anyway).
+    let ii = t.to_bits().wrapping_sub(0x4b40_0000);
+    let r = f32::from_bits(p.to_bits().wrapping_add(ii << 23));
     if x < -126.0 {
         0.0
     } else if x >= 128.0 {
@@ -146,27 +158,33 @@ fn horner<const N: usize>(x: f32, c: [f32; N]) -> f32 {
 /// (7/8, 9/8), inside log2's mantissa range with exponent 0, and its series argument
 /// (c - 1) / (c + 1) is -d / (2 - d), which keeps d's precision. The two arguments are selected
 /// before the one division, so that loops calling this vectorise with one logarithm, not two.
-/// For finite c.
+/// A c below the smallest normal f32 counts as clamped: the cosines and lobe bases that come
+/// here are sums of f32 products of unit vectors, whose rounding (about 6e-8) is far larger, so
+/// such a c is indistinguishable from 0, and log2 then needs no rescaling of subnormals. For
+/// finite c; a NaN c gives NaN.
 #[inline(always)]
 pub fn pow_cos(c: f32, d: f32, y: f32) -> f32 {
-    let near_one = d.abs() < 0.125;
-    let r = exp2(y * log2_cos(c, d));
+    // c NaN is selected below, and y is a valid exponent.
+    let r = exp2_not_nan(y * log2_cos(c, d));
     // max(0, c)^0 = 1 for every c; y is the same for every pair of a batch pass, so this is one
     // constant there, and the pair's own choice one select.
     let clamped = if y == 0.0 { 1.0 } else { 0.0 };
-    let v = if near_one || c > 0.0 { r } else { clamped };
+    let v = if c >= f32::MIN_POSITIVE { r } else { clamped };
     if c.is_nan() { f32::NAN } else { v }
 }
 
 /// log2(c) for a cosine c > 0 given also as `d = 1 - c`, with [`pow_cos`]'s choice of argument
 /// (from d for |d| < 1/8, else from c): the logarithm that `pow_cos` raises to its power, also
-/// what a lobe's derivative by its exponent needs. Not meaningful for c <= 0 (callers select).
+/// what a lobe's derivative by its exponent needs. Not meaningful for c below the smallest
+/// normal f32 (callers select, as `pow_cos` does).
 #[inline(always)]
 pub fn log2_cos(c: f32, d: f32) -> f32 {
     let near_one = d.abs() < 0.125;
     let (e, m) = log2_reduce(c);
-    let (num, den, e) = if near_one { (-d, 2.0 - d, 0.0) } else { (m - 1.0, m + 1.0, e) };
-    log2_atanh(e, num / den)
+    let (num, e) = if near_one { (-d, 0.0) } else { (m - 1.0, e) };
+    // The denominator, 2 - d or m + 1, is 2 + num in both cases (m - 1 is exact), which saves a
+    // select.
+    log2_atanh(e, num / (2.0 + num))
 }
 
 /// e^x - 1, accurate for small |x|, where `exp(x) - 1` cancels (a thin hair layer's opacity
@@ -211,11 +229,13 @@ pub fn smoothstep(a: f32, b: f32, x: f32) -> f32 {
     t * t * (3.0 - 2.0 * t)
 }
 
-/// x^(1/3) for x >= 0 (0 for x = 0 and, like `pow`, for x < 0), within 4e-7 relative for every
-/// finite x. Newton's iteration for the inverse cube root, `r <- r (4 - x r^3) / 3`, from the bit-pattern
-/// estimate `bits(r) = K - bits(x) / 3` (about 4% off), four times, then `x r^2`: multiplications
-/// only, a fifth of what `pow(x, 1/3)` costs. A fit's default loss takes the cube root of every
-/// residual.
+/// x^(1/3) for x >= 0 (0 for x = 0 and, like `pow`, for x < 0; NaN for NaN), within 4e-7
+/// relative for every finite x. From the bit-pattern estimate `bits(r) = K - bits(x) / 3` of the inverse cube root
+/// (about 4% off), two steps of `r <- r (1 + e/3 + 2 e^2 / 9)` with `e = 1 - x r^3`, the series of
+/// (1 - e)^(-1/3) to e^2 (each step cubes the error: 4% to 3e-4 to 1e-10), then `x r^2`:
+/// multiplications only, a fifth of what `pow(x, 1/3)` costs. A fit's default loss takes the cube
+/// root of every residual; four Newton steps did this before, with twice the chain of dependent
+/// operations.
 #[inline(always)]
 pub fn cbrt(x: f32) -> f32 {
     // Subnormal inputs would give a poor estimate: scale them by 2^24 (and the result by 2^-8).
@@ -223,16 +243,19 @@ pub fn cbrt(x: f32) -> f32 {
     let xs = if sub { x * 16_777_216.0 } else { x };
     // (4/3) 127 2^23 = 0x54aa_aaaa, lowered to balance the estimate's error over an octave.
     let mut r = f32::from_bits(0x54a2_1d2a_u32.wrapping_sub(xs.to_bits() / 3));
-    for _ in 0..4 {
-        r *= (4.0 - xs * r * r * r) * (1.0 / 3.0);
+    for _ in 0..2 {
+        // x r and r^2 side by side: three dependent multiplications to r^3 x would be the chain.
+        let e = 1.0 - (xs * r) * (r * r);
+        r *= 1.0 + e * (1.0 / 3.0 + e * (2.0 / 9.0));
     }
+    // A NaN x reaches c through the estimate and the steps, so that a fit's residuals keep it.
     let c = xs * r * r * if sub { 1.0 / 256.0 } else { 1.0 };
-    if x > 0.0 && x.is_finite() {
-        c
+    if x <= 0.0 {
+        0.0
     } else if x == f32::INFINITY {
         f32::INFINITY
     } else {
-        0.0
+        c
     }
 }
 
@@ -313,6 +336,7 @@ mod tests {
         assert_eq!(cbrt(0.0), 0.0);
         assert_eq!(cbrt(-1.0), 0.0);
         assert_eq!(cbrt(f32::INFINITY), f32::INFINITY);
+        assert!(cbrt(f32::NAN).is_nan());
         assert_eq!(cbrt(8.0), 2.0);
     }
 

@@ -18,8 +18,8 @@
 
 use super::albedo::ALBEDO_SAMPLES;
 use super::space::{LafortuneRole, LobeKey};
-use super::{Buffers, Objective, RESIDUAL_BLOCK, Residuals, Space, channel, dot};
-use crate::batch::{SoaMut, SoaVec, lobe_gradient_batch};
+use super::{Buffers, Objective, RESIDUAL_BLOCK, Residuals, Space, channel};
+use crate::batch::{SoaMut, SoaVec, dot, lobe_gradient_batch};
 use crate::bsdf::above;
 use crate::material::Material;
 use crate::models::lafortune::{Lafortune, Lobe};

@@ -24,7 +24,7 @@ pub use albedo::{AlbedoData, DEFAULT_ALBEDO_WEIGHT};
 pub use data::FitData;
 pub use space::{Space, SpaceOptions};
 
-use crate::batch::{Elementwise, SoaMut, SoaVec, eval_batch, zip_map};
+use crate::batch::{Elementwise, SoaMut, SoaVec, dot, eval_batch, zip_map};
 use crate::material::Material;
 use crate::math;
 use crate::rng::Rng;
@@ -287,6 +287,19 @@ impl Buffers {
     }
 }
 
+/// Sums of squared residuals: the pairs' per channel, and the albedo term's.
+struct Squares {
+    pairs: [f64; 3],
+    albedo: f64,
+}
+
+impl Squares {
+    /// Half the sum of squares: the least-squares cost.
+    fn cost(&self) -> f64 {
+        0.5 * (self.pairs.iter().sum::<f64>() + self.albedo)
+    }
+}
+
 /// Pairs per parallel block of a residual evaluation.
 const RESIDUAL_BLOCK: usize = 2048;
 
@@ -320,12 +333,13 @@ impl<'a> Residuals<'a> {
     /// The residuals of `m` into `out` (per channel, [`Residuals::len`] of them); half their sum
     /// of squares, or `None` when one is not finite.
     fn residuals(&self, m: &Material, out: &mut SoaVec) -> Option<f64> {
-        self.residuals_keeping(m, out, None)
+        self.residuals_keeping(m, out, None).map(|s| s.cost())
     }
 
-    /// [`Residuals::residuals`], writing also f at the data's pairs into the first
-    /// `data.len()` entries of `f` when given (the analytic Jacobian needs f itself).
-    fn residuals_keeping(&self, m: &Material, out: &mut SoaVec, f: Option<&mut SoaVec>) -> Option<f64> {
+    /// [`Residuals::residuals`] with their sums of squares apart, writing also f at the data's
+    /// pairs into the first `data.len()` entries of `f` when given (the analytic Jacobian needs
+    /// f itself).
+    fn residuals_keeping(&self, m: &Material, out: &mut SoaVec, f: Option<&mut SoaVec>) -> Option<Squares> {
         let d = self.data;
         self.evaluations.fetch_add(d.len() as u64, Ordering::Relaxed);
         let loss = self.loss;
@@ -342,8 +356,8 @@ impl<'a> Residuals<'a> {
             None => (0..n.div_ceil(RESIDUAL_BLOCK)).map(|_| None).collect(),
         };
         // Blocks in parallel (eval_batch alone would run a fit's 16384 pairs as one chunk on one
-        // thread); the sum is over blocks in order, so it does not depend on the thread count.
-        let sums: Vec<f64> = x
+        // thread); the sums are over blocks in order, so they do not depend on the thread count.
+        let sums: Vec<[f64; 3]> = x
             .par_chunks_mut(RESIDUAL_BLOCK)
             .zip(y.par_chunks_mut(RESIDUAL_BLOCK))
             .zip(z.par_chunks_mut(RESIDUAL_BLOCK))
@@ -364,15 +378,14 @@ impl<'a> Residuals<'a> {
                     kz.copy_from_slice(z);
                 }
                 let t = &self.target;
-                let mut sum = 0.0;
-                for (out, t) in [(x, &t.x[r.clone()]), (y, &t.y[r.clone()]), (z, &t.z[r.clone()])] {
-                    loss.residuals(out, &d.wi.z[r.clone()], t);
-                    sum += dot(out, out);
-                }
-                sum
+                [(x, &t.x), (y, &t.y), (z, &t.z)].map(|(out, t)| {
+                    loss.residuals(out, &d.wi.z[r.clone()], &t[r.clone()]);
+                    dot(out, out)
+                })
             })
             .collect();
-        let mut sum: f64 = sums.iter().sum();
+        let pairs = sums.iter().fold([0.0; 3], |acc, s| [acc[0] + s[0], acc[1] + s[1], acc[2] + s[2]]);
+        let mut sum = 0.0;
         if let Some((a, scale)) = self.albedo {
             self.evaluations.fetch_add(a.wi.len() as u64, Ordering::Relaxed);
             let errors: Vec<Vec3> = (0..a.len()).into_par_iter().map(|k| a.relative_error(m, k)).collect();
@@ -382,7 +395,8 @@ impl<'a> Residuals<'a> {
                 sum += f64::from(r.length_squared());
             }
         }
-        (sum.is_finite()).then_some(0.5 * sum)
+        let squares = Squares { pairs, albedo: sum };
+        squares.cost().is_finite().then_some(squares)
     }
 
     /// The loss of `m` (the RMS over the pair residuals) and its per-channel RMS; `None` when a
@@ -394,9 +408,8 @@ impl<'a> Residuals<'a> {
     /// Everything a fit reports of `m`, from one evaluation of its residuals.
     fn measure(&self, m: &Material) -> Option<Measure> {
         let mut r = SoaVec::zeros(self.len());
-        let cost = self.residuals(m, &mut r)?;
-        let n = self.data.len();
-        let squares = [&r.x, &r.y, &r.z].map(|c| dot(&c[..n], &c[..n]));
+        let sums = self.residuals_keeping(m, &mut r, None)?;
+        let (n, squares, cost) = (self.data.len(), sums.pairs, sums.cost());
         // The albedo residuals are the relative errors times the term's scale.
         let albedo_error =
             self.albedo.map(|(_, scale)| (n..r.len()).fold(Vec3::ZERO, |worst, k| worst.max(r.get(k).abs() / scale)));
@@ -416,19 +429,6 @@ impl<'a> Residuals<'a> {
 /// The first `n` entries of `c` in blocks of [`RESIDUAL_BLOCK`].
 fn blocks_of(c: &mut [f32], n: usize) -> Vec<&mut [f32]> {
     c[..n].chunks_mut(RESIDUAL_BLOCK).collect()
-}
-
-/// The dot product in f64, in eight partial sums so the loop vectorises.
-fn dot(a: &[f32], b: &[f32]) -> f64 {
-    let mut acc = [0.0f64; 8];
-    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
-    let rest: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(&x, &y)| f64::from(x) * f64::from(y)).sum();
-    for (x, y) in ca.zip(cb) {
-        for j in 0..8 {
-            acc[j] += f64::from(x[j]) * f64::from(y[j]);
-        }
-    }
-    acc.iter().sum::<f64>() + rest
 }
 
 fn channel(s: &SoaVec, c: usize) -> &[f32] {
@@ -451,7 +451,7 @@ impl lm::Problem for Objective<'_> {
         let mut r = buffers.take();
         // f itself, for the analytic Jacobian.
         let mut f = self.tangents.as_ref().map(|_| buffers.take());
-        let Some(cost) = res.residuals_keeping(&m, &mut r, f.as_mut()) else {
+        let Some(cost) = res.residuals_keeping(&m, &mut r, f.as_mut()).map(|s| s.cost()) else {
             buffers.give([r].into_iter().chain(f));
             return None;
         };

@@ -114,21 +114,22 @@ impl Lobe {
         // Near a lobe's peak the base rounds to f32's spacing at 1 (6e-8), which n magnifies
         // (6% at n = 10^6), so 1 - base is computed on its own (`math::pow_cos` takes both). For
         // unit wi, wo it is the sum over the axes k of (a^2 + b^2 - 2 C a b) / 2 (a = wi.k,
-        // b = wo.k), and each term is written as (a - s b)^2 + 2 (1 - |C|) s a b with s the sign
-        // of C: near the peak a - s b is a difference of nearly equal numbers (exact) and 1 - |C|
-        // is small, where a^2 + b^2 - 2 C a b would cancel. Symmetric in wi and wo, bit for bit.
-        let term = |c: Vec3, a: f32, b: f32, q: f32| {
-            let s = Vec3::select(c.cmplt(Vec3::ZERO), Vec3::NEG_ONE, Vec3::ONE);
-            let square = if AGREE {
-                let t = a - s.x * b;
-                Vec3::splat(t * t)
-            } else {
-                let t = Vec3::splat(a) - s * b;
-                t * t
-            };
-            square + 2.0 * (Vec3::ONE - c.abs()) * s * q
+        // b = wo.k), and each term is written as (a - s b)^2 / 2 + (1 - |C|) s a b with s the
+        // sign of C: near the peak a - s b is a difference of nearly equal numbers (exact) and
+        // 1 - |C| is small, where a^2 + b^2 - 2 C a b would cancel. The halved squares are summed
+        // first (with `AGREE`, once for all channels), then the terms in a b. Symmetric in wi and
+        // wo, bit for bit.
+        let sign = |c: Vec3| Vec3::select(c.cmplt(Vec3::ZERO), Vec3::NEG_ONE, Vec3::ONE);
+        let (sx, sy, sz) = (sign(self.cx), sign(self.cy), sign(self.cz));
+        let squares = if AGREE {
+            let square = |s: f32, a: f32, b: f32| (a - s * b) * (a - s * b);
+            Vec3::splat(0.5 * (square(sx.x, wi.x, wo.x) + square(sy.x, wi.y, wo.y) + square(sz.x, wi.z, wo.z)))
+        } else {
+            let square = |s: Vec3, a: f32, b: f32| (Vec3::splat(a) - s * b) * (Vec3::splat(a) - s * b);
+            0.5 * (square(sx, wi.x, wo.x) + square(sy, wi.y, wo.y) + square(sz, wi.z, wo.z))
         };
-        let d = 0.5 * (term(self.cx, wi.x, wo.x, qx) + term(self.cy, wi.y, wo.y, qy) + term(self.cz, wi.z, wo.z, qz));
+        let weight = |c: Vec3, s: Vec3| (Vec3::ONE - c.abs()) * s;
+        let d = squares + weight(self.cx, sx) * qx + weight(self.cy, sy) * qy + weight(self.cz, sz) * qz;
         (base, d)
     }
 
