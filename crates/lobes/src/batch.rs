@@ -1165,6 +1165,20 @@ mod tests {
     use super::*;
     use crate::rng::Rng;
 
+    /// `dot` against a plain f64 sum, for lengths with and without a remainder past the eight
+    /// partial sums.
+    #[test]
+    fn dot_matches_a_plain_sum() {
+        let mut rng = Rng::new(9);
+        for n in [0, 1, 7, 8, 9, 1000, 1003] {
+            let a: Vec<f32> = (0..n).map(|_| rng.uniform() - 0.5).collect();
+            let b: Vec<f32> = (0..n).map(|_| rng.uniform() * 3.0).collect();
+            let want: f64 = a.iter().zip(&b).map(|(&x, &y)| f64::from(x) * f64::from(y)).sum();
+            let got = dot(&a, &b);
+            assert!((got - want).abs() <= 1e-12 * (1.0 + want.abs()), "n = {n}: {got} against {want}");
+        }
+    }
+
     /// `unit_direction` takes directions within the tolerance of unit length as given and
     /// normalises the others in f64; either way the result is unit to within 6.5e-7 (5e-7 and the
     /// rounding to f32). The SIMD pass

@@ -412,8 +412,12 @@ mod tests {
             x += 0.0371;
         }
         assert_eq!(exp2(0.0), 1.0);
+        assert_eq!(exp2(-126.0), f32::MIN_POSITIVE);
+        assert_eq!(exp2(-126.5), 0.0);
         assert_eq!(exp2(-200.0), 0.0);
+        assert_eq!(exp2(127.0), 2f32.powi(127));
         assert_eq!(exp2(200.0), f32::INFINITY);
+        assert!(exp2(f32::NAN).is_nan());
     }
 
     #[test]
@@ -466,6 +470,10 @@ mod tests {
         assert_eq!(pow_cos(-0.5, 1.5, 3.0), 0.0);
         assert_eq!(pow_cos(-0.5, 1.5, 0.0), 1.0);
         assert_eq!(pow_cos(1.0, 0.0, 1e6), 1.0);
+        // A base below the smallest normal f32 counts as clamped, for every exponent.
+        assert_eq!(pow_cos(1e-40, 1.0, 0.5), 0.0);
+        assert_eq!(pow_cos(1e-40, 1.0, 0.0), 1.0);
+        assert!(pow_cos(f32::NAN, 1.0, 3.0).is_nan());
     }
 
     #[test]
