@@ -230,12 +230,12 @@ pub fn smoothstep(a: f32, b: f32, x: f32) -> f32 {
 }
 
 /// x^(1/3) for x >= 0 (0 for x = 0 and, like `pow`, for x < 0; NaN for NaN), within 4e-7
-/// relative for every finite x. From the bit-pattern estimate `bits(r) = K - bits(x) / 3` of the inverse cube root
-/// (about 4% off), two steps of `r <- r (1 + e/3 + 2 e^2 / 9)` with `e = 1 - x r^3`, the series of
-/// (1 - e)^(-1/3) to e^2 (each step cubes the error: 4% to 3e-4 to 1e-10), then `x r^2`:
-/// multiplications only, a fifth of what `pow(x, 1/3)` costs. A fit's default loss takes the cube
-/// root of every residual; four Newton steps did this before, with twice the chain of dependent
-/// operations.
+/// relative for every finite x. From the bit-pattern estimate `bits(r) = K - bits(x) / 3` of the
+/// inverse cube root (about 4% off), two steps of `r <- r (1 + e/3 + 2 e^2 / 9)` with
+/// `e = 1 - x r^3`, the series of (1 - e)^(-1/3) to e^2 (each step cubes the error: 4% to 3e-4
+/// to 1e-10), then `x r^2`: multiplications only, a fifth of what `pow(x, 1/3)` costs. A fit's
+/// default loss takes the cube root of every residual; four Newton steps did this before, with
+/// twice the chain of dependent operations.
 #[inline(always)]
 pub fn cbrt(x: f32) -> f32 {
     // Subnormal inputs would give a poor estimate: scale them by 2^24 (and the result by 2^-8).
