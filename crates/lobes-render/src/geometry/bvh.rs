@@ -10,6 +10,9 @@
 //! efficient SIMD single-ray traversal using multi-branching BVHs", 2008): no horizontal
 //! reduction per box, and fewer, larger visits. Each wide node takes up to four boxes from the
 //! binary levels below it, opening the interior child with the largest box first.
+//! Leaves are offered whole (`traverse_leaves`, `any_leaf`), so that a caller can test their
+//! primitives several at once, as meshes do their triangles; the SAH then counts a leaf by the
+//! tests it takes (`build`'s `width`).
 //!
 //! Why not a crate: the glam-based candidate, `obvhs`, clamps every node's entry distance to an
 //! absolute 1e-4 and quantises child boxes without padding, so geometry within 1e-4 of a ray's
@@ -127,8 +130,8 @@ pub struct Bvh {
 const BINS: usize = 16;
 /// Leaves are split when they hold more primitives than this, whatever the SAH says.
 const MAX_LEAF: usize = 8;
-/// Cost of visiting a node relative to testing one primitive (both about one box or triangle
-/// test).
+/// Cost of visiting a node relative to one leaf test (of one primitive, or of `width` at once:
+/// a node visit tests four boxes at once, about as costly).
 const TRAVERSAL_COST: f32 = 1.0;
 /// Below this depth splits are chosen by the SAH; deeper ones split at the median, which
 /// bounds the depth by this plus log2 of the primitive count (well within the traversal
@@ -146,8 +149,9 @@ struct Task {
 
 impl Bvh {
     /// Builds the hierarchy over `bounds` (one box per primitive; none may be empty or
-    /// non-finite).
-    pub fn build(bounds: &[Aabb]) -> Bvh {
+    /// non-finite) for a traversal that tests up to `width` primitives of a leaf at once, at the
+    /// cost of one (the SAH counts a leaf of n primitives as ceil(n / width) tests).
+    pub fn build(bounds: &[Aabb], width: usize) -> Bvh {
         if bounds.is_empty() {
             return Bvh::default();
         }
@@ -186,7 +190,7 @@ impl Bvh {
             } else if task.depth >= SAH_DEPTH {
                 median_split(range, &centroids, extent.max_position())
             } else {
-                match sah_split(range, bounds, &centroids, &cb, bb.half_area()) {
+                match sah_split(range, bounds, &centroids, &cb, bb.half_area(), width) {
                     Some(mid) => mid,
                     None if n <= MAX_LEAF => {
                         leaf(&mut nodes);
@@ -223,6 +227,21 @@ impl Bvh {
     /// farther than the nearest hit so far are skipped.
     #[inline]
     pub fn traverse(&self, o: Vec3A, d: Vec3A, t_max: f32, mut hit: impl FnMut(u32, f32) -> Option<f32>) {
+        self.traverse_leaves(o, d, t_max, |first, count, mut limit| {
+            let mut nearest = None;
+            for slot in first..first + count {
+                if let Some(t) = hit(slot, limit) {
+                    (nearest, limit) = (Some(t), t);
+                }
+            }
+            nearest
+        });
+    }
+
+    /// [`Bvh::traverse`] a leaf at a time: `leaf(first, count, t_limit)` tests the primitives in
+    /// slots `first .. first + count` and returns the nearest distance closer than `t_limit`.
+    #[inline]
+    pub fn traverse_leaves(&self, o: Vec3A, d: Vec3A, t_max: f32, mut leaf: impl FnMut(u32, u32, f32) -> Option<f32>) {
         let Some(root) = self.nodes.first() else { return };
         let ray = SlabRay::new(o, d);
         let mut t_best = t_max;
@@ -240,10 +259,8 @@ impl Bvh {
                 continue;
             }
             if e.count > 0 {
-                for slot in e.first..e.first + e.count {
-                    if let Some(t) = hit(slot, t_best) {
-                        t_best = t;
-                    }
+                if let Some(t) = leaf(e.first, e.count, t_best) {
+                    t_best = t;
                 }
                 continue;
             }
@@ -274,13 +291,20 @@ impl Bvh {
     /// [0, `t_max`); stops at the first.
     #[inline]
     pub fn any(&self, o: Vec3A, d: Vec3A, t_max: f32, mut hit: impl FnMut(u32) -> bool) -> bool {
+        self.any_leaf(o, d, t_max, |first, count| (first..first + count).any(&mut hit))
+    }
+
+    /// [`Bvh::any`] a leaf at a time: `leaf(first, count)` tells whether one of the primitives in
+    /// slots `first .. first + count` is hit.
+    #[inline]
+    pub fn any_leaf(&self, o: Vec3A, d: Vec3A, t_max: f32, mut leaf: impl FnMut(u32, u32) -> bool) -> bool {
         let Some(root) = self.nodes.first() else { return false };
         let ray = SlabRay::new(o, d);
         if root.aabb().hit(&ray, t_max).is_none() {
             return false;
         }
         if root.count > 0 {
-            return (root.first..root.first + root.count).any(hit);
+            return leaf(root.first, root.count);
         }
         let ray = SlabRay4::new(&ray);
         let mut stack = [const { MaybeUninit::<u32>::uninit() }; STACK4];
@@ -294,7 +318,7 @@ impl Bvh {
             for k in 0..4 {
                 if near[k] < f32::INFINITY {
                     if node.count[k] > 0 {
-                        if (node.first[k]..node.first[k] + node.count[k]).any(&mut hit) {
+                        if leaf(node.first[k], node.count[k]) {
                             return true;
                         }
                     } else {
@@ -359,8 +383,16 @@ fn median_split(range: &mut [u32], centroids: &[Vec3A], axis: usize) -> usize {
 
 /// The cheapest binned SAH split of `range`, partitioned in place; `None` when no split is
 /// cheaper than a leaf.
-fn sah_split(range: &mut [u32], bounds: &[Aabb], centroids: &[Vec3A], cb: &Aabb, area: f32) -> Option<usize> {
+fn sah_split(
+    range: &mut [u32],
+    bounds: &[Aabb],
+    centroids: &[Vec3A],
+    cb: &Aabb,
+    area: f32,
+    width: usize,
+) -> Option<usize> {
     let n = range.len();
+    let tests = |n: usize| n.div_ceil(width) as f32;
     let extent = cb.max - cb.min;
     let bin_of = |c: Vec3A, axis: usize| -> usize {
         let f = (c[axis] - cb.min[axis]) / extent[axis] * BINS as f32;
@@ -396,7 +428,7 @@ fn sah_split(range: &mut [u32], bounds: &[Aabb], centroids: &[Vec3A], cb: &Aabb,
             if left_n == 0 || right_n == 0 {
                 continue;
             }
-            let cost = acc.half_area() * left_n as f32 + right_area[split] * right_n as f32;
+            let cost = acc.half_area() * tests(left_n) + right_area[split] * tests(right_n);
             if best.is_none_or(|(c, _, _)| cost < c) {
                 best = Some((cost, axis, split));
             }
@@ -404,7 +436,7 @@ fn sah_split(range: &mut [u32], bounds: &[Aabb], centroids: &[Vec3A], cb: &Aabb,
     }
     let (cost, axis, split) = best?;
     let split_cost = TRAVERSAL_COST + cost / area.max(f32::MIN_POSITIVE);
-    if split_cost >= n as f32 && n <= MAX_LEAF {
+    if split_cost >= tests(n) && n <= MAX_LEAF {
         return None;
     }
     let mut mid = 0;
@@ -436,7 +468,7 @@ mod tests {
 
     #[test]
     fn the_wide_tree_holds_every_slot_once_under_its_binary_boxes() {
-        let bvh = Bvh::build(&boxes(500));
+        let bvh = Bvh::build(&boxes(500), 1);
         let mut seen = vec![0u32; 500];
         let mut stack = vec![0usize];
         while let Some(w) = stack.pop() {
@@ -471,7 +503,7 @@ mod tests {
     #[test]
     fn wide_traversal_offers_every_met_box_and_finds_the_nearest() {
         let input = boxes(500);
-        let bvh = Bvh::build(&input);
+        let bvh = Bvh::build(&input, 1);
         let mut rng = Rng::new(6);
         for _ in 0..200 {
             let o = Vec3A::new(rng.uniform(), rng.uniform(), rng.uniform()) * 1.4 - 0.2;

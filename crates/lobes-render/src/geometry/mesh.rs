@@ -8,7 +8,7 @@
 use super::aabb::Aabb;
 use super::bvh::Bvh;
 use super::error::GeometryError;
-use super::triangle::{self, ShearRay};
+use super::triangle::{self, ShearRay, Tri4};
 use super::{Candidate, LocalHit, REL_ERROR};
 use glam::{Vec2, Vec3, Vec3A, Vec4};
 use std::path::Path;
@@ -172,13 +172,18 @@ impl Mesh {
     }
 }
 
-/// A mesh ready for intersection: its triangles in BVH order and the BVH over them.
+/// Triangles a leaf test takes at once ([`Tri4`]).
+const TRI_LANES: usize = 4;
+
+/// A mesh ready for intersection: the BVH over its triangles and their positions in packets of
+/// four, each leaf's slots in packets of its own.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeshAccel {
     mesh: Mesh,
     bvh: Bvh,
-    /// Vertex positions of the triangle in each BVH slot.
-    tris: Vec<[Vec3A; 3]>,
+    packets: Vec<Tri4>,
+    /// The first packet of the leaf whose first slot is the index (other entries are unused).
+    leaf_packet: Vec<u32>,
 }
 
 impl MeshAccel {
@@ -195,9 +200,16 @@ impl MeshAccel {
                 b
             })
             .collect();
-        let bvh = Bvh::build(&bounds);
-        let tris = bvh.order.iter().map(|&i| corners(&mesh.indices[i as usize])).collect();
-        Ok(MeshAccel { mesh, bvh, tris })
+        let bvh = Bvh::build(&bounds, TRI_LANES);
+        let slots: Vec<[Vec3A; 3]> = bvh.order.iter().map(|&i| corners(&mesh.indices[i as usize])).collect();
+        let mut packets = Vec::new();
+        let mut leaf_packet = vec![0; slots.len()];
+        for leaf in bvh.nodes().iter().filter(|n| n.count > 0) {
+            leaf_packet[leaf.first as usize] = packets.len() as u32;
+            let tris = &slots[leaf.first as usize..(leaf.first + leaf.count) as usize];
+            packets.extend(tris.chunks(TRI_LANES).map(Tri4::new));
+        }
+        Ok(MeshAccel { mesh, bvh, packets, leaf_packet })
     }
 
     pub fn mesh(&self) -> &Mesh {
@@ -216,14 +228,31 @@ impl MeshAccel {
         self.bvh.bounds().unwrap_or(Aabb::EMPTY)
     }
 
+    /// The packets of the leaf of `count` triangles from slot `first`, each with the slot of its
+    /// first lane and how many lanes it uses.
+    #[inline(always)]
+    fn leaf(&self, first: u32, count: u32) -> impl Iterator<Item = (u32, &Tri4, usize)> {
+        let start = self.leaf_packet[first as usize] as usize;
+        let packets = &self.packets[start..start + (count as usize).div_ceil(TRI_LANES)];
+        packets.iter().enumerate().map(move |(j, p)| {
+            let done = (j * TRI_LANES) as u32;
+            (first + done, p, (count - done).min(TRI_LANES as u32) as usize)
+        })
+    }
+
     /// The nearest triangle hit in (0, `t_max`), by the object-space ray `o + t d`.
     pub(super) fn intersect(&self, o: Vec3A, d: Vec3A, t_max: f32) -> Option<Candidate> {
         let ray = ShearRay::new(o, d);
         let mut best: Option<(u32, f32, f32, f32)> = None;
-        self.bvh.traverse(o, d, t_max, |slot, limit| {
-            let (t, b1, b2) = ray.hit(&self.tris[slot as usize], limit)?;
-            best = Some((slot, t, b1, b2));
-            Some(t)
+        self.bvh.traverse_leaves(o, d, t_max, |first, count, mut limit| {
+            let mut nearest = None;
+            for (slot, packet, lanes) in self.leaf(first, count) {
+                if let Some((k, t, b1, b2)) = ray.hit4(packet, lanes, limit) {
+                    best = Some((slot + k as u32, t, b1, b2));
+                    (nearest, limit) = (Some(t), t);
+                }
+            }
+            nearest
         });
         best.map(|(slot, t, b1, b2)| Candidate { t, prim: self.bvh.order[slot as usize], bary: Vec2::new(b1, b2) })
     }
@@ -231,7 +260,9 @@ impl MeshAccel {
     /// Whether some triangle lies in (0, `t_max`) along `o + t d`.
     pub(super) fn occluded(&self, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
         let ray = ShearRay::new(o, d);
-        self.bvh.any(o, d, t_max, |slot| ray.hit(&self.tris[slot as usize], t_max).is_some())
+        self.bvh.any_leaf(o, d, t_max, |first, count| {
+            self.leaf(first, count).any(|(_, packet, lanes)| ray.hit4(packet, lanes, t_max).is_some())
+        })
     }
 
     /// The surface data at barycentric weights `bary` (of vertices 1 and 2) of triangle `prim`.

@@ -493,7 +493,7 @@ const BRUTE_FORCE_INSTANCES: usize = 8;
 impl Geometry {
     pub fn new(instances: Vec<Instance>) -> Geometry {
         let bounds: Vec<Aabb> = instances.iter().map(Instance::world_bounds).collect();
-        let top = bvh::Bvh::build(&bounds);
+        let top = bvh::Bvh::build(&bounds, 1);
         let brute_force = instances.len() <= BRUTE_FORCE_INSTANCES
             && instances
                 .iter()
