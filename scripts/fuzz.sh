@@ -26,10 +26,16 @@ corpus=target/fuzz-corpus
 rm -rf "$seeds"
 for t in $all; do mkdir -p "$seeds/$t" "$corpus/$t"; done
 
-# Seeds: what lobes ships and small files made with lobes itself.
-# The test profile's build (optimised; the one the test suite has already made).
-cargo build -q --profile test -p lobes-cli
-lobes=target/debug/lobes
+# Seeds: what lobes ships and small files made with lobes itself, by the CLI at LOBES_BIN (the
+# test suite passes the one its `cargo test` built), else by a build of the test profile. (A
+# `cargo build -p lobes-cli` after `cargo test --workspace` would not reuse that build: its
+# dependencies' features are unified over fewer packages, so most of the workspace and wgpu
+# would compile again.)
+lobes=${LOBES_BIN:-}
+if [ -z "$lobes" ]; then
+  cargo build -q --profile test -p lobes-cli
+  lobes=target/debug/lobes
+fi
 cat > "$seeds/tiny.toml" <<'TOML'
 [film]
 width = 4
