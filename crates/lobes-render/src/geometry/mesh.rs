@@ -201,13 +201,16 @@ impl MeshAccel {
             })
             .collect();
         let bvh = Bvh::build(&bounds, TRI_LANES);
-        let slots: Vec<[Vec3A; 3]> = bvh.order.iter().map(|&i| corners(&mesh.indices[i as usize])).collect();
         let mut packets = Vec::new();
-        let mut leaf_packet = vec![0; slots.len()];
+        let mut leaf_packet = vec![0; bvh.order.len()];
         for leaf in bvh.nodes().iter().filter(|n| n.count > 0) {
             leaf_packet[leaf.first as usize] = packets.len() as u32;
-            let tris = &slots[leaf.first as usize..(leaf.first + leaf.count) as usize];
-            packets.extend(tris.chunks(TRI_LANES).map(Tri4::new));
+            let slots = &bvh.order[leaf.first as usize..(leaf.first + leaf.count) as usize];
+            for group in slots.chunks(TRI_LANES) {
+                let tris: [[Vec3A; 3]; TRI_LANES] =
+                    std::array::from_fn(|k| corners(&mesh.indices[group[k.min(group.len() - 1)] as usize]));
+                packets.push(Tri4::new(&tris[..group.len()]));
+            }
         }
         Ok(MeshAccel { mesh, bvh, packets, leaf_packet })
     }
