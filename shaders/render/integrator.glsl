@@ -1,6 +1,6 @@
 // lobes GPU renderer: path tracing with next-event estimation and MIS (direct lighting at
 // MAX_DEPTH 2), one invocation per pixel, `sample_count` samples each per dispatch, the mirror of
-// crates/lobes-render/src/integrator.rs and render.rs. crates/lobes-gpu/src/render.rs puts in front
+// crates/lobes-render/src/integrator.rs, packet.rs and render.rs. crates/lobes-gpu/src/render.rs puts in front
 // of this file: the model library, the scene's constants (sizes, offsets into `words`, camera,
 // film, seed; see there), `material_eval(id, coverage, wi, wo)`, `material_sample(id, coverage,
 // wo, u)` and `material_pdf(id, coverage, wo, wi)` (each model's <model>_eval, <model>_sample and
@@ -670,7 +670,7 @@ vec4 quad_emission(uint lb, vec3 d, float dist) {
 }
 
 // Light sampling at a shading point: every light once and the environment once, MIS against
-// the BSDF-side density for the quads and the environment (integrator.rs direct).
+// the BSDF-side density for the quads and the environment (packet.rs stages 3 to 5).
 vec3 direct(Hit h, LobesFrame fr, vec3 ng, uint material, float coverage, vec3 wo) {
     vec3 l = vec3(0.0);
     for (uint k = 0u; k < N_LIGHTS; ++k) {
@@ -744,7 +744,7 @@ vec3 direct(Hit h, LobesFrame fr, vec3 ng, uint material, float coverage, vec3 w
 
 // The radiance arriving along the camera ray: a path tracer with next-event estimation and MIS,
 // depth counted as Mitsuba does (MAX_DEPTH 2 is Integrator::Direct), Russian roulette from the
-// fourth vertex (integrator.rs radiance).
+// fourth vertex (packet.rs packet).
 vec3 radiance(vec3 ro, vec3 rd) {
     vec3 l = vec3(0.0);
     vec3 throughput = vec3(1.0);

@@ -4,16 +4,17 @@
 //! importance sampler), and the material is sampled once to continue the path; the BSDF sample
 //! that reaches an emitter (an area light or the environment) and the light sample toward it are
 //! weighted by Veach's power heuristic ([`lobes::lighting::power_heuristic`]). Point and
-//! directional lights are deltas, which only light sampling finds; they are not weighted.
-//! `Integrator::Direct` is this with a depth of 2, computed over packets of samples
-//! ([`crate::packet`]).
+//! directional lights are deltas, which only light sampling finds; they are not weighted. From
+//! the fourth vertex on, Russian roulette ends paths of low throughput. `Integrator::Direct` is
+//! this with a depth of 2. The estimator runs over packets of samples, stage by stage
+//! ([`crate::packet`]); this module holds what its stages share with their lane-by-lane forms.
 //!
 //! Surfaces are two-sided: the models only reflect, so a surface seen from behind (a quad's back,
 //! a mesh's inside) shades with its frame flipped to face the viewer. A direction must lie on the
 //! viewer's side of both the shading and the geometric normal to contribute, so that interpolated
 //! normals cannot leak light through a surface.
 
-use crate::geometry::{Hit, Ray, spawn};
+use crate::geometry::{Hit, spawn};
 use crate::light::Light;
 use crate::scene::{Scene, Shader};
 use crate::tangent::{SurfacePoint, TangentField};
@@ -44,84 +45,9 @@ impl Stats {
 /// surface (a quad) does not count as an occluder.
 pub(crate) const SHADOW_SHORTEN: f32 = 1.0 - 1e-4;
 
-/// Below this throughput (luminance) a path is continued by Russian roulette only, from the
-/// fourth vertex on; its survival probability is its throughput, capped at 0.95.
-const ROULETTE_DEPTH: u32 = 4;
-
-/// The radiance arriving at the camera along `ray`.
-pub fn radiance(scene: &Scene, mut ray: Ray, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
-    let max_depth = scene.integrator.max_depth();
-    let mut l = Vec3::ZERO;
-    let mut throughput = Vec3::ONE;
-    // Solid-angle density of the BSDF sample that produced `ray`; None for the camera ray, whose
-    // emitter hits are not weighted.
-    let mut bsdf_pdf: Option<f32> = None;
-    let mut depth = 1;
-    loop {
-        let Some(hit) = scene.geometry.intersect(&ray, f32::INFINITY) else {
-            if let Some(env) = &scene.environment {
-                let (le, env_pdf) = env.eval_pdf(ray.d);
-                let w = match bsdf_pdf {
-                    Some(p) => power_heuristic(p, env_pdf),
-                    None => 1.0,
-                };
-                l += throughput * le * w;
-            }
-            break;
-        };
-        let object = &scene.objects[hit.instance as usize];
-        if let Some(e) = object.emitter {
-            let light = &scene.lights[e as usize];
-            let (le, light_pdf) = light.quad_emission(ray.d, hit.t);
-            let w = match bsdf_pdf {
-                Some(p) => power_heuristic(p, light_pdf),
-                None => 1.0,
-            };
-            l += throughput * le * w;
-        }
-        if depth >= max_depth {
-            break;
-        }
-        let wo_world = -ray.d;
-        let inst = &scene.geometry.instances()[hit.instance as usize];
-        let Some(shading) = Shading::new(&hit, &object.tangent, &inst.to_world, wo_world, stats) else { break };
-        let material = object.shader(hit.uv);
-        let wo = shading.frame.to_local(wo_world);
-        if wo.z <= MIN_COS {
-            break;
-        }
-        let env_sample = sample_environment(scene, rng);
-        l += throughput * direct(scene, &hit, &shading, &material, wo, env_sample, rng);
-
-        let u = [rng.uniform(), rng.uniform(), rng.uniform()];
-        let Some(s) = material.sample(wo, u) else { break };
-        if s.weight == Vec3::ZERO {
-            break;
-        }
-        let wi_world = shading.frame.to_world(s.wi);
-        if wi_world.dot(shading.ng) <= 0.0 {
-            break;
-        }
-        throughput *= s.weight;
-        if depth >= ROULETTE_DEPTH {
-            let q = lobes::sampling::lum(throughput).min(0.95);
-            // A NaN throughput ends the path (its sample is then counted as bad).
-            if q.is_nan() || rng.uniform() >= q {
-                break;
-            }
-            throughput /= q;
-        }
-        bsdf_pdf = Some(s.pdf);
-        ray = hit.spawn(wi_world);
-        depth += 1;
-    }
-    if l.is_finite() {
-        l
-    } else {
-        stats.bad_samples += 1;
-        Vec3::ZERO
-    }
-}
+/// From this vertex on a path is continued by Russian roulette: its survival probability is its
+/// throughput's luminance, capped at 0.95.
+pub(crate) const ROULETTE_DEPTH: u32 = 4;
 
 /// The frame a hit is shaded in, turned to face the viewer.
 pub(crate) struct Shading {
@@ -160,31 +86,6 @@ impl Shading {
     }
 }
 
-/// Light sampling at a hit: every light once, and the environment once.
-#[inline]
-fn direct(
-    scene: &Scene,
-    hit: &Hit,
-    shading: &Shading,
-    material: &Shader,
-    wo: Vec3,
-    env_sample: Option<EnvSample>,
-    rng: &mut Rng,
-) -> Vec3 {
-    let mut l = light_sampling(scene, hit.p, hit.p_error, shading, material, wo, rng);
-    if let Some((wi_world, le, pdf)) = env_sample {
-        let wi = shading.frame.to_local(wi_world);
-        if wi.z > MIN_COS && wi_world.dot(shading.ng) > 0.0 {
-            let f = material.eval(wi, wo);
-            if f != Vec3::ZERO && !scene.geometry.occluded(&hit.spawn(wi_world), f32::INFINITY) {
-                let w = power_heuristic(pdf, material.pdf(wo, wi));
-                l += f * le * (wi.z * w / pdf);
-            }
-        }
-    }
-    l
-}
-
 /// Every light of the scene (not the environment) sampled once at a hit at `p`, whose rounding
 /// error is bounded by `p_error` ([`Hit::p_error`]).
 #[inline]
@@ -217,14 +118,4 @@ pub(crate) fn light_sampling(
         l += f * ls.li_over_pdf * (wi.z * w);
     }
     l
-}
-
-/// A direction drawn from the environment: world direction, radiance, solid-angle density.
-type EnvSample = (Vec3, Vec3, f32);
-
-/// One sample of the environment for a shading point (None without an environment).
-#[inline]
-fn sample_environment(scene: &Scene, rng: &mut Rng) -> Option<EnvSample> {
-    let env = scene.environment.as_ref()?;
-    env.sample([rng.uniform(), rng.uniform()])
 }

@@ -1,23 +1,28 @@
-//! Direct lighting (`Integrator::Direct`) over packets of samples.
+//! The path tracer ([`crate::integrator`]) over packets of samples.
 //!
-//! A packet is up to [`LANES`] samples of one pixel. The estimator is the path tracer's
-//! ([`crate::integrator::radiance`]) at depth 2: at the camera ray's hit, every light is sampled
-//! once, the environment once by its own importance sampler, and the material once; the
-//! environment sample and the material sample that escapes to the environment are weighted by the
-//! power heuristic. The work runs stage by stage over all lanes, each stage's data in
-//! structure-of-arrays form (one array per component, indexed by lane):
+//! A packet is up to [`LANES`] samples of one pixel, traced together vertex by vertex: at each
+//! vertex every light is sampled once, the environment once by its own importance sampler, and
+//! the material once to continue the path; the emitters that the material samples reach are
+//! weighted by the power heuristic against the emitters' own samplers. Direct lighting
+//! (`Integrator::Direct`) is the depth of 2. The work of a vertex runs stage by stage over all
+//! lanes, each stage's data in structure-of-arrays form (one array per component, indexed by
+//! lane), with a mask of the lanes whose paths go on:
 //!
 //! 1. uniform numbers (one generator per pixel, the packet's draws computed at once by jumping
-//!    ahead, [`Rng::uniform_lanes`]), camera rays;
-//! 2. hits and shading frames: in a scene of a few spheres, discs and quads whose objects need no
-//!    texture coordinates ([`Plan`]) lane by lane over arrays, one loop per object; elsewhere with
-//!    the scalar BVH and [`Shading::new`], one lane after another;
-//! 3. environment samples (skipped when no lane has a shading point);
+//!    ahead, [`Rng::uniform_lanes`]: the film's and the first vertex's at the start, each further
+//!    vertex's before it), camera rays;
+//! 2. hits and shading frames, and the emitters the rays reach: in a scene of a few spheres,
+//!    discs and quads whose objects need no texture coordinates ([`Plan`]) lane by lane over
+//!    arrays, one loop per object; elsewhere with the scalar BVH and [`Shading::new`], one lane
+//!    after another. At the last vertex only the hit's emission counts, found without surface
+//!    data;
+//! 3. environment samples;
 //! 4. the material, one loop per object over the lanes that hit it, monomorphised for its model
 //!    (a material with textured hair sizes goes lane by lane);
 //! 5. shadow rays, point, directional and area lights (one pass per light over the lanes), the
-//!    material samples' rays;
-//! 6. the environment's radiance and density for the rays that escaped.
+//!    throughputs and rays of the material samples, Russian roulette;
+//! 6. once the paths have ended, the environment's radiance and density for the rays that
+//!    escaped.
 //!
 //! The loops are straight-line code over independent lanes, so their table reads overlap instead
 //! of stalling one after another, and the compiler vectorises them; the whole packet is compiled
@@ -32,7 +37,7 @@
 
 use crate::film::Filter;
 use crate::geometry::{Columns, RayLanes, SurfaceLanes, spawn};
-use crate::integrator::{SHADOW_SHORTEN, Shading, Stats, light_sampling};
+use crate::integrator::{ROULETTE_DEPTH, SHADOW_SHORTEN, Shading, Stats, light_sampling};
 use crate::light::{Light, LightSample};
 use crate::scene::{Object, Scene};
 use crate::tangent::{Rotation, TangentSource, from_axis_lane, project_lane};
@@ -135,6 +140,15 @@ struct MaterialOut {
     pdf: [f32; LANES],
 }
 
+/// The state of a packet's paths at a vertex: which lanes still trace, each one's throughput, and
+/// the density of the material sample whose ray reached the vertex (-1 for camera rays, whose
+/// emitter hits are not weighted).
+struct Paths {
+    live: Mask,
+    throughput: L3,
+    pdf: [f32; LANES],
+}
+
 /// Where a packet's sample paths leave the scene: direction, throughput and the density of the
 /// material sample that left (-1 for camera rays, which are not weighted).
 struct Escapes {
@@ -143,8 +157,39 @@ struct Escapes {
     pdf: [f32; LANES],
 }
 
+impl Escapes {
+    /// Lane `k` of `paths` leaves the scene along `d`.
+    #[inline(always)]
+    fn leave(&mut self, k: usize, d: Vec3, paths: &Paths) {
+        self.d.set(k, d);
+        self.weight.set(k, paths.throughput.get(k));
+        self.pdf[k] = paths.pdf[k];
+    }
+}
+
+/// The radiance `le` of an emitter that a path of throughput `throughput` reached by a ray of
+/// density `pdf` ([`Paths::pdf`]), weighted against the emitter's own sampler (density
+/// `emitter_pdf`) by the power heuristic; camera rays are not weighted.
+#[inline(always)]
+fn emitted(throughput: Vec3, pdf: f32, le: Vec3, emitter_pdf: f32) -> Vec3 {
+    let w = if pdf < 0.0 { 1.0 } else { power_heuristic(pdf, emitter_pdf) };
+    throughput * le * w
+}
+
+/// Uniform numbers each vertex draws per lane: the environment sample 2, the material sample 3,
+/// Russian roulette 1.
+const VERTEX_DRAWS: usize = 6;
+
 /// The sum of the radiances of `n` (at most [`LANES`]) samples of pixel (`px`, `py`).
-pub fn direct_packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
+pub fn packet_radiance(
+    scene: &Scene,
+    plan: Plan,
+    px: u32,
+    py: u32,
+    n: usize,
+    rng: &mut Rng,
+    stats: &mut Stats,
+) -> Vec3 {
     #[cfg(target_arch = "x86_64")]
     match simd_level() {
         // SAFETY: the CPU supports the features these functions were compiled for (checked by
@@ -170,8 +215,11 @@ fn packet_avx2(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut 
 
 #[inline(always)]
 fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
+    const { assert!(ROULETTE_DEPTH > 1, "the first vertex draws no roulette number") };
     let n = n.min(LANES);
-    // Stage 1: seven uniform numbers per lane (film 2, environment 2, material 3), camera rays.
+    let max_depth = scene.integrator.max_depth();
+    // Stage 1: seven uniform numbers per lane (film 2, then the first vertex's environment 2 and
+    // material 3), camera rays.
     let u: [[f32; LANES]; 7] = rng.uniform_lanes(n);
     let (w, h) = (scene.film.width as f32, scene.film.height as f32);
     let (mut fx, mut fy) = ([0.0f32; LANES], [0.0f32; LANES]);
@@ -189,93 +237,127 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
             }
         }
     }
-    let rays = scene.camera.ray_lanes(&fx, &fy);
-
-    // Stage 2: shading points. Lanes whose camera ray escapes go straight to stage 6 with weight
-    // 1 and no MIS (escape density -1).
+    let mut rays = scene.camera.ray_lanes(&fx, &fy);
+    let mut paths =
+        Paths { live: std::array::from_fn(|k| k < n), throughput: L3::splat(Vec3::ONE), pdf: [-1.0; LANES] };
+    let mut vertex_u: [[f32; LANES]; VERTEX_DRAWS] = [u[2], u[3], u[4], u[5], u[6], [0.0; LANES]];
     let mut values = L3::ZERO;
     let mut escapes = Escapes { d: rays.d, weight: L3::ZERO, pdf: [0.0; LANES] };
-    let points = if plan.analytic {
-        analytic_points(scene, &rays, n, &mut values, &mut escapes, stats)
-    } else {
-        scalar_points(scene, &rays, n, &mut values, &mut escapes, stats)
-    };
-    let any_shaded = points.shaded.iter().any(|&s| s);
-
-    // Stage 3: environment samples, for a packet with a shading point (their numbers were drawn
-    // in stage 1 either way, so skipping them changes nothing else).
-    let env = match &scene.environment {
-        Some(env) if any_shaded => env.sample_lanes(&u[2], &u[3]),
-        _ => EnvLanes { d: L3::splat(Vec3::Y), radiance: L3::ZERO, pdf: [0.0; LANES] },
-    };
-
-    // Stage 4: the material, one pass per object over the lanes that hit it.
-    let mut out = MaterialOut { env: L3::ZERO, wi: L3::splat(Vec3::Z), weight: L3::ZERO, pdf: [0.0; LANES] };
-    let mut todo = points.shaded;
-    while let Some((id, active)) = next_object(&points, &mut todo) {
-        let object = &scene.objects[id as usize];
-        if plain(object) {
-            let u = [u[4], u[5], u[6]];
-            for_model(&object.material, SampleOp { active: &active, points: &points, u: &u, env: &env, out: &mut out });
-        } else {
-            for k in (0..LANES).filter(|&k| active[k]) {
-                let shader = object.shader(points.uv[k]);
-                material_lane(&shader, &points, k, [u[4][k], u[5][k], u[6][k]], &env, &mut out);
-            }
-        }
-    }
-
-    // Stage 5: shadow rays toward the environment samples, the other lights, the material
-    // samples' rays.
-    let mut want = [false; LANES];
-    for k in 0..LANES {
-        want[k] = points.shaded[k] && out.env.get(k) != Vec3::ZERO;
-    }
-    if want.iter().any(|&w| w) {
-        let blocked = scene.geometry.occluded_lanes(&spawn_lanes(&points, &env.d), &want, &[f32::INFINITY; LANES]);
-        for k in 0..LANES {
-            if want[k] && !blocked[k] {
-                values.set(k, values.get(k) + out.env.get(k));
-            }
-        }
-    }
-    if !scene.lights.is_empty() {
-        light_lanes(scene, plan, &points, n, rng, &mut values);
-    }
-    let mut go = [false; LANES];
-    for k in 0..LANES {
-        go[k] = points.shaded[k] && out.pdf[k] > 0.0;
-    }
-    let next = spawn_lanes(&points, &out.wi);
-    let (next_t, next_instance) = if go.iter().any(|&g| g) {
-        scene.geometry.first_hit_lanes(&next, &go)
-    } else {
-        ([f32::INFINITY; LANES], [u32::MAX; LANES])
-    };
-    for k in (0..LANES).filter(|&k| go[k]) {
-        let (wi, weight, pdf) = (out.wi.get(k), out.weight.get(k), out.pdf[k]);
-        match scene.objects.get(next_instance[k] as usize) {
-            Some(object) => {
-                if let Some(e) = object.emitter {
-                    let (le, light_pdf) = scene.lights[e as usize].quad_emission(wi, next_t[k]);
-                    values.set(k, values.get(k) + weight * le * power_heuristic(pdf, light_pdf));
+    let mut depth = 1;
+    loop {
+        if depth >= max_depth {
+            // The last vertex: only its emission counts, which needs no surface data.
+            let (t, instance) = scene.geometry.first_hit_lanes(&rays, &paths.live);
+            for k in (0..LANES).filter(|&k| paths.live[k]) {
+                let d = rays.d.get(k);
+                match scene.objects.get(instance[k] as usize) {
+                    Some(object) => {
+                        if let Some(e) = object.emitter {
+                            let (le, light_pdf) = scene.lights[e as usize].quad_emission(d, t[k]);
+                            let l = emitted(paths.throughput.get(k), paths.pdf[k], le, light_pdf);
+                            values.set(k, values.get(k) + l);
+                        }
+                    }
+                    None => escapes.leave(k, d, &paths),
                 }
             }
-            None => {
-                escapes.d.set(k, wi);
-                escapes.weight.set(k, weight);
-                escapes.pdf[k] = pdf;
+            break;
+        }
+
+        // Stage 2: shading points, and the emitters the rays reached. Lanes whose ray escapes
+        // go to stage 6.
+        let points = if plan.analytic {
+            analytic_points(scene, &rays, &paths, &mut values, &mut escapes, stats)
+        } else {
+            scalar_points(scene, &rays, &paths, &mut values, &mut escapes, stats)
+        };
+        if !points.shaded.iter().any(|&s| s) {
+            break;
+        }
+
+        // Stage 3: environment samples.
+        let env = match &scene.environment {
+            Some(env) => env.sample_lanes(&vertex_u[0], &vertex_u[1]),
+            None => EnvLanes { d: L3::splat(Vec3::Y), radiance: L3::ZERO, pdf: [0.0; LANES] },
+        };
+
+        // Stage 4: the material, one pass per object over the lanes that hit it.
+        let mut out = MaterialOut { env: L3::ZERO, wi: L3::splat(Vec3::Z), weight: L3::ZERO, pdf: [0.0; LANES] };
+        let mut todo = points.shaded;
+        while let Some((id, active)) = next_object(&points, &mut todo) {
+            let object = &scene.objects[id as usize];
+            let u = [vertex_u[2], vertex_u[3], vertex_u[4]];
+            if plain(object) {
+                for_model(
+                    &object.material,
+                    SampleOp { active: &active, points: &points, u: &u, env: &env, out: &mut out },
+                );
+            } else {
+                for k in (0..LANES).filter(|&k| active[k]) {
+                    let shader = object.shader(points.uv[k]);
+                    material_lane(&shader, &points, k, [u[0][k], u[1][k], u[2][k]], &env, &mut out);
+                }
             }
         }
+
+        // Stage 5: shadow rays toward the environment samples and the other lights.
+        let mut want = [false; LANES];
+        for k in 0..LANES {
+            want[k] = points.shaded[k] && out.env.get(k) != Vec3::ZERO;
+        }
+        if want.iter().any(|&w| w) {
+            let blocked = scene.geometry.occluded_lanes(&spawn_lanes(&points, &env.d), &want, &[f32::INFINITY; LANES]);
+            for k in 0..LANES {
+                if want[k] && !blocked[k] {
+                    values.set(k, values.get(k) + paths.throughput.get(k) * out.env.get(k));
+                }
+            }
+        }
+        if !scene.lights.is_empty() {
+            let lit = light_lanes(scene, plan, &points, n, rng);
+            for k in 0..LANES {
+                if points.shaded[k] {
+                    values.set(k, values.get(k) + paths.throughput.get(k) * lit.get(k));
+                }
+            }
+        }
+
+        // The material samples continue the paths; from the fourth vertex on, Russian roulette
+        // ends a path with probability 1 - its throughput's luminance (at least 0.05).
+        let mut next = Paths { live: [false; LANES], throughput: L3::ZERO, pdf: out.pdf };
+        for k in 0..LANES {
+            let throughput = paths.throughput.get(k) * out.weight.get(k);
+            next.throughput.set(k, throughput);
+            next.live[k] = points.shaded[k] && out.pdf[k] > 0.0;
+            if next.live[k] && !throughput.is_finite() {
+                // A model's sample gave a NaN or infinite weight: the sample is dropped and
+                // counted as bad.
+                next.live[k] = false;
+                values.set(k, Vec3::NAN);
+            }
+        }
+        if depth >= ROULETTE_DEPTH {
+            for k in 0..LANES {
+                let q = lobes::sampling::lum(next.throughput.get(k)).min(0.95);
+                next.live[k] &= vertex_u[5][k] < q;
+                next.throughput.set(k, next.throughput.get(k) / q);
+            }
+        }
+        if !next.live.iter().any(|&l| l) {
+            break;
+        }
+        rays = spawn_lanes(&points, &out.wi);
+        paths = next;
+        depth += 1;
+        vertex_u = rng.uniform_lanes(n);
     }
 
     // Stage 6: the environment seen by the escaped rays.
     if let Some(env) = &scene.environment {
         let (le, env_pdf) = env.eval_pdf_lanes(&escapes.d);
         for k in 0..LANES {
-            let p = escapes.pdf[k];
-            let w = if p < 0.0 { 1.0 } else { power_heuristic(p, env_pdf[k]) };
-            values.set(k, values.get(k) + escapes.weight.get(k) * le.get(k) * w);
+            let l = emitted(escapes.weight.get(k), escapes.pdf[k], le.get(k), env_pdf[k]);
+            values.set(k, values.get(k) + l);
         }
     }
 
@@ -291,22 +373,25 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
     sum
 }
 
-/// Every light sampled once at each shaded lane, added to `values`: what
+/// Every light sampled once at each shaded lane: the sum over the lights of what
 /// [`light_sampling`] computes, the same numbers in the same order, over arrays (one loop per
 /// light and step; the material per object, monomorphised). With more lights than one packet's
 /// draws allow ([`MAX_LANE_DRAWS`]), or when the plan says so, lane by lane with
-/// `light_sampling`.
+/// `light_sampling`. Zero in lanes without a shading point.
 #[inline(always)]
-fn light_lanes(scene: &Scene, plan: Plan, points: &Points, n: usize, rng: &mut Rng, values: &mut L3) {
+fn light_lanes(scene: &Scene, plan: Plan, points: &Points, n: usize, rng: &mut Rng) -> L3 {
     let per_lane = 2 * scene.lights.len();
+    let mut sum = L3::ZERO;
     if !plan.light_arrays || per_lane * LANES > MAX_LANE_DRAWS {
         for k in (0..n).filter(|&k| points.shaded[k]) {
             let shading = Shading { frame: points.frame(k), ng: points.ng.get(k) };
             let shader = scene.objects[points.object[k] as usize].shader(points.uv[k]);
-            let l = light_sampling(scene, points.p.get(k), points.p_error[k], &shading, &shader, points.wo.get(k), rng);
-            values.set(k, values.get(k) + l);
+            sum.set(
+                k,
+                light_sampling(scene, points.p.get(k), points.p_error[k], &shading, &shader, points.wo.get(k), rng),
+            );
         }
-        return;
+        return sum;
     }
     // The shaded lanes draw their two numbers per light in lane order, as `light_sampling` does
     // lane after lane: lane k's come after those of the shaded lanes before it.
@@ -317,7 +402,6 @@ fn light_lanes(scene: &Scene, plan: Plan, points: &Points, n: usize, rng: &mut R
         shaded += points.shaded[k] as usize;
     }
     let draws = rng.uniform_run(shaded * per_lane);
-    let mut sum = L3::ZERO;
     for (l, light) in scene.lights.iter().enumerate() {
         let (mut wi, mut li_over_pdf, mut light_pdf, mut distance) = (L3::ZERO, L3::ZERO, [0.0; LANES], [0.0; LANES]);
         let mut ok = points.shaded;
@@ -391,11 +475,7 @@ fn light_lanes(scene: &Scene, plan: Plan, points: &Points, n: usize, rng: &mut R
             }
         }
     }
-    for k in 0..n {
-        if points.shaded[k] {
-            values.set(k, values.get(k) + sum.get(k));
-        }
-    }
+    sum
 }
 
 /// The next object that lanes of `todo` hit, with the mask of those lanes, which are taken out of
@@ -440,26 +520,28 @@ fn no_points() -> Points {
     }
 }
 
-/// Stage 2 with the scalar BVH and [`Shading::new`], lane after lane.
+/// Stage 2 with the scalar BVH and [`Shading::new`], lane after lane: the live lanes' shading
+/// points, with what the emitters they reach give added to `values`; lanes that hit nothing
+/// leave the scene into `escapes`.
 fn scalar_points(
     scene: &Scene,
     rays: &RayLanes<LANES>,
-    n: usize,
+    paths: &Paths,
     values: &mut L3,
     escapes: &mut Escapes,
     stats: &mut Stats,
 ) -> Points {
     let mut points = no_points();
-    for k in 0..n {
+    for k in (0..LANES).filter(|&k| paths.live[k]) {
         let ray = rays.get(k);
         let Some(hit) = scene.geometry.intersect(&ray, f32::INFINITY) else {
-            escapes.weight.set(k, Vec3::ONE);
-            escapes.pdf[k] = -1.0;
+            escapes.leave(k, ray.d, paths);
             continue;
         };
         let object = &scene.objects[hit.instance as usize];
         if let Some(e) = object.emitter {
-            values.set(k, values.get(k) + scene.lights[e as usize].quad_emission(ray.d, hit.t).0);
+            let (le, light_pdf) = scene.lights[e as usize].quad_emission(ray.d, hit.t);
+            values.set(k, values.get(k) + emitted(paths.throughput.get(k), paths.pdf[k], le, light_pdf));
         }
         let wo_world = -ray.d;
         let inst = &scene.geometry.instances()[hit.instance as usize];
@@ -489,25 +571,21 @@ fn scalar_points(
 fn analytic_points(
     scene: &Scene,
     rays: &RayLanes<LANES>,
-    n: usize,
+    paths: &Paths,
     values: &mut L3,
     escapes: &mut Escapes,
     stats: &mut Stats,
 ) -> Points {
-    let mut live = [false; LANES];
-    live[..n].fill(true);
-    let hits = scene.geometry.surface_lanes(rays, &live);
+    let hits = scene.geometry.surface_lanes(rays, &paths.live);
     let mut points = no_points();
-    for k in 0..n {
+    for k in (0..LANES).filter(|&k| paths.live[k]) {
+        let d = rays.d.get(k);
         match scene.objects.get(hits.instance[k] as usize) {
-            None => {
-                escapes.weight.set(k, Vec3::ONE);
-                escapes.pdf[k] = -1.0;
-            }
+            None => escapes.leave(k, d, paths),
             Some(object) => {
                 if let Some(e) = object.emitter {
-                    let le = scene.lights[e as usize].quad_emission(rays.d.get(k), hits.t[k]).0;
-                    values.set(k, values.get(k) + le);
+                    let (le, light_pdf) = scene.lights[e as usize].quad_emission(d, hits.t[k]);
+                    values.set(k, values.get(k) + emitted(paths.throughput.get(k), paths.pdf[k], le, light_pdf));
                 }
             }
         }
@@ -549,7 +627,7 @@ fn analytic_points(
         }
     }
     // Lanes whose field is undefined fall back to a frame from the normal, as `Shading::new` does.
-    for k in 0..n {
+    for k in 0..LANES {
         if fallback[k] {
             stats.tangent_fallbacks += 1;
             if let Ok(frame) = Frame::from_normal(points.n.get(k)) {

@@ -5,9 +5,9 @@
 //! take rows.
 
 use crate::film::Image;
-use crate::integrator::{Stats, radiance};
-use crate::packet::{LANES, Plan, direct_packet};
-use crate::scene::{Integrator, Scene};
+use crate::integrator::Stats;
+use crate::packet::{LANES, Plan, packet_radiance};
+use crate::scene::Scene;
 use glam::Vec3;
 use lobes::rng::Rng;
 use rayon::prelude::*;
@@ -59,23 +59,11 @@ pub fn render_with(scene: &Scene, plan: Plan, progress: &(dyn Fn(u64, u64) + Syn
                 let mut rng = Rng::new(pixel_seed(scene.seed, index));
                 let mut sum = Vec3::ZERO;
                 let bad_before = stats.bad_samples;
-                match scene.integrator {
-                    Integrator::Direct => {
-                        let mut done = 0;
-                        while done < spp {
-                            let n = (spp - done).min(LANES as u32) as usize;
-                            sum += direct_packet(scene, plan, x as u32, y as u32, n, &mut rng, &mut stats);
-                            done += n as u32;
-                        }
-                    }
-                    Integrator::Path { .. } => {
-                        for _ in 0..spp {
-                            let [dx, dy] = scene.film.filter.offset([rng.uniform(), rng.uniform()]);
-                            let fx = (x as f32 + 0.5 + dx) / w as f32;
-                            let fy = (y as f32 + 0.5 + dy) / h as f32;
-                            sum += radiance(scene, scene.camera.ray(fx, fy), &mut rng, &mut stats);
-                        }
-                    }
+                let mut done = 0;
+                while done < spp {
+                    let n = (spp - done).min(LANES as u32) as usize;
+                    sum += packet_radiance(scene, plan, x as u32, y as u32, n, &mut rng, &mut stats);
+                    done += n as u32;
                 }
                 // A dropped (NaN or infinite) sample does not count: the pixel is the mean of the
                 // good ones, and black only if none was good.

@@ -50,10 +50,7 @@ fn assert_same_as_scalar(text: &str) -> Rendered {
 /// Every analytic shape, every tangent source the array form takes (uv, radial, concentric,
 /// axis, each with and without a turn), several models, all three kinds of light plus the
 /// environment, a Gaussian filter, and 24 spp (a full packet and a partial one).
-#[test]
-fn shapes_tangent_sources_lights_and_materials_agree_bit_for_bit() {
-    let r = assert_same_both_ways(
-        r#"
+const SHAPES: &str = r#"
 [film]
 width = 40
 height = 30
@@ -126,9 +123,26 @@ translate = [-0.4, 1.6, -1.0]
 material = "banks_brushed"
 tangent = { type = "concentric", axis = [0.3, 0, 1], centre = [0.1, 0, 0] }
 tangent_rotation = 90
-"#,
-    );
+"#;
+
+#[test]
+fn shapes_tangent_sources_lights_and_materials_agree_bit_for_bit() {
+    let r = assert_same_both_ways(SHAPES);
     assert_eq!(r.stats.bad_samples, 0);
+}
+
+/// The path tracer at a depth where Russian roulette plays, in the scene above and in the path
+/// race's (a mesh: the lights over arrays against lane by lane).
+#[test]
+fn path_tracing_agrees_bit_for_bit() {
+    let deep = SHAPES.replace("integrator = \"direct\"", "integrator = \"path\"\nmax_depth = 6");
+    let r = assert_same_both_ways(&deep.replace("spp = 24", "spp = 18"));
+    assert_eq!(r.stats.bad_samples, 0);
+    let race = shipped_scene("bench-path.toml", 20);
+    assert!(race.contains("spp = 64"));
+    let r = assert_same_as_scalar(&race.replace("spp = 64", "spp = 4"));
+    assert_eq!(r.stats.bad_samples, 0);
+    assert!(r.image.pixels.iter().all(|p| p.is_finite()) && r.image.pixels.iter().any(|p| p.x > 0.0));
 }
 
 /// The race scene (box filter, environment only), small.
