@@ -10,7 +10,7 @@
 //!
 //! 1. uniform numbers (one generator per pixel, the packet's draws computed at once by jumping
 //!    ahead, [`Rng::uniform_lanes`]: the film's and the first vertex's at the start, each further
-//!    vertex's before it), camera rays;
+//!    shaded vertex's before it), camera rays;
 //! 2. hits and shading frames, and the emitters the rays reach: in a scene of a few spheres,
 //!    discs and quads whose objects need no texture coordinates ([`Plan`]) lane by lane over
 //!    arrays, one loop per object; elsewhere with the scalar BVH and [`Shading::new`], one lane
@@ -263,6 +263,9 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
             }
             break;
         }
+        if depth > 1 {
+            vertex_u = rng.uniform_lanes(n);
+        }
 
         // Stage 2: shading points, and the emitters the rays reached. Lanes whose ray escapes
         // go to stage 6.
@@ -349,7 +352,6 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
         rays = spawn_lanes(&points, &out.wi);
         paths = next;
         depth += 1;
-        vertex_u = rng.uniform_lanes(n);
     }
 
     // Stage 6: the environment seen by the escaped rays.
@@ -523,6 +525,7 @@ fn no_points() -> Points {
 /// Stage 2 with the scalar BVH and [`Shading::new`], lane after lane: the live lanes' shading
 /// points, with what the emitters they reach give added to `values`; lanes that hit nothing
 /// leave the scene into `escapes`.
+#[inline(always)]
 fn scalar_points(
     scene: &Scene,
     rays: &RayLanes<LANES>,

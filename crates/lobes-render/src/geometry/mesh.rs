@@ -244,6 +244,7 @@ impl MeshAccel {
     }
 
     /// The nearest triangle hit in (0, `t_max`), by the object-space ray `o + t d`.
+    #[inline(always)]
     pub(super) fn intersect(&self, o: Vec3A, d: Vec3A, t_max: f32) -> Option<Candidate> {
         let ray = ShearRay::new(o, d);
         let mut best: Option<(u32, f32, f32, f32)> = None;
@@ -261,6 +262,7 @@ impl MeshAccel {
     }
 
     /// Whether some triangle lies in (0, `t_max`) along `o + t d`.
+    #[inline(always)]
     pub(super) fn occluded(&self, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
         let ray = ShearRay::new(o, d);
         self.bvh.any_leaf(o, d, t_max, |first, count| {
@@ -269,6 +271,7 @@ impl MeshAccel {
     }
 
     /// The surface data at barycentric weights `bary` (of vertices 1 and 2) of triangle `prim`.
+    #[inline(always)]
     pub(super) fn local_hit(&self, prim: u32, bary: Vec2) -> LocalHit {
         let m = &self.mesh;
         let tri = m.indices[prim as usize].map(|i| i as usize);

@@ -318,11 +318,13 @@ impl Instance {
         self.shape.bounds().transformed(&self.to_world)
     }
 
+    #[inline(always)]
     fn object_ray(&self, ray: &Ray) -> (Vec3A, Vec3A) {
         (self.to_object.transform_point3a(Vec3A::from(ray.o)), self.to_object.transform_vector3a(Vec3A::from(ray.d)))
     }
 
     /// The nearest hit in (0, `t_max`), without its surface data.
+    #[inline(always)]
     fn candidate(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
         let (o, d) = self.object_ray(ray);
         let analytic = |t: Option<f32>| t.map(|t| Candidate { t, prim: 0, bary: Vec2::ZERO });
@@ -415,6 +417,7 @@ impl Instance {
     }
 
     /// Whether anything of this instance lies in (0, `t_max`).
+    #[inline(always)]
     fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
         match &self.shape {
             Shape::Mesh(accel) => {
@@ -426,6 +429,7 @@ impl Instance {
     }
 
     /// The hit's surface data, in world space.
+    #[inline(always)]
     fn finish(&self, ray: &Ray, c: Candidate, instance: u32) -> Hit {
         let (o, d) = self.object_ray(ray);
         let (o, d) = (Vec3::from(o), Vec3::from(d));
@@ -646,6 +650,13 @@ impl Geometry {
 
     /// The nearest hit along `ray` closer than `t_max` (and farther than 0). A ray with a
     /// non-finite origin or direction hits nothing.
+    ///
+    /// Inlined, with the instance and mesh queries below it, into its callers, so that the
+    /// packet integrator's copies for AVX-512 and AVX2 ([`crate::packet`]) compile the traversal
+    /// with those features (VEX encoding, 32 vector registers): 1.12x as fast on the path race
+    /// scene as one baseline copy called from them (median of 6 alternating single-threaded
+    /// runs).
+    #[inline(always)]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
         if !(ray.o.is_finite() && ray.d.is_finite()) {
             return None;
@@ -662,6 +673,7 @@ impl Geometry {
     }
 
     /// Whether anything lies along `ray` closer than `t_max` (and farther than 0).
+    #[inline(always)]
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
         if !(ray.o.is_finite() && ray.d.is_finite()) {
             return false;
