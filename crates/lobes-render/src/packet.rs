@@ -176,6 +176,16 @@ fn emitted(throughput: Vec3, pdf: f32, le: Vec3, emitter_pdf: f32) -> Vec3 {
     throughput * le * w
 }
 
+/// Lane `k` of `paths` reaches `object` along `d` at distance `t`: if the object is an area
+/// light, what it emits toward the path ([`emitted`]) is added to `values`.
+#[inline(always)]
+fn add_emission(scene: &Scene, object: &Object, d: Vec3, t: f32, paths: &Paths, k: usize, values: &mut L3) {
+    if let Some(e) = object.emitter {
+        let (le, light_pdf) = scene.lights[e as usize].quad_emission(d, t);
+        values.set(k, values.get(k) + emitted(paths.throughput.get(k), paths.pdf[k], le, light_pdf));
+    }
+}
+
 /// Uniform numbers each vertex draws per lane: the environment sample 2, the material sample 3,
 /// Russian roulette 1.
 const VERTEX_DRAWS: usize = 6;
@@ -251,13 +261,7 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
             for k in (0..LANES).filter(|&k| paths.live[k]) {
                 let d = rays.d.get(k);
                 match scene.objects.get(instance[k] as usize) {
-                    Some(object) => {
-                        if let Some(e) = object.emitter {
-                            let (le, light_pdf) = scene.lights[e as usize].quad_emission(d, t[k]);
-                            let l = emitted(paths.throughput.get(k), paths.pdf[k], le, light_pdf);
-                            values.set(k, values.get(k) + l);
-                        }
-                    }
+                    Some(object) => add_emission(scene, object, d, t[k], &paths, k, &mut values),
                     None => escapes.leave(k, d, &paths),
                 }
             }
@@ -542,10 +546,7 @@ fn scalar_points(
             continue;
         };
         let object = &scene.objects[hit.instance as usize];
-        if let Some(e) = object.emitter {
-            let (le, light_pdf) = scene.lights[e as usize].quad_emission(ray.d, hit.t);
-            values.set(k, values.get(k) + emitted(paths.throughput.get(k), paths.pdf[k], le, light_pdf));
-        }
+        add_emission(scene, object, ray.d, hit.t, paths, k, values);
         let wo_world = -ray.d;
         let inst = &scene.geometry.instances()[hit.instance as usize];
         let Some(shading) = Shading::new(&hit, &object.tangent, &inst.to_world, wo_world, stats) else { continue };
@@ -585,12 +586,7 @@ fn analytic_points(
         let d = rays.d.get(k);
         match scene.objects.get(hits.instance[k] as usize) {
             None => escapes.leave(k, d, paths),
-            Some(object) => {
-                if let Some(e) = object.emitter {
-                    let (le, light_pdf) = scene.lights[e as usize].quad_emission(d, hits.t[k]);
-                    values.set(k, values.get(k) + emitted(paths.throughput.get(k), paths.pdf[k], le, light_pdf));
-                }
-            }
+            Some(object) => add_emission(scene, object, d, hits.t[k], paths, k, values),
         }
     }
     let instances = scene.geometry.instances();
