@@ -77,17 +77,15 @@ impl Node4 {
     }
 
     /// Each lane's entry distance where the ray meets its box in [0, `t_max`) (+inf in the
-    /// others): [`Aabb::hit`] on four boxes. Each axis takes its entry and exit planes by the
-    /// sign of the ray's direction ([`SlabRay4::near`]) instead of the min and max of both
-    /// distances: the same numbers, since a product with a positive (negative) factor keeps
-    /// (reverses) the order of the box's two planes under rounding, and no product is NaN (the
-    /// reciprocal is finite and non-zero, see [`SlabRay::new`]; [`Node4::NONE`]'s planes give
-    /// infinities of one sign).
+    /// others): [`Aabb::hit`] on four boxes, the same operations lane by lane.
     #[inline(always)]
     fn hit(&self, ray: &SlabRay4, t_max: f32) -> Vec4 {
-        let t = |a: usize, plane: usize| (self.bounds[plane] - ray.o[a]) * ray.inv_d[a];
-        let near = t(0, ray.near[0]).max(t(1, ray.near[1])).max(t(2, ray.near[2])).max(Vec4::ZERO);
-        let far = t(0, ray.far[0]).min(t(1, ray.far[1])).min(t(2, ray.far[2])) * EXIT_WIDEN;
+        let [lx, ly, lz, hx, hy, hz] = self.bounds;
+        let (x0, x1) = ((lx - ray.o[0]) * ray.inv_d[0], (hx - ray.o[0]) * ray.inv_d[0]);
+        let (y0, y1) = ((ly - ray.o[1]) * ray.inv_d[1], (hy - ray.o[1]) * ray.inv_d[1]);
+        let (z0, z1) = ((lz - ray.o[2]) * ray.inv_d[2], (hz - ray.o[2]) * ray.inv_d[2]);
+        let near = x0.min(x1).max(y0.min(y1)).max(z0.min(z1)).max(Vec4::ZERO);
+        let far = x0.max(x1).min(y0.max(y1)).min(z0.max(z1)) * EXIT_WIDEN;
         let met = near.cmple(far) & near.cmplt(Vec4::splat(t_max));
         Vec4::select(met, near, Vec4::INFINITY)
     }
@@ -97,21 +95,11 @@ impl Node4 {
 struct SlabRay4 {
     o: [Vec4; 3],
     inv_d: [Vec4; 3],
-    /// Per axis, the index in [`Node4::bounds`] of the plane the ray enters a box's slab by
-    /// (the min for a positive direction), and of the one it leaves by.
-    near: [usize; 3],
-    far: [usize; 3],
 }
 
 impl SlabRay4 {
     fn new(r: &SlabRay) -> SlabRay4 {
-        let backward = |a: usize| r.inv_d[a] < 0.0;
-        SlabRay4 {
-            o: [0, 1, 2].map(|a| Vec4::splat(r.o[a])),
-            inv_d: [0, 1, 2].map(|a| Vec4::splat(r.inv_d[a])),
-            near: [0, 1, 2].map(|a| if backward(a) { a + 3 } else { a }),
-            far: [0, 1, 2].map(|a| if backward(a) { a } else { a + 3 }),
-        }
+        SlabRay4 { o: [0, 1, 2].map(|a| Vec4::splat(r.o[a])), inv_d: [0, 1, 2].map(|a| Vec4::splat(r.inv_d[a])) }
     }
 }
 
@@ -260,47 +248,41 @@ impl Bvh {
         let Some(t_root) = root.aabb().hit(&ray, t_best) else { return };
         let ray = SlabRay4::new(&ray);
         let mut stack = [const { MaybeUninit::<Entry>::uninit() }; STACK4];
-        let mut sp = 0;
         // The root: a leaf when the binary root is one, else wide node 0.
-        let mut current = Entry { first: if root.count > 0 { root.first } else { 0 }, count: root.count, t: t_root };
-        loop {
-            if current.count > 0 {
-                if let Some(t) = leaf(current.first, current.count, t_best) {
+        stack[0].write(Entry { first: if root.count > 0 { root.first } else { 0 }, count: root.count, t: t_root });
+        let mut sp = 1;
+        while sp > 0 {
+            sp -= 1;
+            // SAFETY: entries below `sp` have been written (each push writes before it counts).
+            let e = unsafe { stack[sp].assume_init() };
+            if e.t >= t_best {
+                continue;
+            }
+            if e.count > 0 {
+                if let Some(t) = leaf(e.first, e.count, t_best) {
                     t_best = t;
                 }
-            } else {
-                let node = &self.wide[current.first as usize];
-                let near = node.hit(&ray, t_best);
-                let n = near.cmplt(Vec4::INFINITY).bitmask().count_ones() as usize;
-                if n > 0 {
-                    // The met children in the order they are visited: nearest first, and of
-                    // equal distances the higher lane first. The nearest is visited next, the
-                    // others wait on the stack, the farthest at the bottom.
-                    let order = visit_order(near);
-                    let entry = |key: u64| {
-                        let k = 3 - (key & 3) as usize;
-                        Entry { first: node.first[k], count: node.count[k], t: f32::from_bits((key >> 32) as u32) }
-                    };
-                    for &key in order[1..n].iter().rev() {
-                        stack[sp].write(entry(key));
-                        sp += 1;
+                continue;
+            }
+            let node = &self.wide[e.first as usize];
+            let near = node.hit(&ray, t_best).to_array();
+            // The met children, farthest first, so that the nearest is popped next.
+            let mut met = [(0usize, 0f32); 4];
+            let mut n = 0;
+            for (k, &t) in near.iter().enumerate() {
+                if t < f32::INFINITY {
+                    let mut j = n;
+                    while j > 0 && met[j - 1].1 < t {
+                        met[j] = met[j - 1];
+                        j -= 1;
                     }
-                    current = entry(order[0]);
-                    continue;
+                    met[j] = (k, t);
+                    n += 1;
                 }
             }
-            // The next waiting entry that is still nearer than the nearest hit.
-            loop {
-                if sp == 0 {
-                    return;
-                }
-                sp -= 1;
-                // SAFETY: entries below `sp` have been written (each push writes before it counts).
-                let e = unsafe { stack[sp].assume_init() };
-                if e.t < t_best {
-                    current = e;
-                    break;
-                }
+            for &(k, t) in &met[..n] {
+                stack[sp].write(Entry { first: node.first[k], count: node.count[k], t });
+                sp += 1;
             }
         }
     }
@@ -332,40 +314,22 @@ impl Bvh {
             sp -= 1;
             // SAFETY: entries below `sp` have been written (each push writes before it counts).
             let node = &self.wide[unsafe { stack[sp].assume_init() } as usize];
-            let mut met = node.hit(&ray, t_max).cmplt(Vec4::INFINITY).bitmask();
-            while met != 0 {
-                let k = met.trailing_zeros() as usize;
-                met &= met - 1;
-                if node.count[k] > 0 {
-                    if leaf(node.first[k], node.count[k]) {
-                        return true;
+            let near = node.hit(&ray, t_max).to_array();
+            for k in 0..4 {
+                if near[k] < f32::INFINITY {
+                    if node.count[k] > 0 {
+                        if leaf(node.first[k], node.count[k]) {
+                            return true;
+                        }
+                    } else {
+                        stack[sp].write(node.first[k]);
+                        sp += 1;
                     }
-                } else {
-                    stack[sp].write(node.first[k]);
-                    sp += 1;
                 }
             }
         }
         false
     }
-}
-
-/// The lanes of `near` (entry distances, +inf for a missed box) sorted by distance, of equal
-/// distances the higher lane first, as keys: the distance's bits above, 3 - lane below. Missed
-/// lanes come last. Branch-free (a sorting network on integers): which children a ray meets, and
-/// in what order, is too irregular for branches to predict.
-#[inline(always)]
-fn visit_order(near: Vec4) -> [u64; 4] {
-    // Entry distances are >= 0 or +inf, so their bits (the sign cleared: the clamp to 0 can
-    // leave -0) order as the numbers do.
-    let near = near.to_array();
-    let mut key: [u64; 4] =
-        std::array::from_fn(|k| (u64::from(near[k].to_bits() & 0x7fff_ffff) << 32) | (3 - k as u64));
-    for (i, j) in [(0, 1), (2, 3), (0, 2), (1, 3), (1, 2)] {
-        let (a, b) = (key[i], key[j]);
-        (key[i], key[j]) = (a.min(b), a.max(b));
-    }
-    key
 }
 
 /// The binary tree `nodes` as a 4-wide tree, root first (empty when the binary root is a leaf,
