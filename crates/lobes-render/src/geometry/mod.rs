@@ -651,11 +651,11 @@ impl Geometry {
     /// The nearest hit along `ray` closer than `t_max` (and farther than 0). A ray with a
     /// non-finite origin or direction hits nothing.
     ///
-    /// Inlined, with the instance and mesh queries below it, into its callers, so that the
-    /// packet integrator's copies for AVX-512 and AVX2 ([`crate::packet`]) compile the traversal
-    /// with those features (VEX encoding, 32 vector registers): 1.12x as fast on the path race
-    /// scene as one baseline copy called from them (median of 6 alternating single-threaded
-    /// runs).
+    /// Inlined, with the instance and mesh queries below it (not the BVH traversals, which
+    /// gained nothing from it), into its callers, so that the packet integrator's copies for
+    /// AVX-512 and AVX2 ([`crate::packet`]) compile them with those features and without the
+    /// calls: 1.12x as fast on the path race scene as one baseline copy called from them
+    /// (median of 6 alternating single-threaded runs).
     #[inline(always)]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
         if !(ray.o.is_finite() && ray.d.is_finite()) {
