@@ -8,8 +8,11 @@
 # Each is rendered at 64 spp by lobes and, when Mitsuba 3 is installed, by Mitsuba's llvm_ad_rgb
 # variant, alternating ROUNDS times on this machine. Prints each renderer's median time and samples per
 # second and their ratio, the RMSE of each round's image against a high-spp lobes reference (and
-# its mean over the rounds; each round renders another seed), and the mean difference between the
-# two renderers' images with its standard error (from the pixels' spread).
+# its mean over the rounds; each round renders another seed), the ratio at equal RMSE (the samples
+# per second ratio times (RMSE mitsuba / RMSE lobes)^2: the RMSE falls as 1/sqrt(spp)), and the
+# mean difference between the two renderers' images with its standard error (from the pixels'
+# spread). SAMPLER=independent renders lobes' images with the sampler Mitsuba's anchors use (the
+# default is the scene's, Owen-scrambled Sobol'); the reference is always lobes' Sobol' sampler.
 # Mitsuba: as ../shared/anchors/README.md installs it ($MITSUBA_PYTHON, default /tmp/mitsuba-venv).
 # Round r costs Mitsuba r + 1 renders (the anchor renders seeds 0 to r and times the last r), so
 # the whole race grows with the square of ROUNDS: 10 rounds take about 2 minutes, 30 about 11.
@@ -34,11 +37,13 @@ cargo build --release --locked -q -p lobes-cli
 LOBES="${CARGO_TARGET_DIR:-target}/release/lobes"
 mkdir -p "$OUT"
 
-scene_hash=$(cat "$SCENE" "${SCENE_FILES[@]}" | sha256sum | cut -c1-16)
+SAMPLER_ARGS=()
+[ -n "${SAMPLER:-}" ] && SAMPLER_ARGS=(--sampler "$SAMPLER")
+scene_hash=$( (cat "$SCENE" "${SCENE_FILES[@]}"; echo "sampler sobol") | sha256sum | cut -c1-16)
 ref="$OUT/reference-$REF_SPP-$scene_hash.exr"
 if [ ! -f "$ref" ]; then
   echo "reference: lobes at $REF_SPP spp (once per scene; kept as $ref)"
-  "$LOBES" render "$SCENE" --spp "$REF_SPP" --seed 1000 -o "$ref"
+  "$LOBES" render "$SCENE" --spp "$REF_SPP" --seed 1000 --sampler sobol -o "$ref"
 fi
 
 have_mitsuba=0
@@ -48,7 +53,7 @@ if [ -x "$PY" ] && "$PY" -c 'import mitsuba' 2>/dev/null; then have_mitsuba=1; f
 rmse() { "$LOBES" diff "$1" "$2" --json | python3 -c 'import json,sys; print("%.5f" % json.load(sys.stdin)["rmse"])'; }
 lobes_times=() mitsuba_times=() lobes_rmse=() mitsuba_rmse=()
 for r in $(seq "$ROUNDS"); do
-  line=$("$LOBES" render "$SCENE" --spp 64 --seed "$r" -o "$OUT/lobes.exr" 2>&1 | tail -1)
+  line=$("$LOBES" render "$SCENE" --spp 64 --seed "$r" "${SAMPLER_ARGS[@]}" -o "$OUT/lobes.exr" 2>&1 | tail -1)
   lobes_times+=("$(echo "$line" | sed -E 's/.* in ([0-9.]+) s.*/\1/')")
   lobes_rmse+=("$(rmse "$ref" "$OUT/lobes.exr")")
   msg="round $r: lobes ${lobes_times[-1]} s (RMSE ${lobes_rmse[-1]})"
@@ -62,7 +67,7 @@ for r in $(seq "$ROUNDS"); do
   fi
   echo "$msg"
 done
-"$LOBES" render "$SCENE" --spp 64 --seed 2000 -o "$OUT/lobes-b.exr" -q
+"$LOBES" render "$SCENE" --spp 64 --seed 2000 "${SAMPLER_ARGS[@]}" -o "$OUT/lobes-b.exr" -q
 
 samples=$((512 * 512 * 64))
 python3 - "$samples" "${lobes_times[*]}" "${mitsuba_times[*]:-}" <<'PY'
@@ -81,8 +86,14 @@ mean() {
 print("%.5f +- %.5f" % (s.mean(x), s.stdev(x) / len(x) ** 0.5 if len(x) > 1 else 0.0))' "$@"
 }
 echo "RMSE against the $REF_SPP-spp lobes reference, mean over the rounds' images +- its standard error:"
-echo "  lobes $(mean "${lobes_rmse[@]}")$([ "$have_mitsuba" = 1 ] && echo ", mitsuba $(mean "${mitsuba_rmse[@]}")")"
+echo "  lobes (sampler: ${SAMPLER:-as in the scene}) $(mean "${lobes_rmse[@]}")$([ "$have_mitsuba" = 1 ] && echo ", mitsuba $(mean "${mitsuba_rmse[@]}")")"
 if [ "$have_mitsuba" = 1 ]; then
+  python3 - "${lobes_times[*]}" "${mitsuba_times[*]}" "${lobes_rmse[*]}" "${mitsuba_rmse[*]}" <<'PY'
+import statistics as s, sys
+lt, mt, le, me = ([float(x) for x in a.split()] for a in sys.argv[1:])
+ratio, rmse = s.median(mt) / s.median(lt), s.mean(me) / s.mean(le)
+print(f"ratio at equal RMSE: {ratio:.2f} x ({s.mean(me):.5f} / {s.mean(le):.5f})^2 = {ratio * rmse * rmse:.2f}")
+PY
   if cmp -s <("$LOBES" diff scenes/env/bench-sky.exr "$OUT/mitsuba-env.exr" --json) \
             <(echo '{"mean": [0e0, 0e0, 0e0], "se": [0e0, 0e0, 0e0], "rmse": 0e0, "mean_abs": 0e0, "p999": 0e0}'); then
     echo "environment map: Mitsuba's is identical to scenes/env/bench-sky.exr"

@@ -13,8 +13,9 @@
 // Scene data is one array of 32-bit words (floats through uintBitsToFloat); the record layouts
 // are documented next to the Rust code that writes them (render.rs `Packer`). Differences from
 // the CPU, none of which changes the expected value of a pixel:
-// - random numbers: a 32-bit PCG (LCG step, RXS-M-XS output) per (seed, pixel, sample) instead of
-//   one PCG32 stream per pixel;
+// - random numbers: independent ones, a 32-bit PCG (LCG step, RXS-M-XS output) per (seed, pixel,
+//   sample), whatever the scene's sampler (the CPU's default draws Owen-scrambled Sobol' points,
+//   crates/lobes-render/src/sampler.rs; its independent sampler one PCG32 stream per pixel);
 // - the BSDF-side strategy (the MIS partner of the environment and the quad lights, and the path's
 //   continuation) is the models' own importance sampler, as on the CPU, but with the driver's
 //   sin, cos and sqrt, so individual directions differ by rounding;

@@ -10,6 +10,7 @@ use lobes_render::camera::Camera;
 use lobes_render::film::Filter;
 use lobes_render::geometry::{Geometry, Instance, Shape};
 use lobes_render::light::Light;
+use lobes_render::sampler::Sampler;
 use lobes_render::scene::{FilmSettings, Integrator, Object, Scene};
 use lobes_render::tangent::{Rotation, TangentField, TangentSource};
 use std::time::Instant;
@@ -147,7 +148,13 @@ pub fn run(materials: &[String], json: bool, pairs: usize, runs: usize, sampling
 /// `lobes bench --render`: each scene rendered `runs` times after a warm-up, on every core; prints
 /// the median M samples/s (and seconds), or with `json` a list of {"scene", "width", "height",
 /// "spp", "median_s", "m_samples_per_s"}.
-pub fn run_render(scenes: &[String], json: bool, runs: usize, spp: Option<u32>) -> Result<()> {
+pub fn run_render(
+    scenes: &[String],
+    json: bool,
+    runs: usize,
+    spp: Option<u32>,
+    sampler: Option<Sampler>,
+) -> Result<()> {
     use std::sync::atomic::AtomicBool;
     anyhow::ensure!(!scenes.is_empty(), "--render needs one or more scene files");
     anyhow::ensure!(runs > 0, "--runs must be positive");
@@ -162,6 +169,9 @@ pub fn run_render(scenes: &[String], json: bool, runs: usize, spp: Option<u32>) 
         let mut scene = lobes_render::scene_file::load(std::path::Path::new(path))?;
         if let Some(s) = spp {
             scene.spp = s;
+        }
+        if let Some(s) = sampler {
+            scene.sampler = s;
         }
         let never = AtomicBool::new(false);
         let mut times = Vec::with_capacity(runs);
@@ -179,11 +189,15 @@ pub fn run_render(scenes: &[String], json: bool, runs: usize, spp: Option<u32>) 
         let (w, h) = (scene.film.width, scene.film.height);
         if json {
             rows.push(serde_json::json!({
-                "scene": path, "width": w, "height": h, "spp": scene.spp,
+                "scene": path, "width": w, "height": h, "spp": scene.spp, "sampler": scene.sampler.name(),
                 "median_s": median, "m_samples_per_s": (rate * 100.0).round() / 100.0,
             }));
         } else {
-            println!("  {path}: {w}x{h} at {} spp, {median:.3} s, {rate:.2} M samples/s", scene.spp);
+            println!(
+                "  {path}: {w}x{h} at {} spp ({}), {median:.3} s, {rate:.2} M samples/s",
+                scene.spp,
+                scene.sampler.name()
+            );
         }
     }
     if json {
@@ -215,6 +229,8 @@ pub fn gpu_bench_scene(material: Material, name: &str, (width, height): (u32, u3
         integrator: Integrator::Direct,
         spp: 1,
         seed: 0,
+        // What the GPU renderer draws, whatever the scene says.
+        sampler: Sampler::Independent,
         geometry: Geometry::new(vec![Instance::new(Shape::Sphere { radius: 1.0 }, Affine3A::IDENTITY)]),
         objects: vec![Object {
             name: name.to_string(),

@@ -14,6 +14,7 @@ use clap::{Parser, Subcommand};
 use lobes::batch::{SoaVec, eval_batch};
 use lobes::params::Param;
 use lobes::{Bsdf, Material};
+use lobes_render::sampler::Sampler;
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -166,6 +167,9 @@ enum Cmd {
         /// Samples per pixel for --render (default: each scene's own).
         #[arg(long)]
         spp: Option<u32>,
+        /// The sampler for --render (default: each scene's own).
+        #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(Sampler::NAMES))]
+        sampler: Option<String>,
     },
     /// Four-panel PNG of one material for one incident direction.
     ///
@@ -207,6 +211,9 @@ enum Cmd {
         /// Random seed (overrides the scene's).
         #[arg(long)]
         seed: Option<u64>,
+        /// How the samples draw their numbers (overrides the scene's [render] sampler; CPU only).
+        #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(Sampler::NAMES))]
+        sampler: Option<String>,
         /// Worker threads (default: one per core).
         #[arg(long)]
         threads: Option<usize>,
@@ -312,14 +319,15 @@ fn run(cli: Cli) -> Result<()> {
             lobes_explore::run(&lobes_explore::Options { materials, host, port, open: !no_open })
                 .map_err(anyhow::Error::msg)
         }
-        Cmd::Bench { materials, json, pairs, runs, sample, loss, gpu, size, frames, render, spp } => {
+        Cmd::Bench { materials, json, pairs, runs, sample, loss, gpu, size, frames, render, spp, sampler } => {
             anyhow::ensure!(
                 [sample, loss, gpu, render].iter().filter(|&&x| x).count() <= 1,
                 "--sample, --loss, --gpu and --render time different things; give one"
             );
             anyhow::ensure!(spp.is_none() || render, "--spp applies to --render");
+            anyhow::ensure!(sampler.is_none() || render, "--sampler applies to --render");
             if render {
-                bench::run_render(&materials, json, runs, spp)
+                bench::run_render(&materials, json, runs, spp, sampler.as_deref().and_then(Sampler::from_name))
             } else if gpu {
                 bench::run_gpu(&materials, json, size, frames)
             } else {
@@ -330,8 +338,9 @@ fn run(cli: Cli) -> Result<()> {
             lobes_plot::plot(&material, theta_i, phi_i, &output, size, log)
         }
         Cmd::Diff { a, b, json } => diff::run(&a, &b, json),
-        Cmd::Render { scene, output, spp, seed, threads, exposure, quiet, gpu } => {
-            render::run(&render::Args { scene, output, spp, seed, threads, exposure, quiet, gpu })
+        Cmd::Render { scene, output, spp, seed, sampler, threads, exposure, quiet, gpu } => {
+            let sampler = sampler.as_deref().and_then(Sampler::from_name);
+            render::run(&render::Args { scene, output, spp, seed, sampler, threads, exposure, quiet, gpu })
         }
         Cmd::ExportGlsl(args) => export_glsl::run(&args),
         Cmd::Fit(args) => fit::run(&args),

@@ -3,6 +3,7 @@
 
 use anyhow::{Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
+use lobes_render::sampler::Sampler;
 use lobes_render::scene::{MAX_SPP, Scene};
 use lobes_render::{render, scene_file};
 use std::path::{Path, PathBuf};
@@ -15,6 +16,7 @@ pub struct Args {
     pub output: PathBuf,
     pub spp: Option<u32>,
     pub seed: Option<u64>,
+    pub sampler: Option<Sampler>,
     pub threads: Option<usize>,
     pub exposure: Option<f32>,
     pub quiet: bool,
@@ -32,6 +34,9 @@ pub fn run(a: &Args) -> Result<()> {
     if let Some(seed) = a.seed {
         scene.seed = seed;
     }
+    if let Some(sampler) = a.sampler {
+        scene.sampler = sampler;
+    }
     if let Some(e) = a.exposure {
         if !(e.is_finite() && e.abs() <= 30.0) {
             bail!("--exposure must be in [-30, 30] stops, found {e}");
@@ -41,6 +46,9 @@ pub fn run(a: &Args) -> Result<()> {
     let (image, bad_samples, tangent_fallbacks) = if a.gpu {
         if a.threads.is_some() {
             bail!("--threads sets the CPU renderer's worker threads; it does not apply with --gpu");
+        }
+        if a.sampler.is_some() {
+            bail!("--sampler sets the CPU renderer's sampler; the GPU renderer always draws independent numbers");
         }
         let r = render_gpu(&scene, a.quiet)?;
         (r.image, r.bad_samples, r.tangent_fallbacks)

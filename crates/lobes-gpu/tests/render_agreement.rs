@@ -9,6 +9,7 @@
 use lobes_gpu::{Gpu, GpuError};
 use lobes_render::film::Image;
 use lobes_render::render::render;
+use lobes_render::sampler::Sampler;
 use lobes_render::scene::Scene;
 use lobes_render::scene_file;
 use std::path::Path;
@@ -502,7 +503,8 @@ fn a_set_cancel_flag_stops_the_render() {
 /// (the tests above), so each one's RMSE is its noise, measured as the per-value variance of two
 /// independent renders; with the models' own samplers on the BSDF side the GPU's is no worse than
 /// the CPU's (10% allowed for the scatter of the two estimates, whose own standard error is about
-/// 1% here).
+/// 1% here). The GPU draws independent numbers, so the CPU does too here (`sampler =
+/// "independent"`): its default Sobol' points are less noisy still.
 #[test]
 fn race_scene_gpu_noise_is_no_worse_than_the_cpus() {
     let path = scenes_dir().join("bench-sphere.toml");
@@ -510,6 +512,7 @@ fn race_scene_gpu_noise_is_no_worse_than_the_cpus() {
     s.film.width = 128;
     s.film.height = 128;
     s.spp = 16;
+    s.sampler = Sampler::Independent;
     let [c1, c2, g1, g2] = two_renders_each(&s);
     let rmse_c = (mean_sq(&c1, &c2) / 2.0).sqrt();
     let rmse_g = (mean_sq(&g1, &g2) / 2.0).sqrt();

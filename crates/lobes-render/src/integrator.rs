@@ -22,7 +22,6 @@ use glam::{Affine3A, Vec3};
 use lobes::Frame;
 use lobes::bsdf::{Bsdf, MIN_COS};
 use lobes::lighting::power_heuristic;
-use lobes::rng::Rng;
 
 /// Counts of events worth reporting after a render.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -87,7 +86,7 @@ impl Shading {
 }
 
 /// Every light of the scene (not the environment) sampled once at a hit at `p`, whose rounding
-/// error is bounded by `p_error` ([`Hit::p_error`]).
+/// error is bounded by `p_error` ([`Hit::p_error`]); `u(l)` gives light `l`'s two numbers.
 #[inline]
 pub(crate) fn light_sampling(
     scene: &Scene,
@@ -96,12 +95,11 @@ pub(crate) fn light_sampling(
     shading: &Shading,
     material: &Shader,
     wo: Vec3,
-    rng: &mut Rng,
+    mut u: impl FnMut(usize) -> [f32; 2],
 ) -> Vec3 {
     let mut l = Vec3::ZERO;
-    for light in &scene.lights {
-        let u = [rng.uniform(), rng.uniform()];
-        let Some(ls) = light.sample(p, u) else { continue };
+    for (i, light) in scene.lights.iter().enumerate() {
+        let Some(ls) = light.sample(p, u(i)) else { continue };
         let wi = shading.frame.to_local(ls.wi);
         if wi.z <= MIN_COS || ls.wi.dot(shading.ng) <= 0.0 {
             continue;

@@ -4,8 +4,8 @@
 //! - [`scene_file`]: the TOML scene format, validated.
 //! - [`geometry`]: rays, shapes, meshes and their acceleration structure.
 //! - [`tangent`]: tangent fields; [`texture`]: image textures for parameters.
-//! - [`integrator`]: path tracing with next-event estimation and MIS; [`packet`]: direct lighting
-//!   over packets of samples.
+//! - [`integrator`]: path tracing with next-event estimation and MIS; [`packet`]: the path
+//!   tracer over packets of samples; [`sampler`]: the numbers the samples draw.
 //! - [`render`]: the parallel render loop.
 
 pub mod camera;
@@ -15,6 +15,7 @@ pub mod integrator;
 pub mod light;
 pub mod packet;
 pub mod render;
+pub mod sampler;
 pub mod scene;
 pub mod scene_file;
 pub mod tangent;

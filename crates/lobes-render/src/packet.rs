@@ -39,6 +39,7 @@ use crate::film::Filter;
 use crate::geometry::{Columns, RayLanes, SurfaceLanes, spawn};
 use crate::integrator::{ROULETTE_DEPTH, SHADOW_SHORTEN, Shading, Stats, light_sampling};
 use crate::light::{Light, LightSample};
+use crate::sampler::PixelSampler;
 use crate::scene::{Object, Scene};
 use crate::tangent::{Rotation, TangentSource, from_axis_lane, project_lane};
 use glam::{Vec2, Vec3, Vec3A};
@@ -51,7 +52,7 @@ use lobes::lanes::Lanes3;
 use lobes::lighting::power_heuristic;
 use lobes::material::Material;
 use lobes::models::cook_torrance::{CookTorrance, Distribution, Fresnel, Shadowing};
-use lobes::rng::{MAX_LANE_DRAWS, Rng};
+use lobes::rng::MAX_LANE_DRAWS;
 
 /// Samples per packet: one AVX-512 register of `f32` lanes.
 pub const LANES: usize = 16;
@@ -196,41 +197,69 @@ pub fn packet_radiance(
     plan: Plan,
     px: u32,
     py: u32,
+    first: u32,
     n: usize,
-    rng: &mut Rng,
+    sampler: &mut PixelSampler,
     stats: &mut Stats,
 ) -> Vec3 {
     #[cfg(target_arch = "x86_64")]
     match simd_level() {
         // SAFETY: the CPU supports the features these functions were compiled for (checked by
         // simd_level).
-        SimdLevel::Avx512 => return unsafe { packet_avx512(scene, plan, px, py, n, rng, stats) },
-        SimdLevel::Avx2 => return unsafe { packet_avx2(scene, plan, px, py, n, rng, stats) },
+        SimdLevel::Avx512 => return unsafe { packet_avx512(scene, plan, px, py, first, n, sampler, stats) },
+        SimdLevel::Avx2 => return unsafe { packet_avx2(scene, plan, px, py, first, n, sampler, stats) },
         SimdLevel::Baseline => {}
     }
-    packet(scene, plan, px, py, n, rng, stats)
+    packet(scene, plan, px, py, first, n, sampler, stats)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2,fma,bmi2")]
-fn packet_avx512(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
-    packet(scene, plan, px, py, n, rng, stats)
+fn packet_avx512(
+    scene: &Scene,
+    plan: Plan,
+    px: u32,
+    py: u32,
+    first: u32,
+    n: usize,
+    sampler: &mut PixelSampler,
+    stats: &mut Stats,
+) -> Vec3 {
+    packet(scene, plan, px, py, first, n, sampler, stats)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn packet_avx2(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
-    packet(scene, plan, px, py, n, rng, stats)
+fn packet_avx2(
+    scene: &Scene,
+    plan: Plan,
+    px: u32,
+    py: u32,
+    first: u32,
+    n: usize,
+    sampler: &mut PixelSampler,
+    stats: &mut Stats,
+) -> Vec3 {
+    packet(scene, plan, px, py, first, n, sampler, stats)
 }
 
 #[inline(always)]
-fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
+fn packet(
+    scene: &Scene,
+    plan: Plan,
+    px: u32,
+    py: u32,
+    first: u32,
+    n: usize,
+    sampler: &mut PixelSampler,
+    stats: &mut Stats,
+) -> Vec3 {
     const { assert!(ROULETTE_DEPTH > 1, "the first vertex draws no roulette number") };
     let n = n.min(LANES);
     let max_depth = scene.integrator.max_depth();
     // Stage 1: seven uniform numbers per lane (film 2, then the first vertex's environment 2 and
     // material 3), camera rays.
-    let u: [[f32; LANES]; 7] = rng.uniform_lanes(n);
+    let u: [[f32; LANES]; 7] = sampler.camera(first, n, scene.lights.len());
     let (w, h) = (scene.film.width as f32, scene.film.height as f32);
     let (mut fx, mut fy) = ([0.0f32; LANES], [0.0f32; LANES]);
     match scene.film.filter {
@@ -268,7 +297,7 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
             break;
         }
         if depth > 1 {
-            vertex_u = rng.uniform_lanes(n);
+            vertex_u = sampler.vertex(first, n, depth, scene.lights.len());
         }
 
         // Stage 2: shading points, and the emitters the rays reached. Lanes whose ray escapes
@@ -321,7 +350,7 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
             }
         }
         if !scene.lights.is_empty() {
-            let lit = light_lanes(scene, plan, &points, n, rng);
+            let lit = light_lanes(scene, plan, &points, depth, first, n, sampler);
             for k in 0..LANES {
                 if points.shaded[k] {
                     values.set(k, values.get(k) + paths.throughput.get(k) * lit.get(k));
@@ -379,35 +408,40 @@ fn packet(scene: &Scene, plan: Plan, px: u32, py: u32, n: usize, rng: &mut Rng, 
     sum
 }
 
-/// Every light sampled once at each shaded lane: the sum over the lights of what
-/// [`light_sampling`] computes, the same numbers in the same order, over arrays (one loop per
-/// light and step; the material per object, monomorphised). With more lights than one packet's
-/// draws allow ([`MAX_LANE_DRAWS`]), or when the plan says so, lane by lane with
+/// Every light sampled once at each shaded lane of vertex `depth`: the sum over the lights of
+/// what [`light_sampling`] computes, with the same numbers, over arrays (one loop per light and
+/// step; the material per object, monomorphised). When the plan says so, or with the independent
+/// sampler and more lights than one packet's draws allow ([`MAX_LANE_DRAWS`]), lane by lane with
 /// `light_sampling`. Zero in lanes without a shading point.
 #[inline(always)]
-fn light_lanes(scene: &Scene, plan: Plan, points: &Points, n: usize, rng: &mut Rng) -> L3 {
-    let per_lane = 2 * scene.lights.len();
+fn light_lanes(
+    scene: &Scene,
+    plan: Plan,
+    points: &Points,
+    depth: u32,
+    first: u32,
+    n: usize,
+    sampler: &mut PixelSampler,
+) -> L3 {
+    let lights = scene.lights.len();
     let mut sum = L3::ZERO;
-    if !plan.light_arrays || per_lane * LANES > MAX_LANE_DRAWS {
+    let in_order = matches!(sampler, PixelSampler::Independent(_));
+    if !plan.light_arrays || (in_order && 2 * lights * LANES > MAX_LANE_DRAWS) {
         for k in (0..n).filter(|&k| points.shaded[k]) {
             let shading = Shading { frame: points.frame(k), ng: points.ng.get(k) };
             let shader = scene.objects[points.object[k] as usize].shader(points.uv[k]);
+            let index = first + k as u32;
+            let u = |l: usize| sampler.light_pair(index, depth, lights, l);
             sum.set(
                 k,
-                light_sampling(scene, points.p.get(k), points.p_error[k], &shading, &shader, points.wo.get(k), rng),
+                light_sampling(scene, points.p.get(k), points.p_error[k], &shading, &shader, points.wo.get(k), u),
             );
         }
         return sum;
     }
-    // The shaded lanes draw their two numbers per light in lane order, as `light_sampling` does
-    // lane after lane: lane k's come after those of the shaded lanes before it.
-    let mut first = [0usize; LANES];
-    let mut shaded = 0;
-    for k in 0..n {
-        first[k] = shaded * per_lane;
-        shaded += points.shaded[k] as usize;
-    }
-    let draws = rng.uniform_run(shaded * per_lane);
+    // The independent sampler's shaded lanes draw their two numbers per light in lane order, as
+    // `light_sampling` does lane after lane.
+    let numbers = sampler.lights(first, n, depth, lights, &points.shaded);
     for (l, light) in scene.lights.iter().enumerate() {
         let (mut wi, mut li_over_pdf, mut light_pdf, mut distance) = (L3::ZERO, L3::ZERO, [0.0; LANES], [0.0; LANES]);
         let mut ok = points.shaded;
@@ -428,10 +462,9 @@ fn light_lanes(scene: &Scene, plan: Plan, points: &Points, n: usize, rng: &mut R
                 }
             }
             _ => {
+                let u = numbers.light(l);
                 for k in 0..LANES {
-                    let j = first[k] + 2 * l;
-                    let u = [draws.get(j).copied().unwrap_or(0.0), draws.get(j + 1).copied().unwrap_or(0.0)];
-                    let s = light.sample(points.p.get(k), u);
+                    let s = light.sample(points.p.get(k), [u[0][k], u[1][k]]);
                     ok[k] &= s.is_some();
                     take(k, s);
                 }

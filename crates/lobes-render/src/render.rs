@@ -1,15 +1,15 @@
-//! The render loop: pixels in parallel, each with its own random sequence.
+//! The render loop: pixels in parallel, each with its own numbers.
 //!
-//! Pixel `i` of a render with seed `s` draws from a PCG32 generator seeded with a hash of (s, i),
-//! so an image depends on the seed alone: not on the thread count or the order in which threads
-//! take rows.
+//! Pixel `i` of a render with seed `s` draws its numbers ([`crate::sampler`]) from a seed hashed
+//! from (s, i), so an image depends on the seed alone: not on the thread count or the order in
+//! which threads take rows.
 
 use crate::film::Image;
 use crate::integrator::Stats;
 use crate::packet::{LANES, Plan, packet_radiance};
+use crate::sampler::PixelSampler;
 use crate::scene::Scene;
 use glam::Vec3;
-use lobes::rng::Rng;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
@@ -22,8 +22,8 @@ pub struct Rendered {
     pub samples: u64,
 }
 
-/// The generator seed of pixel `index` for render seed `seed` (SplitMix64's finaliser, so nearby
-/// pixels get unrelated streams).
+/// The sampler seed of pixel `index` for render seed `seed` (SplitMix64's finaliser, so nearby
+/// pixels get unrelated numbers).
 fn pixel_seed(seed: u64, index: u64) -> u64 {
     let mut z = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ index.wrapping_add(0xD1B5_4A32_D192_ED03);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -56,13 +56,13 @@ pub fn render_with(scene: &Scene, plan: Plan, progress: &(dyn Fn(u64, u64) + Syn
             }
             for (x, px) in row.iter_mut().enumerate() {
                 let index = y as u64 * w as u64 + x as u64;
-                let mut rng = Rng::new(pixel_seed(scene.seed, index));
+                let mut sampler = PixelSampler::new(scene.sampler, pixel_seed(scene.seed, index));
                 let mut sum = Vec3::ZERO;
                 let bad_before = stats.bad_samples;
                 let mut done = 0;
                 while done < spp {
                     let n = (spp - done).min(LANES as u32) as usize;
-                    sum += packet_radiance(scene, plan, x as u32, y as u32, n, &mut rng, &mut stats);
+                    sum += packet_radiance(scene, plan, x as u32, y as u32, done, n, &mut sampler, &mut stats);
                     done += n as u32;
                 }
                 // A dropped (NaN or infinite) sample does not count: the pixel is the mean of the

@@ -5,6 +5,7 @@ use crate::camera::Camera;
 use crate::film::Filter;
 use crate::geometry::Geometry;
 use crate::light::{Environment, Light};
+use crate::sampler::Sampler;
 use crate::tangent::TangentField;
 use crate::texture::Scalar;
 use glam::Vec2;
@@ -72,6 +73,7 @@ pub struct Scene {
     pub integrator: Integrator,
     pub spp: u32,
     pub seed: u64,
+    pub sampler: Sampler,
     pub geometry: Geometry,
     /// One per geometry instance, same order.
     pub objects: Vec<Object>,

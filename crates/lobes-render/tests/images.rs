@@ -23,6 +23,13 @@
 //! the absolute differences), and require the mean signed difference to lie within [`Z_MAX`]
 //! standard errors of 0 (the standard error estimated from c^2 (A - B)^2 per value).
 //!
+//! That noise model is independent samples' (variance proportional to 1 / spp), so the
+//! references, A and B are rendered with `sampler = "independent"`. The default sampler's
+//! Owen-scrambled Sobol' points are checked against the same reference with the same noise
+//! estimate from A - B: their noise at TEST_SPP is lower than independent samples' (it falls
+//! faster than 1 / spp), so the bounds hold for them a fortiori, and a bias would still break
+//! them.
+//!
 //! The margins come from the ratios' measured scatter: over 8 seed pairs per scene (24 in all),
 //! at 1024 spp against the committed references, the mean ratio lay in [0.91, 1.10], the
 //! percentile ratio in [0.85, 1.20] and |z| at most 3.9. With the roughness of the material
@@ -34,6 +41,7 @@
 use glam::Vec3;
 use lobes_render::film::Image;
 use lobes_render::render::render;
+use lobes_render::sampler::Sampler;
 use lobes_render::scene::Scene;
 use lobes_render::scene_file;
 use std::path::{Path, PathBuf};
@@ -168,10 +176,11 @@ tangent = "mikktspace"
     )
 }
 
-fn load(text: &str, spp: u32, seed: u64) -> Scene {
+fn load(text: &str, spp: u32, seed: u64, sampler: Sampler) -> Scene {
     let mut s = scene_file::from_str(text, "images.toml", &scenes_dir()).unwrap_or_else(|e| panic!("{e}"));
     s.spp = spp;
     s.seed = seed;
+    s.sampler = sampler;
     s
 }
 
@@ -189,7 +198,7 @@ fn ref_path(name: &str) -> PathBuf {
 fn reference(case: &Case) -> Vec<Vec3> {
     let path = ref_path(case.name);
     if std::env::var_os("LOBES_BLESS").is_some_and(|v| v == "1") {
-        run(&load(&(case.text)(case.roughness), REF_SPP, REF_SEED)).save(&path, 0.0).unwrap();
+        run(&load(&(case.text)(case.roughness), REF_SPP, REF_SEED, Sampler::Independent)).save(&path, 0.0).unwrap();
     }
     let img = image::open(&path)
         .unwrap_or_else(|e| {
@@ -248,23 +257,26 @@ impl Comparison {
     }
 }
 
-/// A render of `case` at `roughness` with `seed` and the test's sample count.
-fn render_case(case: &Case, roughness: f64, seed: u64) -> Vec<Vec3> {
-    run(&load(&(case.text)(roughness), TEST_SPP, seed)).pixels
+/// A render of `case` at `roughness` with `seed`, `sampler` and the test's sample count.
+fn render_case(case: &Case, roughness: f64, seed: u64, sampler: Sampler) -> Vec<Vec3> {
+    run(&load(&(case.text)(roughness), TEST_SPP, seed, sampler)).pixels
 }
 
-/// Checks the render of scene `name` against its reference, and that a 10% change of its
-/// roughness would not pass.
+/// Checks the render of scene `name` against its reference with each sampler, and that a 10%
+/// change of its roughness would not pass.
 fn check(name: &str) {
     let case = CASES.iter().find(|c| c.name == name).unwrap();
     let reference = reference(case);
-    let a = render_case(case, case.roughness, SEED_A);
-    let b = render_case(case, case.roughness, SEED_B);
+    let a = render_case(case, case.roughness, SEED_A, Sampler::Independent);
+    let b = render_case(case, case.roughness, SEED_B, Sampler::Independent);
     let same = Comparison::new(&a, (&a, &b), &reference);
     assert!(same.passes(), "{name}: the render differs from tests/data/ref-{name}.exr beyond the noise: {same:?}");
-    let changed = Comparison::new(&render_case(case, case.roughness * 1.1, SEED_A), (&a, &b), &reference);
+    let sobol = Comparison::new(&render_case(case, case.roughness, SEED_A, Sampler::Sobol), (&a, &b), &reference);
+    assert!(sobol.passes(), "{name}: the Sobol' render differs from the reference beyond the noise: {sobol:?}");
+    let changed =
+        Comparison::new(&render_case(case, case.roughness * 1.1, SEED_A, Sampler::Independent), (&a, &b), &reference);
     assert!(!changed.passes(), "{name}: a 10% roughness change went unnoticed: {changed:?} (unchanged: {same:?})");
-    eprintln!("{name}: unchanged {same:?}; roughness x 1.1 {changed:?}");
+    eprintln!("{name}: unchanged {same:?}; Sobol' {sobol:?}; roughness x 1.1 {changed:?}");
 }
 
 #[test]

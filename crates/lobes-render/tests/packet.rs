@@ -1,10 +1,11 @@
 //! The packet integrator's array forms agree bit for bit with its lane-by-lane forms: shading
 //! points over arrays (a scene of spheres, discs and quads without texture lookups) against the
 //! scalar BVH and `Shading::new`, and the lights over arrays against `light_sampling`, one lane
-//! after another.
+//! after another; with each sampler.
 
 use lobes_render::packet::Plan;
 use lobes_render::render::{Rendered, render_with};
+use lobes_render::sampler::Sampler;
 use lobes_render::scene::Scene;
 use lobes_render::scene_file;
 use std::path::Path;
@@ -34,17 +35,29 @@ fn assert_same_both_ways(text: &str) -> Rendered {
     assert_same_as_scalar(text)
 }
 
-/// Renders `text` with the plan `Plan::new` picks and lane by lane, and compares every pixel's
-/// bits and the counts.
+/// Renders `text` with the plan `Plan::new` picks and lane by lane, with each sampler, and
+/// compares every pixel's bits and the counts; returns the render with the default sampler.
 fn assert_same_as_scalar(text: &str) -> Rendered {
-    let s = scene(text);
+    let mut s = scene(text);
     let plan = Plan::new(&s);
-    let (arrays, scalar) = (run(&s, plan), run(&s, Plan::scalar()));
-    for (i, (a, b)) in arrays.image.pixels.iter().zip(&scalar.image.pixels).enumerate() {
-        assert_eq!(a.to_array().map(f32::to_bits), b.to_array().map(f32::to_bits), "pixel {i}: {a} vs {b}");
+    let mut renders = Vec::new();
+    for sampler in [Sampler::Sobol, Sampler::Independent] {
+        s.sampler = sampler;
+        let (arrays, scalar) = (run(&s, plan), run(&s, Plan::scalar()));
+        for (i, (a, b)) in arrays.image.pixels.iter().zip(&scalar.image.pixels).enumerate() {
+            assert_eq!(
+                a.to_array().map(f32::to_bits),
+                b.to_array().map(f32::to_bits),
+                "{sampler:?}, pixel {i}: {a} vs {b}"
+            );
+        }
+        assert_eq!(arrays.stats, scalar.stats, "{sampler:?}");
+        renders.push(arrays);
     }
-    assert_eq!(arrays.stats, scalar.stats);
-    arrays
+    let independent = renders.pop().expect("two renders");
+    let sobol = renders.pop().expect("two renders");
+    assert_ne!(sobol.image.pixels, independent.image.pixels, "the samplers draw different numbers");
+    sobol
 }
 
 /// Every analytic shape, every tangent source the array form takes (uv, radial, concentric,
@@ -143,6 +156,27 @@ fn path_tracing_agrees_bit_for_bit() {
     let r = assert_same_as_scalar(&race.replace("spp = 64", "spp = 4"));
     assert_eq!(r.stats.bad_samples, 0);
     assert!(r.image.pixels.iter().all(|p| p.is_finite()) && r.image.pixels.iter().any(|p| p.x > 0.0));
+}
+
+/// Five lights: more than the independent sampler's packet draws take over arrays (so it samples
+/// them lane by lane, the Sobol' sampler over arrays), against lane by lane.
+#[test]
+fn many_lights_agree_bit_for_bit() {
+    let more = r#"
+[[lights]]
+type = "quad"
+corner = [1.5, 3.0, 1.0]
+edge_u = [0, 0, 1]
+edge_v = [0.8, -0.3, 0]
+radiance = 2
+[[lights]]
+type = "point"
+position = [3, 2, -1]
+intensity = 15
+"#;
+    let five = SHAPES.replacen("[materials]", &format!("{more}[materials]"), 1);
+    let r = assert_same_both_ways(&five.replace("spp = 24", "spp = 12"));
+    assert_eq!(r.stats.bad_samples, 0);
 }
 
 /// The race scene (box filter, environment only), small.

@@ -5,6 +5,7 @@ use glam::Vec3;
 use lobes::envmap::EnvMap;
 use lobes_render::light::Environment;
 use lobes_render::render::{Rendered, render};
+use lobes_render::sampler::Sampler;
 use lobes_render::scene::Scene;
 use lobes_render::scene_file;
 use std::path::Path;
@@ -124,16 +125,20 @@ fn closed_lambert_room_matches_the_interreflection_series() {
 
 #[test]
 fn images_depend_on_the_seed_not_on_the_thread_count() {
-    let mut s = scene(&format!(
-        "{SPHERE_VIEW}\n[render]\nspp = 2\nseed = 7\n\
-         [[shapes]]\ntype = \"sphere\"\nmaterial = \"brushed_aluminium\"\n"
-    ));
-    s.environment = Some(constant_env(1.0));
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| run(&s));
-    let three = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap().install(|| run(&s));
-    assert_eq!(one.image, three.image);
-    s.seed = 8;
-    assert_ne!(run(&s).image, one.image);
+    for sampler in [Sampler::Sobol, Sampler::Independent] {
+        let mut s = scene(&format!(
+            "{SPHERE_VIEW}\n[render]\nspp = 2\nseed = 7\nsampler = \"{}\"\n\
+             [[shapes]]\ntype = \"sphere\"\nmaterial = \"brushed_aluminium\"\n",
+            sampler.name()
+        ));
+        assert_eq!(s.sampler, sampler);
+        s.environment = Some(constant_env(1.0));
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| run(&s));
+        let three = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap().install(|| run(&s));
+        assert_eq!(one.image, three.image, "{sampler:?}");
+        s.seed = 8;
+        assert_ne!(run(&s).image, one.image, "{sampler:?}");
+    }
 }
 
 /// A folder of scratch files for one test.
@@ -207,6 +212,35 @@ fn quad_light_over_a_lambert_floor_matches_the_form_factor() {
             "{integrator}: {mean} +- {se}, expected {expected}"
         );
     }
+}
+
+/// The floor under the light above, seen over a few centimetres, at 64 spp with each sampler:
+/// both estimate the form factor's answer, and the Sobol' points, which stratify the light's
+/// pairs (and the pixel's and the material's), scatter the pixels less than a third as far from
+/// it as independent numbers do.
+#[test]
+fn sobol_points_estimate_the_same_light_with_less_noise() {
+    let f = 4.0 / std::f64::consts::PI * (0.5f64).sqrt() * (0.5f64).sqrt().atan();
+    let expected = 0.5 * f * 3.0;
+    let rmse = |sampler: Sampler| {
+        let s = scene(&format!(
+            "[film]\nwidth = 16\nheight = 16\n[camera]\nposition = [0, -0.5, 0.5]\nlook_at = [0, 0, 0]\nup = [0, 0, 1]\nfov = 2\n\
+             [render]\nspp = 64\nintegrator = \"direct\"\nsampler = \"{}\"\n\
+             [[lights]]\ntype = \"quad\"\ncorner = [-1, -1, 1]\nedge_u = [0, 2, 0]\nedge_v = [2, 0, 0]\nradiance = 3\n\
+             [[shapes]]\ntype = \"plane\"\nmaterial = {{ model = \"lambert\", albedo = 0.5 }}\n",
+            sampler.name()
+        ));
+        let r = run(&s);
+        let (mean, se, n) = stats(&r, |_, _| true);
+        assert!(
+            (mean - expected).abs() < 4.0 * se + 2e-3 * expected,
+            "{sampler:?}: {mean} +- {se}, expected {expected}"
+        );
+        let sq: f64 = r.image.pixels.iter().map(|p| (p.x as f64 - expected).powi(2)).sum();
+        (sq / n as f64).sqrt()
+    };
+    let (sobol, independent) = (rmse(Sampler::Sobol), rmse(Sampler::Independent));
+    assert!(sobol < independent / 3.0, "RMSE: Sobol' {sobol}, independent {independent}");
 }
 
 #[test]

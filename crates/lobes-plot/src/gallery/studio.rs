@@ -16,6 +16,7 @@ use lobes_render::film::{Filter, Image};
 use lobes_render::geometry::{Geometry, Instance, Shape};
 use lobes_render::integrator::Stats;
 use lobes_render::light::Light;
+use lobes_render::sampler::Sampler;
 use lobes_render::scene::{FilmSettings, Integrator, MAX_SPP, Object, Scene};
 use lobes_render::tangent::{Rotation, TangentField, TangentSource};
 use std::sync::atomic::AtomicBool;
@@ -266,6 +267,7 @@ impl Studio {
             integrator: Integrator::Direct,
             spp: self.spp,
             seed: SEED,
+            sampler: Sampler::default(),
             geometry: Geometry::new(vec![Instance::new(shape, to_world)]),
             objects: vec![Object {
                 name: shot.name().to_string(),

@@ -11,6 +11,7 @@ use crate::camera::{Camera, CameraError};
 use crate::film::Filter;
 use crate::geometry::{Geometry, GeometryError, Instance, Mesh, MeshAccel, Shape};
 use crate::light::{Environment, Light};
+use crate::sampler::Sampler;
 use crate::scene::{FilmSettings, FurMaps, Integrator, MAX_DEPTH, MAX_PIXELS, MAX_SIDE, MAX_SPP, Object, Scene};
 use crate::tangent::{DEFAULT_ROTATION_SCALE_DEGREES, Rotation, TangentField, TangentSource};
 use crate::texture::{Channel, Encoding, Scalar, Texture};
@@ -69,9 +70,9 @@ impl<'d, 't> Reader<'d, 't> {
             Some(t) => film(&t)?,
             None => FilmSettings { width: 512, height: 512, filter: Filter::Box, exposure: 0.0 },
         };
-        let (integrator, spp, seed) = match root.table("render")? {
+        let (integrator, spp, seed, sampler) = match root.table("render")? {
             Some(t) => render_settings(&t)?,
-            None => (Integrator::Direct, 16, 0),
+            None => (Integrator::Direct, 16, 0, Sampler::default()),
         };
         let camera = match root.table("camera")? {
             Some(t) => camera(&t, &film)?,
@@ -116,6 +117,7 @@ impl<'d, 't> Reader<'d, 't> {
             integrator,
             spp,
             seed,
+            sampler,
             geometry: Geometry::new(instances),
             objects,
             lights,
@@ -437,15 +439,19 @@ fn film(t: &Table) -> Result<FilmSettings, SceneError> {
     Ok(FilmSettings { width, height, filter, exposure })
 }
 
-fn render_settings(t: &Table) -> Result<(Integrator, u32, u64), SceneError> {
+fn render_settings(t: &Table) -> Result<(Integrator, u32, u64, Sampler), SceneError> {
     let spp = t.integer_in("spp", 16, 1, MAX_SPP as u64)? as u32;
     let seed = t.integer_in("seed", 0, 0, i64::MAX as u64)?;
     let integrator = match t.choice("integrator", &["direct", "path"])? {
         "direct" => Integrator::Direct,
         _ => Integrator::Path { max_depth: t.integer_in("max_depth", 8, 1, MAX_DEPTH as u64)? as u32 },
     };
+    let sampler = match t.choice("sampler", &["sobol", "independent"])? {
+        "independent" => Sampler::Independent,
+        _ => Sampler::Sobol,
+    };
     t.finish()?;
-    Ok((integrator, spp, seed))
+    Ok((integrator, spp, seed, sampler))
 }
 
 fn camera(t: &Table, film: &FilmSettings) -> Result<Camera, SceneError> {
