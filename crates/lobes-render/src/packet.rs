@@ -53,6 +53,7 @@ use lobes::lighting::power_heuristic;
 use lobes::material::Material;
 use lobes::models::cook_torrance::{CookTorrance, Distribution, Fresnel, Shadowing};
 use lobes::rng::MAX_LANE_DRAWS;
+use std::ops::Range;
 
 /// Samples per packet: one AVX-512 register of `f32` lanes.
 pub const LANES: usize = 16;
@@ -191,14 +192,14 @@ fn add_emission(scene: &Scene, object: &Object, d: Vec3, t: f32, paths: &Paths, 
 /// Russian roulette 1.
 const VERTEX_DRAWS: usize = 6;
 
-/// The sum of the radiances of `n` (at most [`LANES`]) samples of pixel (`px`, `py`).
+/// The sum of the radiances of samples `samples` (indices in the pixel's sequence, at most
+/// [`LANES`] of them) of pixel (`px`, `py`).
 pub fn packet_radiance(
     scene: &Scene,
     plan: Plan,
     px: u32,
     py: u32,
-    first: u32,
-    n: usize,
+    samples: Range<u32>,
     sampler: &mut PixelSampler,
     stats: &mut Stats,
 ) -> Vec3 {
@@ -206,11 +207,11 @@ pub fn packet_radiance(
     match simd_level() {
         // SAFETY: the CPU supports the features these functions were compiled for (checked by
         // simd_level).
-        SimdLevel::Avx512 => return unsafe { packet_avx512(scene, plan, px, py, first, n, sampler, stats) },
-        SimdLevel::Avx2 => return unsafe { packet_avx2(scene, plan, px, py, first, n, sampler, stats) },
+        SimdLevel::Avx512 => return unsafe { packet_avx512(scene, plan, px, py, samples, sampler, stats) },
+        SimdLevel::Avx2 => return unsafe { packet_avx2(scene, plan, px, py, samples, sampler, stats) },
         SimdLevel::Baseline => {}
     }
-    packet(scene, plan, px, py, first, n, sampler, stats)
+    packet(scene, plan, px, py, samples, sampler, stats)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -220,12 +221,11 @@ fn packet_avx512(
     plan: Plan,
     px: u32,
     py: u32,
-    first: u32,
-    n: usize,
+    samples: Range<u32>,
     sampler: &mut PixelSampler,
     stats: &mut Stats,
 ) -> Vec3 {
-    packet(scene, plan, px, py, first, n, sampler, stats)
+    packet(scene, plan, px, py, samples, sampler, stats)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -235,12 +235,11 @@ fn packet_avx2(
     plan: Plan,
     px: u32,
     py: u32,
-    first: u32,
-    n: usize,
+    samples: Range<u32>,
     sampler: &mut PixelSampler,
     stats: &mut Stats,
 ) -> Vec3 {
-    packet(scene, plan, px, py, first, n, sampler, stats)
+    packet(scene, plan, px, py, samples, sampler, stats)
 }
 
 #[inline(always)]
@@ -249,13 +248,12 @@ fn packet(
     plan: Plan,
     px: u32,
     py: u32,
-    first: u32,
-    n: usize,
+    samples: Range<u32>,
     sampler: &mut PixelSampler,
     stats: &mut Stats,
 ) -> Vec3 {
     const { assert!(ROULETTE_DEPTH > 1, "the first vertex draws no roulette number") };
-    let n = n.min(LANES);
+    let (first, n) = (samples.start, samples.len().min(LANES));
     let max_depth = scene.integrator.max_depth();
     // Stage 1: seven uniform numbers per lane (film 2, then the first vertex's environment 2 and
     // material 3), camera rays.

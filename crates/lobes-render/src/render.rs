@@ -62,7 +62,8 @@ pub fn render_with(scene: &Scene, plan: Plan, progress: &(dyn Fn(u64, u64) + Syn
                 let mut done = 0;
                 while done < spp {
                     let n = (spp - done).min(LANES as u32) as usize;
-                    sum += packet_radiance(scene, plan, x as u32, y as u32, done, n, &mut sampler, &mut stats);
+                    let samples = done..done + n as u32;
+                    sum += packet_radiance(scene, plan, x as u32, y as u32, samples, &mut sampler, &mut stats);
                     done += n as u32;
                 }
                 // A dropped (NaN or infinite) sample does not count: the pixel is the mean of the

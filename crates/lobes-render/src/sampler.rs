@@ -32,6 +32,9 @@
 //! the index, and the packet tracer needs a group's numbers for its 16 lanes in one loop that the
 //! compiler vectorises.
 
+// Lane loops index several arrays by the lane number: that is the form the vectoriser reads best.
+#![allow(clippy::needless_range_loop)]
+
 use lobes::rng::{MAX_LANE_DRAWS, Rng};
 
 /// How a render draws its samples' numbers (scene files' `[render] sampler`).
@@ -180,6 +183,9 @@ impl PixelSampler {
 }
 
 /// A vertex's light-sample pairs ([`PixelSampler::lights`]).
+// The run's draws are large beside the Sobol' variant's seed, but a `LightNumbers` lives on the
+// stack for one vertex's light stage and is never stored: boxing it would only add an allocation.
+#[allow(clippy::large_enum_variant)]
 pub enum LightNumbers<const N: usize> {
     /// The independent sampler's run: lane k's pair for light l is `draws[start[k] + 2 l ..]`.
     Run {
