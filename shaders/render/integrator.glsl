@@ -4,8 +4,9 @@
 // of this file: the model library, the scene's constants (sizes, offsets into `words`, camera,
 // film, seed; see there), `material_eval(id, coverage, wi, wo)`, `material_sample(id, coverage,
 // wo, u)` and `material_pdf(id, coverage, wo, wi)` (each model's <model>_eval, <model>_sample and
-// <model>_pdf), shaders/render/words.glsl (the scene words and their readers) and
-// shaders/environment.glsl (the environment's lookup and sampler, and the power heuristic).
+// <model>_pdf), shaders/render/words.glsl (the scene words and their readers),
+// shaders/environment.glsl (the environment's lookup and sampler, and the power heuristic) and
+// shaders/render/sampler.glsl (the Sobol' points).
 //
 // With LOBES_TORUS defined, shaders/render/torus.glsl comes before this file and the torus
 // (instance kind 5) is intersected in double precision.
@@ -13,9 +14,10 @@
 // Scene data is one array of 32-bit words (floats through uintBitsToFloat); the record layouts
 // are documented next to the Rust code that writes them (render.rs `Packer`). Differences from
 // the CPU, none of which changes the expected value of a pixel:
-// - random numbers: independent ones, a 32-bit PCG (LCG step, RXS-M-XS output) per (seed, pixel,
-//   sample), whatever the scene's sampler (the CPU's default draws Owen-scrambled Sobol' points,
-//   crates/lobes-render/src/sampler.rs; its independent sampler one PCG32 stream per pixel);
+// - random numbers: the scene's sampler, with seeds hashed in 32 bits: the Sobol' points of
+//   sampler.glsl (the CPU's construction, bit for bit for the same seeds), or independent ones
+//   from a 32-bit PCG (LCG step, RXS-M-XS output) per (seed, pixel, sample) instead of one PCG32
+//   stream per pixel; the draws of a path are grouped as the CPU groups them (`draw2`);
 // - the BSDF-side strategy (the MIS partner of the environment and the quad lights, and the path's
 //   continuation) is the models' own importance sampler, as on the CPU, but with the driver's
 //   sin, cos and sqrt, so individual directions differ by rounding;
@@ -62,9 +64,44 @@ float max3(vec3 v) {
 uint rng_state;
 uint tangent_fallbacks;
 
+// The sample's index in its pixel's sequence and the pixel's sampler seed (Sobol' points).
+uint sample_index;
+uint sampler_seed;
+
 // A uniform float in [0, 1) from the pixel's stream (sampling.glsl lobes_uniform).
 float uniform1() {
     return lobes_uniform(rng_state);
+}
+
+// What a vertex draws a group of numbers for, and the groups' numbers (sampler.rs `Use`,
+// `group`): the film's is 0, then per vertex the environment's, the material's, its strategy's,
+// the roulette's and one per light.
+const uint USE_ENVIRONMENT = 0u;
+const uint USE_MATERIAL = 1u;
+const uint USE_STRATEGY = 2u;
+const uint USE_ROULETTE = 3u;
+const uint USE_LIGHT = 4u;
+
+uint group_of(uint depth, uint what) {
+    return 1u + (depth - 1u) * (4u + N_LIGHTS) + what;
+}
+
+// Group `group`'s pair: its Sobol' point, or the next two independent numbers.
+vec2 draw2(uint group) {
+    if (SAMPLER_SOBOL) {
+        return point(sample_index, sampler_seeds(sampler_seed, group));
+    }
+    float u0 = uniform1();
+    float u1 = uniform1();
+    return vec2(u0, u1);
+}
+
+// Group `group`'s number: its point's first coordinate, or the next independent number.
+float draw1(uint group) {
+    if (SAMPLER_SOBOL) {
+        return point(sample_index, sampler_seeds(sampler_seed, group)).x;
+    }
+    return uniform1();
 }
 
 // ---- Textures (texture.rs Texture::eval) ----
@@ -672,13 +709,14 @@ vec4 quad_emission(uint lb, vec3 d, float dist) {
 
 // Light sampling at a shading point: every light once and the environment once, MIS against
 // the BSDF-side density for the quads and the environment (packet.rs stages 3 to 5).
-vec3 direct(Hit h, LobesFrame fr, vec3 ng, uint material, float coverage, vec3 wo) {
+vec3 direct(Hit h, LobesFrame fr, vec3 ng, uint material, float coverage, vec3 wo, uint depth) {
     vec3 l = vec3(0.0);
     for (uint k = 0u; k < N_LIGHTS; ++k) {
         uint lb = OFF_LIGHTS + LIGHT_WORDS * k;
         uint kind = words[lb];
-        float u0 = uniform1();
-        float u1 = uniform1();
+        vec2 u = draw2(group_of(depth, USE_LIGHT + k));
+        float u0 = u.x;
+        float u1 = u.y;
         vec3 wi_w;
         vec3 li_over_pdf;
         float dist;
@@ -728,7 +766,7 @@ vec3 direct(Hit h, LobesFrame fr, vec3 ng, uint material, float coverage, vec3 w
     }
     if (HAS_ENV) {
         vec3 wi_w;
-        vec4 s = env_sample(vec2(uniform1(), uniform1()), wi_w);
+        vec4 s = env_sample(draw2(group_of(depth, USE_ENVIRONMENT)), wi_w);
         if (s.w > 0.0) {
             vec3 wi = lobes_to_local(fr, wi_w);
             if (wi.z > LOBES_MIN_COS && dot(wi_w, ng) > 0.0) {
@@ -800,17 +838,16 @@ vec3 radiance(vec3 ro, vec3 rd) {
         if (wo.z <= LOBES_MIN_COS) {
             break;
         }
-        l += throughput * direct(h, fr, ng, material, coverage, wo);
+        l += throughput * direct(h, fr, ng, material, coverage, wo, depth);
         // The next vertex adds only what it sees of emitters and the environment, and then only
         // through the BSDF sample; without either, and with no bounce after it, it adds nothing.
         if (depth + 1u >= MAX_DEPTH && !HAS_ENV && !HAS_EMITTERS) {
             break;
         }
         // The material's own importance sampler (sampling.glsl and the model files).
-        float u0 = uniform1();
-        float u1 = uniform1();
-        float u2 = uniform1();
-        LobesSample bs = material_sample(material, coverage, wo, vec3(u0, u1, u2));
+        vec2 um = draw2(group_of(depth, USE_MATERIAL));
+        float u2 = draw1(group_of(depth, USE_STRATEGY));
+        LobesSample bs = material_sample(material, coverage, wo, vec3(um, u2));
         if (!bs.valid || bs.weight == vec3(0.0)) {
             break;
         }
@@ -822,7 +859,7 @@ vec3 radiance(vec3 ro, vec3 rd) {
         if (depth >= 4u) {
             float q = min(dot(throughput, vec3(0.2126, 0.7152, 0.0722)), 0.95);
             // A NaN throughput ends the path (its sample is then counted as bad).
-            if (lobes_is_nan(q) || uniform1() >= q) {
+            if (lobes_is_nan(q) || draw1(group_of(depth, USE_ROULETTE)) >= q) {
                 break;
             }
             throughput /= q;
@@ -848,7 +885,9 @@ void main() {
     uint bad = 0u;
     for (uint k = 0u; k < sample_count; ++k) {
         rng_state = lobes_pcg_hash(pixel_seed ^ lobes_pcg_hash(sample_start + k));
-        vec2 off = filter_offset(vec2(uniform1(), uniform1()));
+        sample_index = sample_start + k;
+        sampler_seed = pixel_seed;
+        vec2 off = filter_offset(draw2(0u));
         float fx = (float(x) + 0.5 + off.x) / float(FILM_W);
         float fy = (float(y) + 0.5 + off.y) / float(FILM_H);
         vec3 d = lobes_normalize(CAM_FORWARD + CAM_RIGHT * (2.0 * fx - 1.0) + CAM_UP * (1.0 - 2.0 * fy));

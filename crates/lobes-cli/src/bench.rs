@@ -229,8 +229,7 @@ pub fn gpu_bench_scene(material: Material, name: &str, (width, height): (u32, u3
         integrator: Integrator::Direct,
         spp: 1,
         seed: 0,
-        // What the GPU renderer draws, whatever the scene says.
-        sampler: Sampler::Independent,
+        sampler: Sampler::default(),
         geometry: Geometry::new(vec![Instance::new(Shape::Sphere { radius: 1.0 }, Affine3A::IDENTITY)]),
         objects: vec![Object {
             name: name.to_string(),

@@ -211,7 +211,7 @@ enum Cmd {
         /// Random seed (overrides the scene's).
         #[arg(long)]
         seed: Option<u64>,
-        /// How the samples draw their numbers (overrides the scene's [render] sampler; CPU only).
+        /// How the samples draw their numbers (overrides the scene's [render] sampler).
         #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(Sampler::NAMES))]
         sampler: Option<String>,
         /// Worker threads (default: one per core).

@@ -47,9 +47,6 @@ pub fn run(a: &Args) -> Result<()> {
         if a.threads.is_some() {
             bail!("--threads sets the CPU renderer's worker threads; it does not apply with --gpu");
         }
-        if a.sampler.is_some() {
-            bail!("--sampler sets the CPU renderer's sampler; the GPU renderer always draws independent numbers");
-        }
         let r = render_gpu(&scene, a.quiet)?;
         (r.image, r.bad_samples, r.tangent_fallbacks)
     } else {

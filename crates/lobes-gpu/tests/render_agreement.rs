@@ -503,8 +503,8 @@ fn a_set_cancel_flag_stops_the_render() {
 /// (the tests above), so each one's RMSE is its noise, measured as the per-value variance of two
 /// independent renders; with the models' own samplers on the BSDF side the GPU's is no worse than
 /// the CPU's (10% allowed for the scatter of the two estimates, whose own standard error is about
-/// 1% here). The GPU draws independent numbers, so the CPU does too here (`sampler =
-/// "independent"`): its default Sobol' points are less noisy still.
+/// 1% here). With each sampler: the Sobol' points' noise is lower than independent numbers' on
+/// both, and the GPU's no worse than the CPU's.
 #[test]
 fn race_scene_gpu_noise_is_no_worse_than_the_cpus() {
     let path = scenes_dir().join("bench-sphere.toml");
@@ -512,13 +512,18 @@ fn race_scene_gpu_noise_is_no_worse_than_the_cpus() {
     s.film.width = 128;
     s.film.height = 128;
     s.spp = 16;
-    s.sampler = Sampler::Independent;
-    let [c1, c2, g1, g2] = two_renders_each(&s);
-    let rmse_c = (mean_sq(&c1, &c2) / 2.0).sqrt();
-    let rmse_g = (mean_sq(&g1, &g2) / 2.0).sqrt();
-    println!(
-        "race scene, 128 x 128 at 16 spp: RMSE CPU {rmse_c:.5}, GPU {rmse_g:.5} (GPU / CPU {:.3})",
-        rmse_g / rmse_c
-    );
-    assert!(rmse_g <= 1.1 * rmse_c, "GPU RMSE {rmse_g} against the CPU's {rmse_c}");
+    let mut gpu_rmse = Vec::new();
+    for sampler in [Sampler::Sobol, Sampler::Independent] {
+        s.sampler = sampler;
+        let [c1, c2, g1, g2] = two_renders_each(&s);
+        let rmse_c = (mean_sq(&c1, &c2) / 2.0).sqrt();
+        let rmse_g = (mean_sq(&g1, &g2) / 2.0).sqrt();
+        println!(
+            "race scene, 128 x 128 at 16 spp, {sampler:?}: RMSE CPU {rmse_c:.5}, GPU {rmse_g:.5} (GPU / CPU {:.3})",
+            rmse_g / rmse_c
+        );
+        assert!(rmse_g <= 1.1 * rmse_c, "{sampler:?}: GPU RMSE {rmse_g} against the CPU's {rmse_c}");
+        gpu_rmse.push(rmse_g);
+    }
+    assert!(gpu_rmse[0] < gpu_rmse[1], "GPU RMSE: Sobol' {} against independent {}", gpu_rmse[0], gpu_rmse[1]);
 }

@@ -3,6 +3,7 @@
 
 use crate::SceneError;
 use crate::material::to_value;
+use lobes_render::sampler::Sampler;
 use lobes_render::scene::{MAX_SPP, Scene};
 use lobes_render::{render as cpu, scene_file};
 use numpy::{PyArray1, PyArrayMethods};
@@ -50,11 +51,12 @@ fn load(py: Python, scene: &Bound<PyAny>) -> PyResult<Scene> {
 }
 
 /// Renders `scene` (a path, TOML text or dict) and returns the linear RGB image as a numpy array
-/// of shape (height, width, 3), float32. spp and seed override the scene's; threads sets the
-/// worker count (default: one per core); progress(done_rows, total_rows) is called on the
-/// calling thread as rows finish. Ctrl-C stops the render and raises KeyboardInterrupt.
+/// of shape (height, width, 3), float32. spp, seed and sampler ("sobol" or "independent")
+/// override the scene's; threads sets the worker count (default: one per core);
+/// progress(done_rows, total_rows) is called on the calling thread as rows finish. Ctrl-C stops
+/// the render and raises KeyboardInterrupt.
 #[pyfunction]
-#[pyo3(signature = (scene, spp = None, seed = None, threads = None, progress = None))]
+#[pyo3(signature = (scene, spp = None, seed = None, threads = None, progress = None, sampler = None))]
 pub fn render<'py>(
     py: Python<'py>,
     scene: &Bound<'py, PyAny>,
@@ -62,6 +64,7 @@ pub fn render<'py>(
     seed: Option<u64>,
     threads: Option<usize>,
     progress: Option<&Bound<'py, PyAny>>,
+    sampler: Option<&str>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let mut scene = load(py, scene)?;
     if let Some(spp) = spp {
@@ -72,6 +75,11 @@ pub fn render<'py>(
     }
     if let Some(seed) = seed {
         scene.seed = seed;
+    }
+    if let Some(name) = sampler {
+        scene.sampler = Sampler::from_name(name).ok_or_else(|| {
+            PyValueError::new_err(format!("sampler = {name:?}: allowed {}", Sampler::NAMES.join(", ")))
+        })?;
     }
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {

@@ -59,6 +59,18 @@ def test_seed_spp_and_threads():
     assert abs(more.mean() - a.mean()) < 0.05 * a.mean()
 
 
+def test_the_sampler_overrides_the_scenes():
+    a = lobes.render(SCENE, seed=3, sampler="independent")
+    as_set = {**SCENE, "render": {**SCENE["render"], "sampler": "independent"}}
+    assert np.array_equal(lobes.render(as_set, seed=3), a)
+    sobol = lobes.render(SCENE, seed=3)
+    assert np.array_equal(lobes.render(as_set, seed=3, sampler="sobol"), sobol)
+    assert not np.array_equal(sobol, a)
+    assert abs(sobol.mean() - a.mean()) < 0.05 * a.mean()
+    with pytest.raises(ValueError, match="sampler = \"halton\": allowed sobol, independent"):
+        lobes.render(SCENE, sampler="halton")
+
+
 def test_progress_reaches_every_row():
     calls = []
     lobes.render(SCENE, progress=lambda done, total: calls.append((done, total)))

@@ -3,7 +3,7 @@
 //! | `sampler` | what sample `i` of a pixel draws |
 //! | --- | --- |
 //! | `"sobol"` (the default) | Owen-scrambled Sobol' points, one independently shuffled and scrambled pair of dimensions per use (below) |
-//! | `"independent"` | independent PCG32 numbers, one generator per pixel ([`Rng`]), as Mitsuba 3's `independent` sampler draws |
+//! | `"independent"` | independent PCG32 numbers, one generator per pixel ([`Rng`]; the GPU: one 32-bit PCG per sample), as Mitsuba 3's `independent` sampler draws |
 //!
 //! Both give every pixel the same expected value; they differ in the noise. A pixel's estimate is
 //! a sum of low-dimensional integrals (the pixel's area, and at each vertex the environment's, the
@@ -27,10 +27,13 @@
 //! other. The shuffle maps the indices below `2^m` onto an aligned block of `2^m` indices, so
 //! every power-of-two prefix of a pixel's samples is a (0, m, 2)-net in every group.
 //!
+//! The GPU renderer draws the same points (`shaders/render/sampler.glsl`, the same functions, tied
+//! bit for bit by `crates/lobes-gpu/tests/sampler.rs`), with its group seeds hashed in 32 bits.
+//!
 //! Written here rather than taken from the `sobol_burley` crate, which implements the same
 //! construction: its functions compute one number per call, with a loop whose length depends on
 //! the index, and the packet tracer needs a group's numbers for its 16 lanes in one loop that the
-//! compiler vectorises.
+//! compiler vectorises (and the shader needs the construction in GLSL).
 
 // Lane loops index several arrays by the lane number: that is the form the vectoriser reads best.
 #![allow(clippy::needless_range_loop)]
@@ -276,10 +279,16 @@ struct Seeds {
     y: u32,
 }
 
+/// Sample `index`'s shuffled index, a nested uniform permutation seeded with `seed`.
+#[inline(always)]
+fn shuffle(index: u32, seed: u32) -> u32 {
+    scramble_reversed(index.reverse_bits(), seed).reverse_bits()
+}
+
 /// Sample `index`'s point of a group with `seeds`, as 32-bit fractions.
 #[inline(always)]
 fn point(index: u32, seeds: Seeds) -> [u32; 2] {
-    let shuffled = scramble_reversed(index.reverse_bits(), seeds.shuffle).reverse_bits();
+    let shuffled = shuffle(index, seeds.shuffle);
     let mut y = 0u32;
     for (b, v) in V1.iter().enumerate() {
         y ^= v & 0u32.wrapping_sub((shuffled >> b) & 1);
@@ -287,6 +296,12 @@ fn point(index: u32, seeds: Seeds) -> [u32; 2] {
     // The van der Corput coordinate is the shuffled index reversed, so its reversed form, which the
     // scramble takes, is the shuffled index itself.
     [scramble_reversed(shuffled, seeds.x).reverse_bits(), scramble_reversed(y.reverse_bits(), seeds.y).reverse_bits()]
+}
+
+/// Sample `index`'s point of a group whose index shuffle and two scrambles are seeded with
+/// `seeds`: what the GPU's `point` (`shaders/render/sampler.glsl`) must give for the same seeds.
+pub fn point_with_seeds(index: u32, [shuffle, x, y]: [u32; 3]) -> [f32; 2] {
+    point(index, Seeds { shuffle, x, y }).map(to_unit)
 }
 
 impl SobolPixel {
@@ -313,7 +328,7 @@ impl SobolPixel {
     pub fn single<const N: usize>(&self, group: u32, first: u32) -> [f32; N] {
         let seeds = self.seeds(group);
         std::array::from_fn(|k| {
-            let shuffled = scramble_reversed(first.wrapping_add(k as u32).reverse_bits(), seeds.shuffle).reverse_bits();
+            let shuffled = shuffle(first.wrapping_add(k as u32), seeds.shuffle);
             to_unit(scramble_reversed(shuffled, seeds.x).reverse_bits())
         })
     }

@@ -51,11 +51,12 @@ def _tqdm(total, unit, desc):
     return tqdm(total=total, unit=unit, desc=desc)
 
 
-def render(scene, spp=None, seed=None, threads=None, progress=None):
+def render(scene, spp=None, seed=None, threads=None, progress=None, sampler=None):
     """Render a scene to a linear RGB image.
 
     scene: a path to a scene .toml file, TOML text, or a dict of the same tables.
     spp, seed: override the scene's samples per pixel and seed.
+    sampler: "sobol" or "independent", overrides the scene's (docs/scene-format.md, Samplers).
     threads: worker threads (default: one per core).
     progress: a callable progress(done_rows, total_rows), called on this thread as rows finish;
         True shows a tqdm bar when tqdm is installed.
@@ -66,7 +67,7 @@ def render(scene, spp=None, seed=None, threads=None, progress=None):
     if progress is True:
         bar = _tqdm(None, "rows", "render")
         if bar is None:
-            return _lobes.render(scene, spp, seed, threads, None)
+            return _lobes.render(scene, spp, seed, threads, None, sampler)
 
         def update(done, total):
             bar.total = total
@@ -74,10 +75,10 @@ def render(scene, spp=None, seed=None, threads=None, progress=None):
             bar.refresh()
 
         try:
-            return _lobes.render(scene, spp, seed, threads, update)
+            return _lobes.render(scene, spp, seed, threads, update, sampler)
         finally:
             bar.close()
-    return _lobes.render(scene, spp, seed, threads, progress or None)
+    return _lobes.render(scene, spp, seed, threads, progress or None, sampler)
 
 
 def fit(

@@ -69,6 +69,7 @@ def render(
     seed: Optional[int] = None,
     threads: Optional[int] = None,
     progress: Optional[Callable[[int, int], Any]] = None,
+    sampler: Optional[str] = None,
 ) -> np.ndarray: ...
 def fit(
     data: MaterialSpec,

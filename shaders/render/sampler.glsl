@@ -1,0 +1,49 @@
+// lobes GPU renderer: the Owen-scrambled Sobol' points of crates/lobes-render/src/sampler.rs (its
+// module docs give the construction and its sources: Burley 2020's hash-based scrambles with
+// Vegdahl 2021's multipliers, padded pairs of the sequence's first two dimensions), with the same
+// function names. The functions give the CPU's numbers bit for bit for the same seeds
+// (crates/lobes-gpu/tests/sampler.rs); the seeds themselves are hashed here in 32 bits
+// (`sampler_seeds`), as the shader has no 64-bit integers.
+
+// The hash-based nested uniform scramble of a bit-reversed 32-bit value.
+uint scramble_reversed(uint x, uint seed) {
+    x ^= x * 0x3d20adeau;
+    x += seed;
+    x *= (seed >> 16u) | 1u;
+    x ^= x * 0x05526c56u;
+    x ^= x * 0x53a22864u;
+    return x;
+}
+
+// Sample `index`'s shuffled index (a nested uniform permutation).
+uint shuffle(uint index, uint seed) {
+    return bitfieldReverse(scramble_reversed(bitfieldReverse(index), seed));
+}
+
+// A uniform float in [0, 1) from the top 24 bits of a 32-bit fraction.
+float to_unit(uint x) {
+    return float(x >> 8u) * (1.0 / 16777216.0);
+}
+
+// Sample `index`'s point of a group whose seeds are (shuffle, x, y).
+vec2 point(uint index, uvec3 seeds) {
+    uint shuffled = shuffle(index, seeds.x);
+    // The second dimension: bit b of the index adds the b-th column of Pascal's triangle mod 2.
+    uint y = 0u;
+    uint v = 0x80000000u;
+    for (uint b = 0u; b < 32u; ++b) {
+        if (((shuffled >> b) & 1u) != 0u) {
+            y ^= v;
+        }
+        v ^= v >> 1u;
+    }
+    return vec2(to_unit(bitfieldReverse(scramble_reversed(shuffled, seeds.y))),
+                to_unit(bitfieldReverse(scramble_reversed(bitfieldReverse(y), seeds.z))));
+}
+
+// The seeds of group `group` of the pixel whose sampler seed is `pixel_seed`.
+uvec3 sampler_seeds(uint pixel_seed, uint group) {
+    uint h = lobes_pcg_hash(pixel_seed ^ lobes_pcg_hash(group + 1u));
+    uint x = lobes_pcg_hash(h);
+    return uvec3(h, x, lobes_pcg_hash(x));
+}
