@@ -73,33 +73,20 @@ float uniform1() {
     return lobes_uniform(rng_state);
 }
 
-// What a vertex draws a group of numbers for, and the groups' numbers (sampler.rs `Use`,
-// `group`): the film's is 0, then per vertex the environment's, the material's, its strategy's,
-// the roulette's and one per light.
-const uint USE_ENVIRONMENT = 0u;
-const uint USE_MATERIAL = 1u;
-const uint USE_STRATEGY = 2u;
-const uint USE_ROULETTE = 3u;
-const uint USE_LIGHT = 4u;
-
-uint group_of(uint depth, uint what) {
-    return 1u + (depth - 1u) * (4u + N_LIGHTS) + what;
-}
-
-// Group `group`'s pair: its Sobol' point, or the next two independent numbers.
-vec2 draw2(uint group) {
+// Group `id`'s pair (sampler.glsl `group`): its Sobol' point, or the next two independent numbers.
+vec2 draw2(uint id) {
     if (SAMPLER_SOBOL) {
-        return point(sample_index, sampler_seeds(sampler_seed, group));
+        return point(sample_index, sampler_seeds(sampler_seed, id));
     }
     float u0 = uniform1();
     float u1 = uniform1();
     return vec2(u0, u1);
 }
 
-// Group `group`'s number: its point's first coordinate, or the next independent number.
-float draw1(uint group) {
+// Group `id`'s number: its point's first coordinate, or the next independent number.
+float draw1(uint id) {
     if (SAMPLER_SOBOL) {
-        return point(sample_index, sampler_seeds(sampler_seed, group)).x;
+        return point(sample_index, sampler_seeds(sampler_seed, id)).x;
     }
     return uniform1();
 }
@@ -714,7 +701,7 @@ vec3 direct(Hit h, LobesFrame fr, vec3 ng, uint material, float coverage, vec3 w
     for (uint k = 0u; k < N_LIGHTS; ++k) {
         uint lb = OFF_LIGHTS + LIGHT_WORDS * k;
         uint kind = words[lb];
-        vec2 u = draw2(group_of(depth, USE_LIGHT + k));
+        vec2 u = draw2(group(depth, N_LIGHTS, USE_LIGHT + k));
         float u0 = u.x;
         float u1 = u.y;
         vec3 wi_w;
@@ -766,7 +753,7 @@ vec3 direct(Hit h, LobesFrame fr, vec3 ng, uint material, float coverage, vec3 w
     }
     if (HAS_ENV) {
         vec3 wi_w;
-        vec4 s = env_sample(draw2(group_of(depth, USE_ENVIRONMENT)), wi_w);
+        vec4 s = env_sample(draw2(group(depth, N_LIGHTS, USE_ENVIRONMENT)), wi_w);
         if (s.w > 0.0) {
             vec3 wi = lobes_to_local(fr, wi_w);
             if (wi.z > LOBES_MIN_COS && dot(wi_w, ng) > 0.0) {
@@ -845,8 +832,8 @@ vec3 radiance(vec3 ro, vec3 rd) {
             break;
         }
         // The material's own importance sampler (sampling.glsl and the model files).
-        vec2 um = draw2(group_of(depth, USE_MATERIAL));
-        float u2 = draw1(group_of(depth, USE_STRATEGY));
+        vec2 um = draw2(group(depth, N_LIGHTS, USE_MATERIAL));
+        float u2 = draw1(group(depth, N_LIGHTS, USE_STRATEGY));
         LobesSample bs = material_sample(material, coverage, wo, vec3(um, u2));
         if (!bs.valid || bs.weight == vec3(0.0)) {
             break;
@@ -859,7 +846,7 @@ vec3 radiance(vec3 ro, vec3 rd) {
         if (depth >= 4u) {
             float q = min(dot(throughput, vec3(0.2126, 0.7152, 0.0722)), 0.95);
             // A NaN throughput ends the path (its sample is then counted as bad).
-            if (lobes_is_nan(q) || draw1(group_of(depth, USE_ROULETTE)) >= q) {
+            if (lobes_is_nan(q) || draw1(group(depth, N_LIGHTS, USE_ROULETTE)) >= q) {
                 break;
             }
             throughput /= q;

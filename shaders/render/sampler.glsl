@@ -1,9 +1,9 @@
 // lobes GPU renderer: the Owen-scrambled Sobol' points of crates/lobes-render/src/sampler.rs (its
 // module docs give the construction and its sources: Burley 2020's hash-based scrambles with
 // Vegdahl 2021's multipliers, padded pairs of the sequence's first two dimensions), with the same
-// function names. The functions give the CPU's numbers bit for bit for the same seeds
-// (crates/lobes-gpu/tests/sampler.rs); the seeds themselves are hashed here in 32 bits
-// (`sampler_seeds`), as the shader has no 64-bit integers.
+// function names. The functions give the CPU's points bit for bit for the same seeds and number
+// the groups as the CPU does (crates/lobes-gpu/tests/sampler.rs); the seeds themselves are hashed
+// here in 32 bits (`sampler_seeds`), as the shader has no 64-bit integers.
 
 // The hash-based nested uniform scramble of a bit-reversed 32-bit value.
 uint scramble_reversed(uint x, uint seed) {
@@ -41,9 +41,22 @@ vec2 point(uint index, uvec3 seeds) {
                 to_unit(bitfieldReverse(scramble_reversed(bitfieldReverse(y), seeds.z))));
 }
 
-// The seeds of group `group` of the pixel whose sampler seed is `pixel_seed`.
-uvec3 sampler_seeds(uint pixel_seed, uint group) {
-    uint h = lobes_pcg_hash(pixel_seed ^ lobes_pcg_hash(group + 1u));
+// What a vertex draws a group of numbers for (sampler.rs `Use`): light l's group is USE_LIGHT + l.
+const uint USE_ENVIRONMENT = 0u;
+const uint USE_MATERIAL = 1u;
+const uint USE_STRATEGY = 2u;
+const uint USE_ROULETTE = 3u;
+const uint USE_LIGHT = 4u;
+
+// The group of `what` at vertex `depth` (1 for the camera ray's hit) of a scene with `lights`
+// lights: the film's is 0, then vertex after vertex.
+uint group(uint depth, uint lights, uint what) {
+    return 1u + (depth - 1u) * (4u + lights) + what;
+}
+
+// The seeds of group `id` of the pixel whose sampler seed is `pixel_seed`.
+uvec3 sampler_seeds(uint pixel_seed, uint id) {
+    uint h = lobes_pcg_hash(pixel_seed ^ lobes_pcg_hash(id + 1u));
     uint x = lobes_pcg_hash(h);
     return uvec3(h, x, lobes_pcg_hash(x));
 }

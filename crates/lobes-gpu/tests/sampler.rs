@@ -1,11 +1,11 @@
 //! `shaders/render/sampler.glsl` against `lobes_render::sampler`: the GPU's Sobol' points are
-//! the CPU's, bit for bit, for the same index and seeds.
+//! the CPU's, bit for bit, for the same index and seeds, and its groups are numbered alike.
 
 use glam::Vec3;
 use lobes::rng::Rng;
 use lobes_gpu::Gpu;
 use lobes_gpu::render::SAMPLER_GLSL;
-use lobes_render::sampler::point_with_seeds;
+use lobes_render::sampler::{Use, group, point_with_seeds};
 
 #[test]
 fn gpu_sobol_points_are_the_cpus() {
@@ -33,4 +33,25 @@ fn gpu_sobol_points_are_the_cpus() {
     for (k, (g, w)) in got.iter().zip(&want).enumerate() {
         assert_eq!(g.to_array().map(f32::to_bits), w.to_array().map(f32::to_bits), "pair {k}: GPU {g}, CPU {w}");
     }
+}
+
+#[test]
+fn gpu_groups_are_numbered_as_on_the_cpu() {
+    let gpu = Gpu::new().expect("a GPU adapter (scripts/setup.sh installs lavapipe)");
+    // (depth, lights, what) as small floats; what 4 + l is light l.
+    let (mut wi, mut want) = (Vec::new(), Vec::new());
+    for depth in 1..8u32 {
+        for lights in [0usize, 1, 3, 9] {
+            let uses = [Use::Environment, Use::Material, Use::Strategy, Use::Roulette];
+            for (what, u) in uses.into_iter().chain((0..lights).map(Use::Light)).enumerate() {
+                wi.push(Vec3::new(depth as f32, lights as f32, what as f32));
+                want.push(Vec3::new(group(depth, lights, u) as f32, 0.0, 0.0));
+            }
+        }
+    }
+    let wo = vec![Vec3::ZERO; wi.len()];
+    let expression = "vec3(float(group(uint(wi.x), uint(wi.y), uint(wi.z))), 0.0, 0.0)";
+    let globals = format!("{}\n{}\n{SAMPLER_GLSL}", lobes::glsl::COMMON, lobes::glsl::SAMPLING);
+    let got = gpu.eval_glsl("sampler groups", &globals, expression, &wi, &wo).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(got, want);
 }
