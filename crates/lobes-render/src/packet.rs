@@ -8,9 +8,9 @@
 //! lanes, each stage's data in structure-of-arrays form (one array per component, indexed by
 //! lane), with a mask of the lanes whose paths go on:
 //!
-//! 1. uniform numbers (one generator per pixel, the packet's draws computed at once by jumping
-//!    ahead, [`Rng::uniform_lanes`]: the film's and the first vertex's at the start, each further
-//!    shaded vertex's before it), camera rays;
+//! 1. uniform numbers from the pixel's sampler ([`crate::sampler`], all lanes' at once: the
+//!    film's and the first vertex's at the start, each further shaded vertex's before it, the
+//!    lights' in stage 5), camera rays;
 //! 2. hits and shading frames, and the emitters the rays reach: in a scene of a few spheres,
 //!    discs and quads whose objects need no texture coordinates ([`Plan`]) lane by lane over
 //!    arrays, one loop per object; elsewhere with the scalar BVH and [`Shading::new`], one lane

@@ -7,7 +7,7 @@
 use crate::film::Image;
 use crate::integrator::Stats;
 use crate::packet::{LANES, Plan, packet_radiance};
-use crate::sampler::PixelSampler;
+use crate::sampler::{PixelSampler, mix64};
 use crate::scene::Scene;
 use glam::Vec3;
 use rayon::prelude::*;
@@ -25,10 +25,7 @@ pub struct Rendered {
 /// The sampler seed of pixel `index` for render seed `seed` (SplitMix64's finaliser, so nearby
 /// pixels get unrelated numbers).
 fn pixel_seed(seed: u64, index: u64) -> u64 {
-    let mut z = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ index.wrapping_add(0xD1B5_4A32_D192_ED03);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    mix64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ index.wrapping_add(0xD1B5_4A32_D192_ED03))
 }
 
 /// Renders `scene` with `spp` samples per pixel. `progress(rows_done, rows_total)` is called as
