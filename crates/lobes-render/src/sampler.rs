@@ -38,7 +38,7 @@
 // Lane loops index several arrays by the lane number: that is the form the vectoriser reads best.
 #![allow(clippy::needless_range_loop)]
 
-use lobes::rng::{MAX_LANE_DRAWS, Rng};
+use lobes::rng::{MAX_LANE_DRAWS, Rng, to_unit};
 
 /// How a render draws its samples' numbers (scene files' `[render] sampler`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -264,12 +264,6 @@ pub(crate) fn mix64(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
-}
-
-/// A uniform `f32` in [0, 1) from the top 24 bits of a 32-bit fraction, as [`Rng::uniform`] does.
-#[inline(always)]
-fn to_unit(x: u32) -> f32 {
-    (x >> 8) as f32 * (1.0 / 16_777_216.0)
 }
 
 /// Group seeds: the index shuffle's and the two coordinates' scrambles.

@@ -35,9 +35,10 @@ fn output(state: u64) -> u32 {
     xsh.rotate_right(rot)
 }
 
-/// A uniform `f32` in [0, 1) from a 32-bit draw (see [`Rng::uniform`]).
+/// A uniform `f32` in [0, 1) from a 32-bit draw (see [`Rng::uniform`]): its top 24 bits, so
+/// every value is exact (the renderer's Sobol' points use it too).
 #[inline(always)]
-fn to_unit(x: u32) -> f32 {
+pub fn to_unit(x: u32) -> f32 {
     (x >> 8) as f32 * (1.0 / 16_777_216.0)
 }
 
