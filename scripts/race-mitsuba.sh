@@ -13,6 +13,9 @@
 # mean difference between the two renderers' images with its standard error (from the pixels'
 # spread). SAMPLER=independent renders lobes' images with the sampler Mitsuba's anchors use (the
 # default is the scene's, Owen-scrambled Sobol'); the reference is always lobes' Sobol' sampler.
+# ENV_SAMPLING=luminance samples lobes' environment by luminance, as Mitsuba does, instead of the
+# scene's default MIS-compensated density (a copy of the scene beside it, removed on exit); the
+# reference always uses the compensated one.
 # Mitsuba: as ../shared/anchors/README.md installs it ($MITSUBA_PYTHON, default /tmp/mitsuba-venv).
 # Round r costs Mitsuba r + 1 renders (the anchor renders seeds 0 to r and times the last r), so
 # the whole race grows with the square of ROUNDS: 10 rounds take about 2 minutes, 30 about 11.
@@ -39,7 +42,13 @@ mkdir -p "$OUT"
 
 SAMPLER_ARGS=()
 [ -n "${SAMPLER:-}" ] && SAMPLER_ARGS=(--sampler "$SAMPLER")
-scene_hash=$( (cat "$SCENE" "${SCENE_FILES[@]}"; echo "sampler sobol") | sha256sum | cut -c1-16)
+RACE_SCENE=$SCENE
+if [ -n "${ENV_SAMPLING:-}" ]; then
+  RACE_SCENE="$(dirname "$SCENE")/.race-env-sampling.toml"
+  trap 'rm -f "$RACE_SCENE"' EXIT
+  sed "/^\[environment\]/a sampling = \"$ENV_SAMPLING\"" "$SCENE" > "$RACE_SCENE"
+fi
+scene_hash=$( (cat "$SCENE" "${SCENE_FILES[@]}"; echo "sampler sobol, environment compensated") | sha256sum | cut -c1-16)
 ref="$OUT/reference-$REF_SPP-$scene_hash.exr"
 if [ ! -f "$ref" ]; then
   echo "reference: lobes at $REF_SPP spp (once per scene; kept as $ref)"
@@ -53,7 +62,7 @@ if [ -x "$PY" ] && "$PY" -c 'import mitsuba' 2>/dev/null; then have_mitsuba=1; f
 rmse() { "$LOBES" diff "$1" "$2" --json | python3 -c 'import json,sys; print("%.5f" % json.load(sys.stdin)["rmse"])'; }
 lobes_times=() mitsuba_times=() lobes_rmse=() mitsuba_rmse=()
 for r in $(seq "$ROUNDS"); do
-  line=$("$LOBES" render "$SCENE" --spp 64 --seed "$r" "${SAMPLER_ARGS[@]}" -o "$OUT/lobes.exr" 2>&1 | tail -1)
+  line=$("$LOBES" render "$RACE_SCENE" --spp 64 --seed "$r" "${SAMPLER_ARGS[@]}" -o "$OUT/lobes.exr" 2>&1 | tail -1)
   lobes_times+=("$(echo "$line" | sed -E 's/.* in ([0-9.]+) s.*/\1/')")
   lobes_rmse+=("$(rmse "$ref" "$OUT/lobes.exr")")
   msg="round $r: lobes ${lobes_times[-1]} s (RMSE ${lobes_rmse[-1]})"
@@ -67,7 +76,7 @@ for r in $(seq "$ROUNDS"); do
   fi
   echo "$msg"
 done
-"$LOBES" render "$SCENE" --spp 64 --seed 2000 "${SAMPLER_ARGS[@]}" -o "$OUT/lobes-b.exr" -q
+"$LOBES" render "$RACE_SCENE" --spp 64 --seed 2000 "${SAMPLER_ARGS[@]}" -o "$OUT/lobes-b.exr" -q
 
 samples=$((512 * 512 * 64))
 python3 - "$samples" "${lobes_times[*]}" "${mitsuba_times[*]:-}" <<'PY'

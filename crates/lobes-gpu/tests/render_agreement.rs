@@ -273,11 +273,14 @@ fn fur_with_textured_length_on_a_mesh() {
     agree("furry-mesh", &point_scene(40, 40, 1024, FURRY_MESH));
 }
 
-/// A rough anisotropic sphere and a Ward mesh on a floor under the studio environment alone.
+/// A rough anisotropic sphere and a Ward mesh on a floor under the studio environment alone. At
+/// 64 x 64 pixels: the noise of a few highlight pixels dominates the mean squares, and at 32 x 32
+/// the ratio of `within_noise` scattered from 0.88 to 1.33 over pairings of four renders of each
+/// renderer (0.88 to 1.03 at 64 x 64).
 const ENVIRONMENT: &str = r#"
 [film]
-width = 32
-height = 32
+width = 64
+height = 64
 filter = "gaussian"
 [render]
 spp = 256

@@ -266,3 +266,53 @@ fn every_shape_renders_from_a_scene_file() {
     let lit = r.image.pixels.iter().filter(|p| p.x > 0.0).count();
     assert!(lit > 32 * 24 / 2, "{lit} lit pixels");
 }
+
+#[test]
+fn compensated_environment_sampling_renders_the_same_image_with_less_noise() {
+    // The race's sphere and sky (a sun and a sky gradient) at 32 x 32, with the race's glossy GGX
+    // and with a Lambertian sphere, each rendered twice (other seeds) per environment density. A
+    // pixel's noise variance is half the mean squared difference of its two renders; the images'
+    // means (first channel) agree within 4 standard errors of those noises, and the compensated
+    // density's noise is lower. Measured: 0.275x the luminance density's RMSE for GGX, 0.228x for
+    // Lambert.
+    let materials = [
+        (
+            "glossy ggx",
+            "{ model = \"cook_torrance\", distribution = \"ggx\", alpha_x = 0.05, alpha_y = 0.3, fresnel = \"none\", shadowing = \"smith_separable\" }",
+            0.5,
+        ),
+        ("lambert", "{ model = \"lambert\", albedo = 0.8 }", 0.5),
+    ];
+    for (name, material, bound) in materials {
+        let noise = |sampling: &str| {
+            let images: Vec<Vec<f64>> = (0..2)
+                .map(|seed| {
+                    let s = scene(&format!(
+                        "[film]\nwidth = 32\nheight = 32\n[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 30\n\
+                         [render]\nspp = 16\nintegrator = \"direct\"\nseed = {seed}\n\
+                         [environment]\nfile = \"{}/../../scenes/env/bench-sky.exr\"\nsampling = \"{sampling}\"\n\
+                         [[shapes]]\ntype = \"sphere\"\nradius = 1\nmaterial = {material}\n",
+                        env!("CARGO_MANIFEST_DIR")
+                    ));
+                    run(&s).image.pixels.iter().map(|p| p.x as f64).collect()
+                })
+                .collect();
+            let n = images[0].len() as f64;
+            let mean = images.iter().flatten().sum::<f64>() / (2.0 * n);
+            let var = images[0].iter().zip(&images[1]).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / (2.0 * n);
+            // The mean of 2n pixel values, each with its own noise of variance about `var`.
+            (mean, var, (var / (2.0 * n)).sqrt())
+        };
+        let (luminance, compensated) = (noise("luminance"), noise("compensated"));
+        let se = (luminance.2.powi(2) + compensated.2.powi(2)).sqrt();
+        assert!(
+            (luminance.0 - compensated.0).abs() < 4.0 * se,
+            "{name}: mean {} with the luminance density, {} compensated (+- {se})",
+            luminance.0,
+            compensated.0
+        );
+        let ratio = (compensated.1 / luminance.1).sqrt();
+        eprintln!("{name}: RMSE compensated / luminance = {ratio:.3}");
+        assert!(ratio < bound, "{name}: RMSE compensated / luminance = {ratio:.3}");
+    }
+}

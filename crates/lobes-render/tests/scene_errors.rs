@@ -1,6 +1,7 @@
 //! Bad scene files get errors that name the file, the line and column, the field and what is
 //! allowed; nothing panics and nothing large is allocated first.
 
+use lobes::envmap::EnvSampling;
 use lobes_render::scene_file;
 use std::path::Path;
 
@@ -99,4 +100,16 @@ fn missing_files_name_their_path() {
 fn a_scene_needs_a_camera() {
     let msg = error("[[shapes]]\ntype = \"sphere\"\nmaterial = \"white_lambert\"\n");
     assert_mentions(&msg, &["camera", "missing"]);
+}
+
+#[test]
+fn environment_sampling_takes_the_envmap_names() {
+    let map = format!("{}/../../scenes/env/bench-sky.exr", env!("CARGO_MANIFEST_DIR"));
+    for name in EnvSampling::NAMES {
+        let text = format!("{CAMERA}[environment]\nfile = \"{map}\"\nsampling = \"{name}\"\n");
+        let s = scene_file::from_str(&text, "test.toml", Path::new(".")).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(s.environment.expect("an environment").sampling().name(), name);
+    }
+    let msg = error(&format!("{CAMERA}[environment]\nfile = \"{map}\"\nsampling = \"uniform\"\n"));
+    assert_mentions(&msg, &["environment.sampling", "uniform", "compensated, luminance"]);
 }

@@ -39,6 +39,21 @@
 //! bilinear density exactly (its linear marginal in v, then the linear conditional in u). Every step
 //! is branch-light `f32` arithmetic on a few table reads, so a loop over many lanes vectorises.
 //!
+//! # Compensation
+//! Every renderer in lobes samples the environment beside the material's own sampler and weighs
+//! the two by multiple importance sampling, so the environment's sampler need not reach every
+//! direction: the material's reaches every direction its BSDF lights (a property tested for every
+//! model). By default ([`EnvSampling::Compensated`]) the node values are therefore
+//! `max(0, luminance - mean) x sin theta`, with `mean` the map's mean luminance over the sphere:
+//! MIS compensation (Karlik, Šik, Vévoda, Skřivan and Křivánek 2019, "MIS compensation:
+//! optimizing sampling techniques in multiple importance sampling", ACM TOG 38(6) 151; pbrt-v4's
+//! image infinite light does the same). The environment's samples go where it is brighter than
+//! its mean, which the material's samples find least well, and the rest is left to the material's
+//! samples, whose MIS weights there are 1. On the race scene (`scripts/race-mitsuba.sh`) this
+//! lowers the variance at equal samples many times over. [`EnvSampling::Luminance`] keeps the
+//! uncompensated density, Mitsuba's; a sampler used alone, without a second strategy, must use it.
+//! A map with nothing above its mean (one luminance everywhere) is sampled by luminance either way.
+//!
 //! # Bad input
 //! Every loading error is an [`EnvMapError`] naming the file. NaN, infinite or negative texel
 //! channels are set to 0 with a warning in [`EnvMap::warnings`] when at most 0.1% of the texels
@@ -71,6 +86,40 @@ pub const LUMINANCE: [f64; 3] = [0.2126, 0.7152, 0.0722];
 const EXR_MAGIC: [u8; 4] = [0x76, 0x2f, 0x31, 0x01];
 /// The first two bytes of every Radiance RGBE file (`#?RADIANCE` or `#?RGBE`).
 const HDR_MAGIC: &[u8; 2] = b"#?";
+
+/// The density with which an environment map's sampler draws directions (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EnvSampling {
+    /// Node values `max(0, luminance - mean) x sin theta`: MIS compensation, for a sampler
+    /// weighed against the material's own by MIS (every renderer in lobes).
+    #[default]
+    Compensated,
+    /// Node values `luminance x sin theta`, as Mitsuba 3's `envmap`: every lit direction can be
+    /// drawn.
+    Luminance,
+}
+
+impl EnvSampling {
+    /// The names scene files use, the default first.
+    pub const NAMES: [&'static str; 2] = ["compensated", "luminance"];
+
+    /// The density of scene-file name `name`, if it is one of [`EnvSampling::NAMES`].
+    pub fn from_name(name: &str) -> Option<EnvSampling> {
+        match name {
+            "compensated" => Some(EnvSampling::Compensated),
+            "luminance" => Some(EnvSampling::Luminance),
+            _ => None,
+        }
+    }
+
+    /// The scene-file name.
+    pub fn name(self) -> &'static str {
+        match self {
+            EnvSampling::Compensated => "compensated",
+            EnvSampling::Luminance => "luminance",
+        }
+    }
+}
 
 /// Why an environment map could not be made.
 #[derive(Debug, Clone, PartialEq)]
@@ -200,6 +249,9 @@ pub struct EnvMap {
     rot: (f32, f32),
     /// Radiance multiplier (Mitsuba's `scale`).
     scale: f32,
+    /// The density the tables below hold (the one asked for, or luminance where a compensated
+    /// one would be zero everywhere).
+    sampling: EnvSampling,
     /// Alias table (Walker 1977, "An efficient method for generating discrete random variables with
     /// general distributions", ACM TOMS 3(3); Vose's construction) over the `height - 1` patch rows,
     /// weighted by the sum of their patches' weights.
@@ -484,67 +536,38 @@ impl EnvMap {
             ));
         }
 
-        // Node values luminance x sin(theta) at every texel (theta at its row, rows 0 and H - 1 on
-        // the poles), the patch weights (means of their corners), and the normalisation that makes
-        // the bilinear interpolation of the nodes a density in (u, v): its integral over the unit
-        // square is the mean patch weight.
-        let rows = height - 1;
-        let node: Vec<f64> = data
-            .iter()
-            .enumerate()
-            .map(|(i, &t)| luminance(t) * (PI * (i / width) as f64 / rows as f64).sin())
-            .collect();
-        let mut patch = vec![0.0f64; rows * width];
-        for y in 0..rows {
-            for x in 0..width {
-                let x1 = (x + 1) % width;
-                patch[y * width + x] = 0.25
-                    * (node[y * width + x]
-                        + node[y * width + x1]
-                        + node[(y + 1) * width + x]
-                        + node[(y + 1) * width + x1]);
-            }
-        }
-        let total_sum: f64 = patch.iter().sum();
-        if total_sum.is_nan() || total_sum <= 0.0 {
-            return Err(err(EnvMapErrorKind::AllBlack));
-        }
-        if !total_sum.is_finite() {
-            // Only reachable with texels near f32::MAX; refuse rather than sample garbage.
-            return Err(err(EnvMapErrorKind::Corrupt {
-                format: "texel",
-                message: "the total luminance overflows".into(),
-            }));
-        }
-        let mean = total_sum / (rows * width) as f64;
-        let texels = data.iter().zip(&node).map(|(t, q)| [t.x, t.y, t.z, (q / mean) as f32]).collect();
-        let row_sums: Vec<f64> = patch.chunks(width).map(|r| r.iter().sum::<f64>() / total_sum).collect();
-        let row_alias = alias_table(&row_sums);
-        let mut patch_alias = Vec::with_capacity(rows * width);
-        for row in patch.chunks(width) {
-            let sum: f64 = row.iter().sum();
-            let p: Vec<f64> = if sum > 0.0 {
-                row.iter().map(|w| w / sum).collect()
-            } else {
-                // Never chosen (the row's weight is 0); uniform keeps the table valid.
-                vec![1.0 / width as f64; width]
-            };
-            patch_alias.extend(alias_table(&p));
-        }
-
+        let tables = Tables::new(width, height, &data, EnvSampling::default()).map_err(err)?;
         let r = (rotation_deg as f64).to_radians();
         Ok(EnvMap {
             origin,
             width,
             height,
-            texels,
             rotation_deg,
             rot: (r.cos() as f32, r.sin() as f32),
             scale: 1.0,
-            row_alias,
-            patch_alias,
+            sampling: tables.sampling,
+            texels: tables.texels,
+            row_alias: tables.row_alias,
+            patch_alias: tables.patch_alias,
             warnings,
         })
+    }
+
+    /// The density the sampler draws with ([`EnvSampling`]): the one asked for, except that a map
+    /// with nothing above its mean luminance is sampled by [`EnvSampling::Luminance`].
+    pub fn sampling(&self) -> EnvSampling {
+        self.sampling
+    }
+
+    /// Rebuilds the sampling tables for density `sampling`; the radiance does not change. (The
+    /// texels passed the same checks when the map was made, so this fails only if they did not.)
+    pub fn set_sampling(&mut self, sampling: EnvSampling) -> Result<(), EnvMapError> {
+        let rgb: Vec<Vec3> = self.texels.iter().map(|t| Vec3::new(t[0], t[1], t[2])).collect();
+        let tables = Tables::new(self.width, self.height, &rgb, sampling)
+            .map_err(|kind| EnvMapError { origin: self.origin.clone(), kind })?;
+        (self.texels, self.row_alias, self.patch_alias, self.sampling) =
+            (tables.texels, tables.row_alias, tables.patch_alias, tables.sampling);
+        Ok(())
     }
 
     /// The file or name the map came from.
@@ -814,6 +837,83 @@ impl EnvMap {
     pub fn sampling_tables(&self) -> (&[[f32; 4]], AliasPairs, AliasPairs) {
         let pairs = |t: &[Alias]| t.iter().map(|a| (a.threshold, a.alias)).collect();
         (&self.texels, pairs(&self.row_alias), pairs(&self.patch_alias))
+    }
+}
+
+/// An environment map's texel records and alias tables ([`EnvMap`]'s fields of the same names).
+struct Tables {
+    texels: Vec<[f32; 4]>,
+    row_alias: Vec<Alias>,
+    patch_alias: Vec<Alias>,
+    sampling: EnvSampling,
+}
+
+impl Tables {
+    /// The tables of a `width x height` map of (repaired: finite, non-negative) texels `rgb` for
+    /// density `sampling`.
+    fn new(width: usize, height: usize, rgb: &[Vec3], sampling: EnvSampling) -> Result<Tables, EnvMapErrorKind> {
+        // Node values luminance x sin(theta) at every texel (theta at its row, rows 0 and H - 1 on
+        // the poles), compensated if asked; the patch weights (means of their corners); and the
+        // normalisation that makes the bilinear interpolation of the nodes a density in (u, v):
+        // its integral over the unit square is the mean patch weight.
+        let rows = height - 1;
+        let sin_theta: Vec<f64> = (0..height).map(|y| (PI * y as f64 / rows as f64).sin()).collect();
+        let lum: Vec<f64> = rgb.iter().map(|&t| luminance(t)).collect();
+        let patches = |node: &[f64]| {
+            let mut patch = vec![0.0f64; rows * width];
+            for y in 0..rows {
+                for x in 0..width {
+                    let x1 = (x + 1) % width;
+                    patch[y * width + x] = 0.25
+                        * (node[y * width + x]
+                            + node[y * width + x1]
+                            + node[(y + 1) * width + x]
+                            + node[(y + 1) * width + x1]);
+                }
+            }
+            patch
+        };
+        let mut node: Vec<f64> = lum.iter().enumerate().map(|(i, l)| l * sin_theta[i / width]).collect();
+        let mut patch = patches(&node);
+        let total_sum: f64 = patch.iter().sum();
+        if total_sum.is_nan() || total_sum <= 0.0 {
+            return Err(EnvMapErrorKind::AllBlack);
+        }
+        if !total_sum.is_finite() {
+            // Only reachable with texels near f32::MAX; refuse rather than sample garbage.
+            return Err(EnvMapErrorKind::Corrupt { format: "texel", message: "the total luminance overflows".into() });
+        }
+        let mut used = EnvSampling::Luminance;
+        if sampling == EnvSampling::Compensated {
+            // The mean luminance over the sphere: the integral over (u, v) of the bilinear blend
+            // of luminance x sin theta over that of sin theta (each a sum over the nodes).
+            let mean = node.iter().sum::<f64>() / (width as f64 * sin_theta.iter().sum::<f64>());
+            let compensated: Vec<f64> =
+                lum.iter().enumerate().map(|(i, l)| (l - mean).max(0.0) * sin_theta[i / width]).collect();
+            let p = patches(&compensated);
+            // Zero everywhere when the luminance is the same everywhere (up to rounding): then
+            // there is nothing to compensate, and the map keeps its luminance density.
+            if p.iter().sum::<f64>() > 0.0 {
+                (node, patch, used) = (compensated, p, EnvSampling::Compensated);
+            }
+        }
+        let total_sum: f64 = patch.iter().sum();
+        let mean = total_sum / (rows * width) as f64;
+        let texels = rgb.iter().zip(&node).map(|(t, q)| [t.x, t.y, t.z, (q / mean) as f32]).collect();
+        let row_sums: Vec<f64> = patch.chunks(width).map(|r| r.iter().sum::<f64>() / total_sum).collect();
+        let row_alias = alias_table(&row_sums);
+        let mut patch_alias = Vec::with_capacity(rows * width);
+        for row in patch.chunks(width) {
+            let sum: f64 = row.iter().sum();
+            let p: Vec<f64> = if sum > 0.0 {
+                row.iter().map(|w| w / sum).collect()
+            } else {
+                // Never chosen (the row's weight is 0); uniform keeps the table valid.
+                vec![1.0 / width as f64; width]
+            };
+            patch_alias.extend(alias_table(&p));
+        }
+        Ok(Tables { texels, row_alias, patch_alias, sampling: used })
     }
 }
 

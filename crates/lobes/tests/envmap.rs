@@ -4,7 +4,9 @@
 
 use glam::{DVec3, Vec3};
 use lobes::bsdf::Bsdf;
-use lobes::envmap::{EnvMap, EnvMapErrorKind, bench_sky, direction_to_uv, studio, uv_to_direction, write_exr};
+use lobes::envmap::{
+    EnvMap, EnvMapErrorKind, EnvSampling, bench_sky, direction_to_uv, studio, uv_to_direction, write_exr,
+};
 use lobes::lighting::{power_heuristic, reflected_radiance_env, reflected_radiance_env_visible};
 use lobes::rng::Rng;
 use lobes::{Frame, Material};
@@ -457,25 +459,38 @@ fn sampler_passes_the_chi_square_harness() {
     assert!((r.pdf_integral - 1.0).abs() < 1e-6, "{}", r.report);
 }
 
-/// The node value of texel (x, y) as docs/envmap.md defines it: its luminance times sin(theta)
-/// at its row.
-fn node(data: &[Vec3], w: usize, h: usize, x: usize, y: usize) -> f64 {
-    lum(data[y * w + x]) * (PI * y as f64 / (h - 1) as f64).sin()
+/// The node values of every texel as docs/envmap.md defines them: luminance times sin(theta) at
+/// the texel's row, compensated (less the mean luminance over the sphere, clamped at 0) if asked.
+fn nodes(data: &[Vec3], w: usize, h: usize, sampling: EnvSampling) -> Vec<f64> {
+    let sin = |i: usize| (PI * (i / w) as f64 / (h - 1) as f64).sin();
+    let mean = match sampling {
+        EnvSampling::Luminance => 0.0,
+        EnvSampling::Compensated => {
+            (0..w * h).map(|i| lum(data[i]) * sin(i)).sum::<f64>() / (0..w * h).map(sin).sum::<f64>()
+        }
+    };
+    (0..w * h).map(|i| (lum(data[i]) - mean).max(0.0) * sin(i)).collect()
 }
 
-/// The bilinear blend of the node values at grid point (gx, gy): gx in [0, W) (periodic, column
+/// The bilinear blend of node values `q` at grid point (gx, gy): gx in [0, W) (periodic, column
 /// x at gx = x), gy in [0, H - 1].
-fn node_blend(data: &[Vec3], w: usize, h: usize, gx: f64, gy: f64) -> f64 {
+fn node_blend(q: &[f64], w: usize, h: usize, gx: f64, gy: f64) -> f64 {
     let (x, y) = (gx.floor() as usize % w, (gy.floor() as usize).min(h - 2));
     let (fx, fy) = (gx - gx.floor(), gy - y as f64);
     let x1 = (x + 1) % w;
-    let top = node(data, w, h, x, y) * (1.0 - fx) + node(data, w, h, x1, y) * fx;
-    let bottom = node(data, w, h, x, y + 1) * (1.0 - fx) + node(data, w, h, x1, y + 1) * fx;
+    let top = q[y * w + x] * (1.0 - fx) + q[y * w + x1] * fx;
+    let bottom = q[(y + 1) * w + x] * (1.0 - fx) + q[(y + 1) * w + x1] * fx;
     top * (1.0 - fy) + bottom * fy
 }
 
 #[test]
 fn sampler_matches_the_bilinear_density() {
+    for sampling in [EnvSampling::Luminance, EnvSampling::Compensated] {
+        sampler_matches_the_bilinear_density_of(sampling);
+    }
+}
+
+fn sampler_matches_the_bilinear_density_of(sampling: EnvSampling) {
     // A 64 x 32 sky with a sun and a black band: counts per quarter patch against the exact
     // probabilities of the bilinear density of the node values (a bilinear function's mean over
     // a rectangle inside one patch is its value at the rectangle's centre).
@@ -487,15 +502,15 @@ fn sampler_matches_the_bilinear_density() {
             data[y * w + x] = Vec3::ZERO;
         }
     }
-    let env = EnvMap::from_rgb(w, h, data.clone(), 0.0).unwrap();
+    let mut env = EnvMap::from_rgb(w, h, data.clone(), 0.0).unwrap();
+    env.set_sampling(sampling).unwrap();
+    assert_eq!(env.sampling(), sampling);
+    let q = nodes(&data, w, h, sampling);
     let weights: Vec<f64> = (0..w * rows)
         .map(|i| {
             let (x, y) = (i % w, i / w);
             let x1 = (x + 1) % w;
-            0.25 * (node(&data, w, h, x, y)
-                + node(&data, w, h, x1, y)
-                + node(&data, w, h, x, y + 1)
-                + node(&data, w, h, x1, y + 1))
+            0.25 * (q[y * w + x] + q[y * w + x1] + q[(y + 1) * w + x] + q[(y + 1) * w + x1])
         })
         .collect();
     let total: f64 = weights.iter().sum();
@@ -506,7 +521,7 @@ fn sampler_matches_the_bilinear_density() {
         for bx in 0..bw {
             // Sub-bin (bx, by) is centred on grid point (gx, gy): u = (gx + 1/2) / W, v = gy / (H - 1).
             let (gx, gy) = ((bx as f64 + 0.5) / sub as f64, (by as f64 + 0.5) / sub as f64);
-            let p = node_blend(&data, w, h, gx, gy) / total / (sub * sub) as f64;
+            let p = node_blend(&q, w, h, gx, gy) / total / (sub * sub) as f64;
             expected[by * bw + bx] = p;
             // pdf() is that density in (u, v) over 2 pi^2 sin(theta).
             let (u, v) = ((gx + 0.5) / w as f64, gy / rows as f64);
@@ -515,7 +530,7 @@ fn sampler_matches_the_bilinear_density() {
             let want = p * (bw * bh) as f64;
             assert!(
                 (p_uv - want).abs() <= 1e-5 * want + 1e-9,
-                "sub-bin ({bx}, {by}): pdf gives the density {p_uv:e} in (u, v), the node values {want:e}"
+                "{sampling:?}, sub-bin ({bx}, {by}): pdf gives the density {p_uv:e} in (u, v), the node values {want:e}"
             );
         }
     }
@@ -523,7 +538,7 @@ fn sampler_matches_the_bilinear_density() {
         for x in 0..w {
             let p = weights[y * w + x] / total;
             // The node values are stored in f32.
-            assert!((env.patch_probability(x, y) - p).abs() <= 1e-6 * p + 1e-12, "patch ({x}, {y})");
+            assert!((env.patch_probability(x, y) - p).abs() <= 1e-6 * p + 1e-12, "{sampling:?}, patch ({x}, {y})");
         }
     }
 
@@ -576,7 +591,114 @@ fn sampler_matches_the_bilinear_density() {
     assert!(in_zero <= 10, "{in_zero} samples in black patches");
     let k = dof as f64;
     let z = ((stat / k).powf(1.0 / 3.0) - (1.0 - 2.0 / (9.0 * k))) / (2.0 / (9.0 * k)).sqrt();
-    assert!(z < 3.7, "chi2 = {stat:.1} on {dof} dof (z = {z:.2}): the sampler does not follow the patch weights");
+    assert!(
+        z < 3.7,
+        "{sampling:?}: chi2 = {stat:.1} on {dof} dof (z = {z:.2}): the sampler does not follow the patch weights"
+    );
+}
+
+#[test]
+fn compensation_by_hand() {
+    // An 8 x 4 map: rows at theta = 0, 60, 120 and 180 degrees (sin theta = 0, s, s, 0 with
+    // s = sqrt(3) / 2), white but for one texel of luminance 9 at (2, 1). Its mean luminance over
+    // the sphere weighs rows 1 and 2 alike: (15 + 9) / 16 = 1.5. Compensated, only that texel's
+    // node is above 0, (9 - 1.5) s, so each of the four patches around it is drawn with
+    // probability 1/4, and the density in (u, v) at the texel is its node over the mean patch
+    // weight (4 x q / 4 over 8 x 3 patches): 24, or 24 / (2 pi^2 s) per steradian.
+    let (w, h) = (8, 4);
+    let mut data = vec![Vec3::ONE; w * h];
+    data[w + 2] = Vec3::splat(9.0);
+    let mut env = EnvMap::from_rgb(w, h, data, 0.0).unwrap();
+    assert_eq!(env.sampling(), EnvSampling::Compensated, "the default");
+    let s = 3f64.sqrt() / 2.0;
+    for y in 0..h - 1 {
+        for x in 0..w {
+            let want = if [(1, 0), (2, 0), (1, 1), (2, 1)].contains(&(x, y)) { 0.25 } else { 0.0 };
+            assert!(
+                (env.patch_probability(x, y) - want).abs() < 1e-7,
+                "patch ({x}, {y}): {}",
+                env.patch_probability(x, y)
+            );
+        }
+    }
+    let bright = env.texel_direction(2, 1);
+    let want = 24.0 / (2.0 * PI * PI * s);
+    assert!((env.pdf(bright) as f64 / want - 1.0).abs() < 1e-5, "{} against {want}", env.pdf(bright));
+    // White texels away from it are left to the material's sampler; with the luminance density
+    // they are drawn.
+    let white = env.texel_direction(6, 2);
+    assert_eq!(env.pdf(white), 0.0);
+    let radiance = env.eval(white);
+    env.set_sampling(EnvSampling::Luminance).unwrap();
+    assert_eq!(env.sampling(), EnvSampling::Luminance);
+    assert!(env.pdf(white) > 0.0);
+    assert_eq!(env.eval(white), radiance, "the radiance does not change with the density");
+    // Luminance: the nodes are 1 s but 9 s at (2, 1), 24 s in all, so that texel's patches are
+    // drawn with (1 + 1 + 1 + 9) / 4 / 24 = 1/8 each, the others with 1/24.
+    assert!((env.patch_probability(2, 1) - 0.125).abs() < 1e-7);
+    assert!((env.patch_probability(5, 1) - 1.0 / 24.0).abs() < 1e-7);
+    // One luminance everywhere has nothing above its mean: the luminance density serves.
+    let mut even = EnvMap::from_rgb(w, h, vec![Vec3::splat(0.5); w * h], 0.0).unwrap();
+    assert_eq!(even.sampling(), EnvSampling::Luminance);
+    even.set_sampling(EnvSampling::Compensated).unwrap();
+    assert_eq!(even.sampling(), EnvSampling::Luminance);
+    assert!(even.pdf(white) > 0.0);
+    // The names scene files use.
+    for s in [EnvSampling::Compensated, EnvSampling::Luminance] {
+        assert_eq!(EnvSampling::from_name(s.name()), Some(s));
+    }
+    assert_eq!(EnvSampling::NAMES[0], EnvSampling::default().name());
+    assert_eq!(EnvSampling::from_name("uniform"), None);
+}
+
+#[test]
+fn compensated_sampling_gives_the_same_light_with_less_noise() {
+    // A sky with a sun 30 degrees from the normal: the MIS estimate of the reflected light with
+    // the compensated density agrees with the luminance one within the noise, and its standard
+    // error is lower, for a diffuse and a glossy material.
+    let data = sky(128, 64, Vec3::new(0.4, 0.9, 0.2), (3.0f64).to_radians().cos(), 400.0);
+    let mut env = EnvMap::from_rgb(128, 64, data, 0.0).unwrap();
+    let frame = Frame::from_normal_tangent(Vec3::new(0.1, 0.9, -0.3), Vec3::new(1.0, 0.0, 0.2)).unwrap();
+    // The largest ratio of the standard errors (compensated over luminance) each must reach:
+    // measured 0.29 for Lambert, where the sun's samples carry most of the noise, and 0.88 to 0.91
+    // for the glossy lobe, whose own samples find the sun.
+    let cases = [
+        ("lambert", r#"{"model": "lambert", "albedo": [0.8, 0.5, 0.2]}"#, 0.5),
+        (
+            "glossy ggx",
+            r#"{"model": "cook_torrance", "distribution": "ggx", "alpha_x": 0.05, "alpha_y": 0.3,
+                "fresnel": "none", "shadowing": "smith_separable"}"#,
+            1.0,
+        ),
+    ];
+    for (name, src, bound) in cases {
+        let m = material(src);
+        for (i, wo) in [Vec3::Z, Vec3::new(0.5, -0.3, 0.8).normalize()].into_iter().enumerate() {
+            let wo_world = frame.to_world(wo);
+            let mut est = Vec::new();
+            for sampling in [EnvSampling::Luminance, EnvSampling::Compensated] {
+                env.set_sampling(sampling).unwrap();
+                let mut rng = Rng::new(900 + i as u64);
+                est.push(reflected_radiance_env_visible(&m, &frame, wo_world, &env, &mut rng, 40_000, |_| true));
+            }
+            let (plain, comp) = (&est[0], &est[1]);
+            for c in 0..3 {
+                let sigma = (plain.std_error[c].powi(2) + comp.std_error[c].powi(2)).sqrt();
+                let diff = (plain.mean[c] - comp.mean[c]).abs();
+                assert!(
+                    diff <= 4.0 * sigma,
+                    "{name}, wo {wo}, channel {c}: luminance {} +- {}, compensated {} +- {}",
+                    plain.mean[c],
+                    plain.std_error[c],
+                    comp.mean[c],
+                    comp.std_error[c]
+                );
+            }
+            let ratio = comp.std_error.length() / plain.std_error.length();
+            eprintln!("{name}, wo {wo}: standard error compensated / luminance = {ratio:.3}");
+            assert!(ratio < bound, "{name}, wo {wo}: compensated / luminance standard error {ratio:.3}");
+        }
+    }
 }
 
 #[test]

@@ -17,7 +17,7 @@ use crate::tangent::{DEFAULT_ROTATION_SCALE_DEGREES, Rotation, TangentField, Tan
 use crate::texture::{Channel, Encoding, Scalar, Texture};
 use glam::{Affine3A, Quat, Vec3};
 use lobes::Material;
-use lobes::envmap::EnvMap;
+use lobes::envmap::{EnvMap, EnvSampling};
 use reader::{Doc, Path as FieldPath, SceneError, Table, describe};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -132,6 +132,12 @@ impl<'d, 't> Reader<'d, 't> {
         let scale = t.number_in("scale", Some(1.0), 0.0, MAX_POWER)? as f32;
         let mut map = EnvMap::from_file(self.resolve(file), rotation).map_err(|e| t.err("file", e.to_string()))?;
         map.set_scale(scale).map_err(|e| t.err("scale", e.to_string()))?;
+        // Maps are built with the default density; another one rebuilds the tables.
+        // The names of EnvSampling::NAMES (tests/scene_errors.rs ties the two).
+        let sampling = EnvSampling::from_name(t.choice("sampling", &["compensated", "luminance"])?).unwrap_or_default();
+        if sampling != map.sampling() {
+            map.set_sampling(sampling).map_err(|e| t.err("sampling", e.to_string()))?;
+        }
         for w in &map.warnings {
             eprintln!("warning: {}: {w}", t.path);
         }
