@@ -25,20 +25,23 @@ float to_unit(uint x) {
     return float(x >> 8u) * (1.0 / 16777216.0);
 }
 
+// The Sobol' sequence's second dimension at index i, bit-reversed (sampler.rs
+// sobol_second_reversed: Pascal's triangle mod 2 as a superset sum over the bit positions).
+uint sobol_second_reversed(uint i) {
+    uint y = i;
+    y ^= (y >> 1u) & 0x55555555u;
+    y ^= (y >> 2u) & 0x33333333u;
+    y ^= (y >> 4u) & 0x0f0f0f0fu;
+    y ^= (y >> 8u) & 0x00ff00ffu;
+    y ^= (y >> 16u) & 0x0000ffffu;
+    return y;
+}
+
 // Sample `index`'s point of a group whose seeds are (shuffle, x, y).
 vec2 point(uint index, uvec3 seeds) {
     uint shuffled = shuffle(index, seeds.x);
-    // The second dimension: bit b of the index adds the b-th column of Pascal's triangle mod 2.
-    uint y = 0u;
-    uint v = 0x80000000u;
-    for (uint b = 0u; b < 32u; ++b) {
-        if (((shuffled >> b) & 1u) != 0u) {
-            y ^= v;
-        }
-        v ^= v >> 1u;
-    }
     return vec2(to_unit(bitfieldReverse(scramble_reversed(shuffled, seeds.y))),
-                to_unit(bitfieldReverse(scramble_reversed(bitfieldReverse(y), seeds.z))));
+                to_unit(bitfieldReverse(scramble_reversed(sobol_second_reversed(shuffled), seeds.z))));
 }
 
 // What a vertex draws a group of numbers for (sampler.rs `Use`): light l's group is USE_LIGHT + l.

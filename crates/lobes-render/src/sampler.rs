@@ -230,19 +230,23 @@ pub struct SobolPixel {
     pub seed: u64,
 }
 
-/// The direction numbers of the Sobol' sequence's second dimension, most significant bit first:
-/// `V1[b]` is what bit `b` of the index adds (by XOR). Its generator matrix is Pascal's triangle
-/// mod 2, so each column is the one before it XOR itself shifted by one.
-const V1: [u32; 32] = {
-    let mut v = [0u32; 32];
-    v[0] = 1 << 31;
-    let mut b = 1;
-    while b < 32 {
-        v[b] = v[b - 1] ^ (v[b - 1] >> 1);
-        b += 1;
-    }
-    v
-};
+/// The Sobol' sequence's second dimension at index `i`, bit-reversed (its most significant digit
+/// in bit 0). Its generator matrix is Pascal's triangle mod 2: index bit `j` adds (by XOR) digit
+/// `d` when C(j, d) is odd, which by Lucas' theorem is when the bits of `d` are a subset of those
+/// of `j`. So digit `d` is the XOR of the index bits `j` whose positions contain `d`'s, a
+/// superset sum over the 5-bit positions, taken one position bit at a time: five shift-and-XOR
+/// steps instead of a loop over the 32 index bits (the test `the_unscrambled_sequence_is_sobols`
+/// checks it against the matrix's columns).
+#[inline(always)]
+fn sobol_second_reversed(i: u32) -> u32 {
+    let mut y = i;
+    y ^= (y >> 1) & 0x5555_5555;
+    y ^= (y >> 2) & 0x3333_3333;
+    y ^= (y >> 4) & 0x0f0f_0f0f;
+    y ^= (y >> 8) & 0x00ff_00ff;
+    y ^= (y >> 16) & 0x0000_ffff;
+    y
+}
 
 /// The hash-based nested uniform scramble of a bit-reversed 32-bit value (Burley 2020, with
 /// Vegdahl 2021's multipliers): each bit of the result is its bit flipped by a hash of the seed
@@ -284,13 +288,12 @@ fn shuffle(index: u32, seed: u32) -> u32 {
 #[inline(always)]
 fn point(index: u32, seeds: Seeds) -> [u32; 2] {
     let shuffled = shuffle(index, seeds.shuffle);
-    let mut y = 0u32;
-    for (b, v) in V1.iter().enumerate() {
-        y ^= v & 0u32.wrapping_sub((shuffled >> b) & 1);
-    }
     // The van der Corput coordinate is the shuffled index reversed, so its reversed form, which the
     // scramble takes, is the shuffled index itself.
-    [scramble_reversed(shuffled, seeds.x).reverse_bits(), scramble_reversed(y.reverse_bits(), seeds.y).reverse_bits()]
+    [
+        scramble_reversed(shuffled, seeds.x).reverse_bits(),
+        scramble_reversed(sobol_second_reversed(shuffled), seeds.y).reverse_bits(),
+    ]
 }
 
 /// Sample `index`'s point of a group whose index shuffle and two scrambles are seeded with
@@ -390,19 +393,26 @@ mod tests {
 
     #[test]
     fn the_unscrambled_sequence_is_sobols() {
-        // The construction before any scramble: the second dimension's first points, XORs of the
+        // The second dimension's first points before any scramble, worked by hand from the
         // columns of Pascal's triangle mod 2 (1/2 = 0.1b, 3/4 = 0.11b, 5/8 = 0.101b for indices 1,
-        // 2 and 4), worked by hand.
-        let y: Vec<f64> = (0..8u32)
-            .map(|i| {
-                let mut y = 0u32;
-                for (b, v) in V1.iter().enumerate() {
-                    y ^= v & 0u32.wrapping_sub((i >> b) & 1);
-                }
-                y as f64 / 4294967296.0
-            })
-            .collect();
+        // 2 and 4, and their XORs).
+        let y: Vec<f64> = (0..8u32).map(|i| sobol_second_reversed(i).reverse_bits() as f64 / 4294967296.0).collect();
         assert_eq!(y, [0.0, 0.5, 0.75, 0.25, 0.625, 0.125, 0.375, 0.875]);
+        // Against the generator matrix itself: column j (what index bit j adds, most significant
+        // digit first) is row j of Pascal's triangle mod 2, each row the one before it XOR itself
+        // shifted by one digit.
+        let mut columns = [0u32; 32];
+        columns[0] = 1 << 31;
+        for j in 1..32 {
+            columns[j] = columns[j - 1] ^ (columns[j - 1] >> 1);
+        }
+        let mut rng = lobes::rng::Rng::new(3);
+        let indices =
+            (0..4096u32).chain((0..4096).map(|_| (rng.uniform_f64() * 4294967296.0) as u32)).chain([u32::MAX, 1 << 31]);
+        for i in indices {
+            let by_columns = (0..32).filter(|j| (i >> j) & 1 == 1).fold(0u32, |y, j| y ^ columns[j]);
+            assert_eq!(sobol_second_reversed(i), by_columns.reverse_bits(), "index {i:#x}");
+        }
     }
 
     #[test]
