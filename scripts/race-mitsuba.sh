@@ -95,7 +95,7 @@ mean() {
 print("%.5f +- %.5f" % (s.mean(x), s.stdev(x) / len(x) ** 0.5 if len(x) > 1 else 0.0))' "$@"
 }
 echo "RMSE against the $REF_SPP-spp lobes reference, mean over the rounds' images +- its standard error:"
-echo "  lobes (sampler: ${SAMPLER:-as in the scene}) $(mean "${lobes_rmse[@]}")$([ "$have_mitsuba" = 1 ] && echo ", mitsuba $(mean "${mitsuba_rmse[@]}")")"
+echo "  lobes (sampler: ${SAMPLER:-as in the scene}, environment: ${ENV_SAMPLING:-as in the scene}) $(mean "${lobes_rmse[@]}")$([ "$have_mitsuba" = 1 ] && echo ", mitsuba $(mean "${mitsuba_rmse[@]}")")"
 if [ "$have_mitsuba" = 1 ]; then
   python3 - "${lobes_times[*]}" "${mitsuba_times[*]}" "${lobes_rmse[*]}" "${mitsuba_rmse[*]}" <<'PY'
 import statistics as s, sys

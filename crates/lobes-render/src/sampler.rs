@@ -9,9 +9,10 @@
 //! a sum of low-dimensional integrals (the pixel's area, and at each vertex the environment's, the
 //! material's and each light's sample), and Sobol' points stratify each of them: the first `2^m`
 //! samples of a pixel place exactly one point in every dyadic box of area `2^-m` of each pair of
-//! dimensions (a (0, m, 2)-net). At 64 samples that lowers the RMSE of the path race's image from
-//! 0.0166 to 0.0120 against the same reference, and the sphere race's from 0.140 to 0.115 (the
-//! README's race table), at about the same cost per sample.
+//! dimensions (a (0, m, 2)-net). At 64 samples, with the environment sampled by luminance, that
+//! lowered the RMSE of the path race's image from 0.0166 to 0.0120 against the same reference,
+//! and the sphere race's from 0.140 to 0.113 (the README's race table has today's figures), at
+//! about the same cost per sample.
 //!
 //! # The Sobol' sampler
 //! A path's numbers come in groups ([`group`]): the film's pair, and at each vertex the
