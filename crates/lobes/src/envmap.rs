@@ -888,11 +888,14 @@ impl Tables {
             // The mean luminance over the sphere: the integral over (u, v) of the bilinear blend
             // of luminance x sin theta over that of sin theta (each a sum over the nodes).
             let mean = node.iter().sum::<f64>() / (width as f64 * sin_theta.iter().sum::<f64>());
+            // An excess within a millionth of the mean counts as none: the rounding of the mean's
+            // sums must not turn a map of one luminance into a density made of rounding noise.
+            let excess = |l: f64| if l - mean > 1e-6 * mean { l - mean } else { 0.0 };
             let compensated: Vec<f64> =
-                lum.iter().enumerate().map(|(i, l)| (l - mean).max(0.0) * sin_theta[i / width]).collect();
+                lum.iter().enumerate().map(|(i, &l)| excess(l) * sin_theta[i / width]).collect();
             let p = patches(&compensated);
-            // Zero everywhere when the luminance is the same everywhere (up to rounding): then
-            // there is nothing to compensate, and the map keeps its luminance density.
+            // Zero everywhere when the luminance is the same everywhere: then there is nothing to
+            // compensate, and the map keeps its luminance density.
             if p.iter().sum::<f64>() > 0.0 {
                 (node, patch, used) = (compensated, p, EnvSampling::Compensated);
             }

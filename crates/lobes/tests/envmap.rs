@@ -469,7 +469,9 @@ fn nodes(data: &[Vec3], w: usize, h: usize, sampling: EnvSampling) -> Vec<f64> {
             (0..w * h).map(|i| lum(data[i]) * sin(i)).sum::<f64>() / (0..w * h).map(sin).sum::<f64>()
         }
     };
-    (0..w * h).map(|i| (lum(data[i]) - mean).max(0.0) * sin(i)).collect()
+    // An excess within a millionth of the mean counts as none (as the map's own tables have it).
+    let excess = |l: f64| if l - mean > 1e-6 * mean { l - mean } else { 0.0 };
+    (0..w * h).map(|i| excess(lum(data[i])) * sin(i)).collect()
 }
 
 /// The bilinear blend of node values `q` at grid point (gx, gy): gx in [0, W) (periodic, column
@@ -637,12 +639,18 @@ fn compensation_by_hand() {
     // drawn with (1 + 1 + 1 + 9) / 4 / 24 = 1/8 each, the others with 1/24.
     assert!((env.patch_probability(2, 1) - 0.125).abs() < 1e-7);
     assert!((env.patch_probability(5, 1) - 1.0 / 24.0).abs() < 1e-7);
-    // One luminance everywhere has nothing above its mean: the luminance density serves.
+    // One luminance everywhere has nothing above its mean: the luminance density serves, also
+    // where the mean's sums round below the texels' luminance.
     let mut even = EnvMap::from_rgb(w, h, vec![Vec3::splat(0.5); w * h], 0.0).unwrap();
     assert_eq!(even.sampling(), EnvSampling::Luminance);
     even.set_sampling(EnvSampling::Compensated).unwrap();
     assert_eq!(even.sampling(), EnvSampling::Luminance);
     assert!(even.pdf(white) > 0.0);
+    for (side, value) in [(32, 0.37f32), (64, 1.0 / 3.0), (256, 7.7), (512, 0.1), (1000, 0.013)] {
+        let map =
+            EnvMap::from_rgb(2 * side, side, vec![Vec3::new(value, 0.5 * value, 2.0 * value); 2 * side * side], 0.0);
+        assert_eq!(map.unwrap().sampling(), EnvSampling::Luminance, "{side} rows of {value}");
+    }
     // The names scene files use.
     for s in [EnvSampling::Compensated, EnvSampling::Luminance] {
         assert_eq!(EnvSampling::from_name(s.name()), Some(s));
