@@ -418,6 +418,16 @@ impl EnvMap {
     /// and turns it `rotation_deg` degrees about +y (see the module docs). Repairs of isolated
     /// bad texels are listed in [`EnvMap::warnings`].
     pub fn from_file(path: impl AsRef<Path>, rotation_deg: f32) -> Result<EnvMap, EnvMapError> {
+        EnvMap::from_file_sampled(path, rotation_deg, EnvSampling::default())
+    }
+
+    /// [`EnvMap::from_file`] with the sampling tables built for density `sampling` (once, where
+    /// [`EnvMap::set_sampling`] afterwards would build them twice).
+    pub fn from_file_sampled(
+        path: impl AsRef<Path>,
+        rotation_deg: f32,
+        sampling: EnvSampling,
+    ) -> Result<EnvMap, EnvMapError> {
         let path = path.as_ref();
         let origin = path.display().to_string();
         let err = |kind| EnvMapError { origin: origin.clone(), kind };
@@ -456,7 +466,7 @@ impl EnvMap {
         drop(bytes);
         let rgb = img.into_rgb32f();
         let data: Vec<Vec3> = rgb.pixels().map(|p| Vec3::new(p.0[0], p.0[1], p.0[2])).collect();
-        EnvMap::build(origin, w as usize, h as usize, data, rotation_deg)
+        EnvMap::build(origin, w as usize, h as usize, data, rotation_deg, sampling)
     }
 
     /// A map from row-major texels (row 0 straight up), e.g. a generated sky; validated like a
@@ -478,16 +488,18 @@ impl EnvMap {
         if data.len() != width * height {
             return Err(err(EnvMapErrorKind::DataLength { width, height, found: data.len() }));
         }
-        EnvMap::build(origin.to_string(), width, height, data, rotation_deg)
+        EnvMap::build(origin.to_string(), width, height, data, rotation_deg, EnvSampling::default())
     }
 
-    /// Validates and repairs the texels and builds the sampling distribution.
+    /// Validates and repairs the texels and builds the sampling distribution for density
+    /// `sampling`.
     fn build(
         origin: String,
         width: usize,
         height: usize,
         mut data: Vec<Vec3>,
         rotation_deg: f32,
+        sampling: EnvSampling,
     ) -> Result<EnvMap, EnvMapError> {
         let err = |kind| EnvMapError { origin: origin.clone(), kind };
         if !rotation_deg.is_finite() {
@@ -536,7 +548,7 @@ impl EnvMap {
             ));
         }
 
-        let tables = Tables::new(width, height, &data, EnvSampling::default()).map_err(err)?;
+        let tables = Tables::new(width, height, &data, sampling).map_err(err)?;
         let r = (rotation_deg as f64).to_radians();
         Ok(EnvMap {
             origin,

@@ -651,6 +651,14 @@ fn compensation_by_hand() {
             EnvMap::from_rgb(2 * side, side, vec![Vec3::new(value, 0.5 * value, 2.0 * value); 2 * side * side], 0.0);
         assert_eq!(map.unwrap().sampling(), EnvSampling::Luminance, "{side} rows of {value}");
     }
+    // A file loaded for a density has the tables `set_sampling` would give it.
+    let studio = scenes_env("studio.exr");
+    let mut rebuilt = EnvMap::from_file(&studio, 10.0).unwrap();
+    rebuilt.set_sampling(EnvSampling::Luminance).unwrap();
+    let loaded = EnvMap::from_file_sampled(&studio, 10.0, EnvSampling::Luminance).unwrap();
+    assert_eq!(loaded.sampling(), EnvSampling::Luminance);
+    assert_eq!(loaded.sampling_tables(), rebuilt.sampling_tables());
+    assert_ne!(loaded.sampling_tables(), EnvMap::from_file(&studio, 10.0).unwrap().sampling_tables());
     // The names scene files use.
     for s in [EnvSampling::Compensated, EnvSampling::Luminance] {
         assert_eq!(EnvSampling::from_name(s.name()), Some(s));

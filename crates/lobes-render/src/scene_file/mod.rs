@@ -130,14 +130,11 @@ impl<'d, 't> Reader<'d, 't> {
             t.string("file")?.ok_or_else(|| t.err("file", "missing; the environment map's .exr or .hdr file"))?;
         let rotation = t.number_in("rotation", Some(0.0), -360.0, 360.0)? as f32;
         let scale = t.number_in("scale", Some(1.0), 0.0, MAX_POWER)? as f32;
-        let mut map = EnvMap::from_file(self.resolve(file), rotation).map_err(|e| t.err("file", e.to_string()))?;
-        map.set_scale(scale).map_err(|e| t.err("scale", e.to_string()))?;
-        // Maps are built with the default density; another one rebuilds the tables.
         // The names of EnvSampling::NAMES (tests/scene_errors.rs ties the two).
         let sampling = EnvSampling::from_name(t.choice("sampling", &["compensated", "luminance"])?).unwrap_or_default();
-        if sampling != map.sampling() {
-            map.set_sampling(sampling).map_err(|e| t.err("sampling", e.to_string()))?;
-        }
+        let mut map = EnvMap::from_file_sampled(self.resolve(file), rotation, sampling)
+            .map_err(|e| t.err("file", e.to_string()))?;
+        map.set_scale(scale).map_err(|e| t.err("scale", e.to_string()))?;
         for w in &map.warnings {
             eprintln!("warning: {}: {w}", t.path);
         }
